@@ -1,0 +1,76 @@
+//! The one error type of the library.
+//!
+//! Every variant names *where* the problem is (a file, a line, an object, a face)
+//! and *what* is wrong, so the command line can print one useful line.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong between a scene file and an image.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+
+    /// The RON scene file is not valid RON or does not match the scene format.
+    #[error("{path}:{line}:{column}: {message}")]
+    SceneSyntax {
+        /// The scene file.
+        path: PathBuf,
+        /// 1-based line of the error.
+        line: usize,
+        /// 1-based column of the error.
+        column: usize,
+        /// What the parser expected or found.
+        message: String,
+    },
+
+    /// An OBJ or MTL file could not be parsed.
+    #[error("{path}: {message}")]
+    Obj {
+        /// The OBJ (or MTL) file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+
+    /// The scene parsed but is not physically or geometrically valid.
+    #[error("{context}: {message}")]
+    InvalidScene {
+        /// Which file, object, material or setting.
+        context: String,
+        /// What is wrong with it.
+        message: String,
+    },
+
+    /// Incident light metering could not produce a finite scale factor.
+    #[error("metering: {0}")]
+    Metering(String),
+
+    /// An image or report could not be encoded.
+    #[error("{path}: {message}")]
+    Encode {
+        /// The output file.
+        path: PathBuf,
+        /// The encoder's reason.
+        message: String,
+    },
+}
+
+impl Error {
+    /// Builds an [`Error::InvalidScene`] from anything printable.
+    pub fn invalid(context: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::InvalidScene {
+            context: context.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Result with the library's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,118 @@
+//! The exact form factor from a differential area to a polygon (Lambert 1760).
+//!
+//! F(dA_x → P) = 1/(2π) · Σ_i γ_i · n·(R_i × R_{i+1}) / |R_i × R_{i+1}|, where R_i
+//! runs from x to the polygon's vertices and γ_i is the angle between R_i and
+//! R_{i+1}. It is exact for an unoccluded planar polygon wholly above the receiver's
+//! tangent plane, so the polygon is clipped to that half-space first.
+
+use glam::Vec3;
+use std::f32::consts::PI;
+
+/// Largest polygon handled (a quad clipped by one plane has at most 5 vertices).
+const MAX_VERTICES: usize = 8;
+
+/// Clips a convex polygon to the half-space n·(q − x) ≥ 0. Returns the vertex
+/// count written into `out`.
+pub fn clip_to_hemisphere(
+    x: Vec3,
+    n: Vec3,
+    polygon: &[Vec3],
+    out: &mut [Vec3; MAX_VERTICES],
+) -> usize {
+    let mut count = 0;
+    let k = polygon.len();
+    for i in 0..k {
+        let (a, b) = (polygon[i], polygon[(i + 1) % k]);
+        let (da, db) = (n.dot(a - x), n.dot(b - x));
+        if da >= 0.0 && count < MAX_VERTICES {
+            out[count] = a;
+            count += 1;
+        }
+        if (da >= 0.0) != (db >= 0.0) && count < MAX_VERTICES {
+            let t = da / (da - db);
+            out[count] = a + t * (b - a);
+            count += 1;
+        }
+    }
+    count
+}
+
+/// Exact unoccluded form factor from a differential area at `x` with unit normal
+/// `n` to a planar convex `polygon` (any winding), counting only the part above the
+/// tangent plane. Dimensionless, in [0, 1].
+pub fn point_to_polygon(x: Vec3, n: Vec3, polygon: &[Vec3]) -> f32 {
+    let mut clipped = [Vec3::ZERO; MAX_VERTICES];
+    let k = clip_to_hemisphere(x, n, polygon, &mut clipped);
+    if k < 3 {
+        return 0.0;
+    }
+    let mut sum = 0.0f32;
+    let mut r_prev = (clipped[k - 1] - x).normalize_or_zero();
+    for q in &clipped[..k] {
+        let r = (*q - x).normalize_or_zero();
+        let c = r_prev.cross(r);
+        let s = c.length();
+        if s > 0.0 {
+            let gamma = s.atan2(r_prev.dot(r));
+            sum += gamma * n.dot(c) / s;
+        }
+        r_prev = r;
+    }
+    (sum.abs() / (2.0 * PI)).min(1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Square of side `a` × `b` with one corner straight above x at height h.
+    fn corner_rect(a: f32, b: f32, h: f32) -> [Vec3; 4] {
+        [
+            Vec3::new(0.0, 0.0, h),
+            Vec3::new(a, 0.0, h),
+            Vec3::new(a, b, h),
+            Vec3::new(0.0, b, h),
+        ]
+    }
+
+    #[test]
+    fn point_under_rectangle_corner_matches_closed_form() {
+        // Values from docs/radiosity-notes.md (closed form).
+        for &(a, b, c, f) in &[
+            (1.0, 1.0, 1.0, 0.138532),
+            (2.0, 1.0, 1.0, 0.167375),
+            (1.0, 1.0, 2.0, 0.059864),
+        ] {
+            let got = point_to_polygon(Vec3::ZERO, Vec3::Z, &corner_rect(a, b, c));
+            assert!((got - f).abs() < 2e-6, "{a}×{b} at {c}: {got} vs {f}");
+        }
+    }
+
+    #[test]
+    fn polygon_through_the_tangent_plane_is_clipped() {
+        // A vertical unit square standing on the receiver's plane, beside x:
+        // only the part with z ≥ 0 counts; extending it below changes nothing.
+        let above = [
+            Vec3::new(1.0, -0.5, 0.0),
+            Vec3::new(1.0, 0.5, 0.0),
+            Vec3::new(1.0, 0.5, 1.0),
+            Vec3::new(1.0, -0.5, 1.0),
+        ];
+        let through = [
+            Vec3::new(1.0, -0.5, -1.0),
+            Vec3::new(1.0, 0.5, -1.0),
+            Vec3::new(1.0, 0.5, 1.0),
+            Vec3::new(1.0, -0.5, 1.0),
+        ];
+        let a = point_to_polygon(Vec3::ZERO, Vec3::Z, &above);
+        let b = point_to_polygon(Vec3::ZERO, Vec3::Z, &through);
+        assert!(a > 0.01 && (a - b).abs() < 1e-6, "{a} {b}");
+    }
+
+    #[test]
+    fn huge_polygon_approaches_one() {
+        let big = corner_rect(2000.0, 2000.0, 1.0).map(|p| p - Vec3::new(1000.0, 1000.0, 0.0));
+        let f = point_to_polygon(Vec3::ZERO, Vec3::Z, &big);
+        assert!((f - 1.0).abs() < 1e-3, "{f}");
+    }
+}

@@ -1,0 +1,175 @@
+//! Form factors: how one shot's unshot radiosity reaches every receiver.
+//!
+//! A [`Shot`] is the shooting patch cut into source cells, each carrying the
+//! unshot radiosity of the element under its sample point. A
+//! [`FormFactorEstimator`] turns a shot into the irradiance it delivers to every
+//! mesh vertex. One estimator per file; [`SourceToVertex`] is the default.
+
+pub mod lambert;
+mod vertex;
+
+pub use vertex::SourceToVertex;
+
+use crate::mesh::{Mesh, Piece};
+use crate::random;
+use crate::ray_caster::RayCaster;
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+
+/// Distributes one shot: the irradiance ΔE (W·m⁻², RGB) it delivers to each vertex.
+pub trait FormFactorEstimator: Send + Sync {
+    /// Short name for reports ("vertex").
+    fn name(&self) -> &'static str;
+
+    /// Writes into `out[v]` the irradiance that `shot` delivers to vertex `v`
+    /// (zero for vertices it does not reach, including the shooter's own).
+    fn distribute(&self, shot: &Shot, mesh: &Mesh, caster: &RayCaster, out: &mut [Vec3]);
+}
+
+/// A rectangle of a piece's parameter domain, shot from as one unit.
+#[derive(Clone, Copy, Debug)]
+pub struct SourceCell {
+    /// The piece it lies on.
+    pub piece: u32,
+    /// Parameter rectangle [uv_min, uv_max].
+    pub uv_min: Vec2,
+    /// Parameter rectangle [uv_min, uv_max].
+    pub uv_max: Vec2,
+    /// Corners in world space (p00, p10, p11, p01 of the rectangle).
+    pub corners: [Vec3; 4],
+    /// Area, m².
+    pub area: f32,
+    /// Jittered sample point, world space.
+    pub sample: Vec3,
+    /// Unshot radiosity ΔB at the sample (W·m⁻², RGB).
+    pub radiosity: Vec3,
+    /// Key of the cell for deriving sub-cell jitter.
+    pub key: u64,
+}
+
+/// One shot of progressive refinement: a patch and a frozen copy of its unshot
+/// radiosity, cut into source cells.
+pub struct Shot {
+    /// The shooting patch.
+    pub patch: u32,
+    /// Seed for this shot's jitter (derived from the run seed and shot index).
+    pub seed: u64,
+    /// Source cells covering the patch exactly.
+    pub cells: Vec<SourceCell>,
+    /// Unshot radiosity ΔB (W·m⁻²) of the patch's vertices at the shot's start,
+    /// indexed from `first_vertex`.
+    pub vertex_radiosity: Vec<Vec3>,
+    /// Index of the patch's first vertex.
+    pub first_vertex: u32,
+}
+
+impl Shot {
+    /// Freezes patch `patch`'s unshot radiosity and cuts it into about `cells`
+    /// source cells. `unshot_irradiance` is ΔE per vertex; `emission_pending`
+    /// says whether the patch's own emission πLe has not been shot yet.
+    pub fn new(
+        mesh: &Mesh,
+        patch: u32,
+        unshot_irradiance: &[Vec3],
+        emission_pending: bool,
+        cells: usize,
+        seed: u64,
+    ) -> Self {
+        let p = &mesh.patches[patch as usize];
+        let pieces = &mesh.pieces[p.pieces.start as usize..p.pieces.end as usize];
+        let first_vertex = pieces[0].first_vertex;
+        let last = pieces.last().unwrap();
+        let end_vertex = last.first_vertex + last.vertex_count();
+        let emitted = if emission_pending {
+            PI * p.emission
+        } else {
+            Vec3::ZERO
+        };
+        let vertex_radiosity = unshot_irradiance[first_vertex as usize..end_vertex as usize]
+            .iter()
+            .map(|&de| emitted + p.reflectance * de)
+            .collect();
+        let mut shot = Shot {
+            patch,
+            seed,
+            cells: Vec::new(),
+            vertex_radiosity,
+            first_vertex,
+        };
+        for (k, piece) in pieces.iter().enumerate() {
+            let piece_index = p.pieces.start + k as u32;
+            let share = ((cells as f32 * piece.area / p.area.max(f32::MIN_POSITIVE)).round()
+                as usize)
+                .max(1);
+            let len_u = piece.corners[0].distance(piece.corners[1]);
+            let len_v = piece.corners[0].distance(piece.corners[3]).max(1e-12);
+            let cu = ((share as f32 * len_u / len_v).sqrt().round() as u32).clamp(1, piece.nu);
+            let cv = ((share as f32 / cu as f32).round() as u32).clamp(1, piece.nv);
+            for j in 0..cv {
+                for i in 0..cu {
+                    let uv_min = Vec2::new(i as f32 / cu as f32, j as f32 / cv as f32);
+                    let uv_max = Vec2::new((i + 1) as f32 / cu as f32, (j + 1) as f32 / cv as f32);
+                    let key = random::hash(piece_index as u64, &[i as u64, j as u64]);
+                    let cell = shot.cell(mesh, piece_index, uv_min, uv_max, key);
+                    shot.cells.push(cell);
+                }
+            }
+        }
+        shot
+    }
+
+    /// A source cell over a parameter rectangle of a piece, with its jittered sample.
+    pub fn cell(
+        &self,
+        mesh: &Mesh,
+        piece: u32,
+        uv_min: Vec2,
+        uv_max: Vec2,
+        key: u64,
+    ) -> SourceCell {
+        let pc = &mesh.pieces[piece as usize];
+        let corners = [
+            pc.point(uv_min.x, uv_min.y),
+            pc.point(uv_max.x, uv_min.y),
+            pc.point(uv_max.x, uv_max.y),
+            pc.point(uv_min.x, uv_max.y),
+        ];
+        let area = 0.5
+            * ((corners[1] - corners[0]).cross(corners[2] - corners[0])
+                + (corners[2] - corners[0]).cross(corners[3] - corners[0]))
+            .length();
+        let (a, b) = random::unit_pair(self.seed, &[key]);
+        let uv = uv_min + (uv_max - uv_min) * Vec2::new(a, b);
+        SourceCell {
+            piece,
+            uv_min,
+            uv_max,
+            corners,
+            area,
+            sample: pc.point(uv.x, uv.y),
+            radiosity: self.radiosity_at(pc, uv),
+            key,
+        }
+    }
+
+    /// The shot's unshot radiosity at parameters `uv` of `piece`, interpolated on
+    /// the element's triangles as everywhere else.
+    pub fn radiosity_at(&self, piece: &Piece, uv: Vec2) -> Vec3 {
+        let (e, s, t) = piece.element_at(uv.x, uv.y);
+        let local = (e - piece.first_element) as usize;
+        let (i, j) = (local as u32 % piece.nu, local as u32 / piece.nu);
+        let value = |di: u32, dj: u32| {
+            self.vertex_radiosity[(piece.vertex(i + di, j + dj) - self.first_vertex) as usize]
+        };
+        if s >= t {
+            (1.0 - s) * value(0, 0) + (s - t) * value(1, 0) + t * value(1, 1)
+        } else {
+            (1.0 - t) * value(0, 0) + s * value(1, 1) + (t - s) * value(0, 1)
+        }
+    }
+
+    /// Power leaving the patch in this shot, W (RGB): Σ_cells ΔB·A.
+    pub fn power(&self) -> Vec3 {
+        self.cells.iter().map(|c| c.radiosity * c.area).sum()
+    }
+}

@@ -1,0 +1,42 @@
+//! # diffusor
+//!
+//! A progressive radiosity solver with incident light metering.
+//!
+//! The data flow, one module per step:
+//! [`scene`] (RON + OBJ/MTL → checked [`scene::Scene`]) →
+//! [`mesh`] (patches that shoot, elements that receive) →
+//! [`ray_caster`] (BVH) → [`form_factor`] + [`solve`] (progressive refinement) →
+//! [`meter`] (white diffusors, m = π / median E) → [`view`] (rasterized,
+//! metered, sRGB) and [`report`].
+//!
+//! Units: radiance L and emitted radiance Le in W·sr⁻¹·m⁻² per RGB channel;
+//! irradiance E and radiosity B = πL in W·m⁻²; reflectance in [0, 1); metres;
+//! right-handed, y up.
+//!
+//! ```no_run
+//! use diffusor::{pipeline, scene::Scene};
+//! let scene = Scene::load("scenes/cornell-box.ron".as_ref())?;
+//! let rendered = pipeline::render(&scene, |_| true)?;
+//! diffusor::view::write_png("cornell.png".as_ref(), &rendered.image, &rendered.metering)?;
+//! # Ok::<(), diffusor::Error>(())
+//! ```
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod camera;
+pub mod color;
+pub mod error;
+pub mod form_factor;
+pub mod mesh;
+pub mod meter;
+pub mod output_file;
+pub mod pipeline;
+pub mod random;
+pub mod ray_caster;
+pub mod report;
+pub mod scene;
+pub mod solve;
+pub mod view;
+
+pub use error::{Error, Result};

@@ -1,0 +1,216 @@
+//! Ray casting over the patches' geometry: closest hit and occlusion.
+//!
+//! The BVH holds the pieces' own triangles (two per bilinear quad, one per
+//! triangle), not the elements: a shot casts a shadow ray per (receiver vertex,
+//! source sample), and a BVH over a few hundred large triangles answers those
+//! much faster than one over every element. Hits are mapped back to elements by
+//! [`crate::mesh::Piece::parameters`].
+//!
+//! The BVH is obvhs' compressed wide BVH (CWBVH, 8-wide, SIMD node tests), built
+//! with PLOC; see ARCHITECTURE.md for why.
+
+use crate::mesh::Mesh;
+use glam::{Vec3, Vec3A};
+use obvhs::{
+    BvhBuildParams,
+    cwbvh::{CwBvh, builder::build_cwbvh_from_tris},
+    ray::{Ray, RayHit},
+    triangle::Triangle,
+};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+
+/// The first surface along a ray.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    /// Distance along the (unit) ray direction, metres.
+    pub t: f32,
+    /// Piece that was hit.
+    pub piece: u32,
+    /// Patch that was hit.
+    pub patch: u32,
+    /// Hit point, metres.
+    pub point: Vec3,
+    /// Whether the ray met the piece's front side.
+    pub front: bool,
+}
+
+/// BVH over the mesh's pieces, with counters of the rays it answered.
+pub struct RayCaster {
+    bvh: CwBvh,
+    /// Triangles in BVH primitive order.
+    triangles: Vec<Triangle>,
+    /// Piece of each triangle, in BVH primitive order.
+    piece_of: Vec<u32>,
+    /// Patch of each triangle, in BVH primitive order.
+    patch_of: Vec<u32>,
+    /// Normal of each triangle's piece, in BVH primitive order.
+    normal_of: Vec<Vec3A>,
+    rays: AtomicU64,
+}
+
+impl RayCaster {
+    /// Builds the BVH over every piece of `mesh`.
+    pub fn new(mesh: &Mesh) -> Self {
+        let mut tris = Vec::new();
+        let mut piece_of = Vec::new();
+        for (pi, piece) in mesh.pieces.iter().enumerate() {
+            let [p00, p10, p11, p01] = piece.corners.map(Vec3A::from);
+            tris.push(Triangle {
+                v0: p00,
+                v1: p10,
+                v2: p11,
+            });
+            piece_of.push(pi as u32);
+            if !piece.triangle {
+                tris.push(Triangle {
+                    v0: p00,
+                    v1: p11,
+                    v2: p01,
+                });
+                piece_of.push(pi as u32);
+            }
+        }
+        let bvh = build_cwbvh_from_tris(
+            &tris,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
+        // Reorder the triangles into BVH order so a leaf's triangles are adjacent.
+        let order: Vec<usize> = bvh.primitive_indices.iter().map(|&i| i as usize).collect();
+        let piece_of: Vec<u32> = order.iter().map(|&i| piece_of[i]).collect();
+        Self {
+            triangles: order.iter().map(|&i| tris[i]).collect(),
+            patch_of: piece_of
+                .iter()
+                .map(|&p| mesh.pieces[p as usize].patch)
+                .collect(),
+            normal_of: piece_of
+                .iter()
+                .map(|&p| Vec3A::from(mesh.pieces[p as usize].normal))
+                .collect(),
+            piece_of,
+            bvh,
+            rays: AtomicU64::new(0),
+        }
+    }
+
+    /// Closest surface hit by the ray from `origin` along unit `direction` within
+    /// (`t_min`, `t_max`).
+    pub fn closest_hit(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<Hit> {
+        self.rays.fetch_add(1, Ordering::Relaxed);
+        let ray = Ray::new(origin.into(), direction.into(), t_min, t_max);
+        let mut hit = RayHit::none();
+        if self
+            .bvh
+            .ray_traverse(ray, &mut hit, |ray, id| intersect(&self.triangles[id], ray))
+        {
+            let id = hit.primitive_id as usize;
+            Some(Hit {
+                t: hit.t,
+                piece: self.piece_of[id],
+                patch: self.patch_of[id],
+                point: origin + hit.t * direction,
+                front: self.normal_of[id].dot(direction.into()) < 0.0,
+            })
+        } else {
+            None
+        }
+    }
+
+    /// Whether any surface other than patches `ignore_a` and `ignore_b` lies on the
+    /// open segment from `from` to `to`.
+    ///
+    /// Ignoring the two end patches is exact for planar patches (a plane cannot
+    /// block a segment that ends on it from its front side) and removes the
+    /// self-intersection errors that plague epsilon offsets.
+    pub fn occluded(&self, from: Vec3, to: Vec3, ignore_a: u32, ignore_b: u32) -> bool {
+        self.rays.fetch_add(1, Ordering::Relaxed);
+        let d = to - from;
+        let len = d.length();
+        if len <= 0.0 {
+            return false;
+        }
+        let dir = d / len;
+        let ray = Ray::new(from.into(), dir.into(), 0.0, len * (1.0 - 1e-5));
+        !self.bvh.ray_traverse_miss(ray, |ray, id| {
+            let patch = self.patch_of[id];
+            if patch == ignore_a || patch == ignore_b {
+                f32::INFINITY
+            } else {
+                intersect(&self.triangles[id], ray)
+            }
+        })
+    }
+
+    /// Rays answered since construction (or the last [`Self::take_ray_count`]).
+    pub fn take_ray_count(&self) -> u64 {
+        self.rays.swap(0, Ordering::Relaxed)
+    }
+}
+
+/// Barycentric slack that makes triangles sharing an edge overlap by a hair, so a
+/// ray through the shared edge (a pixel centre on a quad's diagonal, say) cannot
+/// slip between them.
+const EDGE_SLACK: f32 = 1e-6;
+
+/// Möller–Trumbore ray/triangle distance, or infinity; both sides count.
+#[inline(always)]
+fn intersect(tri: &Triangle, ray: &Ray) -> f32 {
+    let e1 = tri.v1 - tri.v0;
+    let e2 = tri.v2 - tri.v0;
+    let p = ray.direction.cross(e2);
+    let det = e1.dot(p);
+    if det == 0.0 || !det.is_finite() {
+        return f32::INFINITY;
+    }
+    let inv = 1.0 / det;
+    let s = ray.origin - tri.v0;
+    let u = s.dot(p) * inv;
+    let q = s.cross(e1);
+    let v = ray.direction.dot(q) * inv;
+    if u < -EDGE_SLACK || v < -EDGE_SLACK || u + v > 1.0 + EDGE_SLACK {
+        return f32::INFINITY;
+    }
+    let t = e2.dot(q) * inv;
+    if t > ray.tmin && t < ray.tmax {
+        t
+    } else {
+        f32::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tests_support::two_quads;
+
+    #[test]
+    fn closest_hit_and_occlusion_agree_with_geometry() {
+        let mesh = two_quads();
+        let caster = RayCaster::new(&mesh);
+        // Looking down at the upper quad (z = 1) from above its centre.
+        let hit = caster
+            .closest_hit(Vec3::new(0.5, 0.5, 3.0), Vec3::NEG_Z, 0.0, f32::INFINITY)
+            .unwrap();
+        assert!((hit.t - 2.0).abs() < 1e-5, "{hit:?}");
+        assert_eq!(hit.patch, 1);
+        // The upper quad faces down: from above we see its back.
+        assert!(!hit.front);
+        // The upper quad blocks the segment between the floor and a point above it...
+        assert!(caster.occluded(Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 0.5, 2.0), 0, 0));
+        // ...unless it is one of the two ignored patches.
+        assert!(!caster.occluded(Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 0.5, 2.0), 0, 1));
+        // A ray exactly along a quad's diagonal edge still hits it.
+        let diag = caster.closest_hit(Vec3::new(0.25, 0.25, -1.0), Vec3::Z, 0.0, f32::INFINITY);
+        assert!(diag.is_some_and(|h| h.patch == 0 && (h.t - 1.0).abs() < 1e-5));
+        // A segment beside the quads is free.
+        assert!(!caster.occluded(Vec3::new(3.0, 0.5, 0.0), Vec3::new(3.0, 0.5, 2.0), 0, 0));
+    }
+}

@@ -1,0 +1,67 @@
+//! The machine-readable record of a run (`--report report.json`).
+
+use crate::meter::Metering;
+use crate::solve::SolveStats;
+use serde::Serialize;
+
+/// Seconds spent in each phase.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct PhaseTimes {
+    /// Reading and validating the scene.
+    pub load: f64,
+    /// Cutting patches into elements.
+    pub mesh: f64,
+    /// Building the BVH.
+    pub bvh: f64,
+    /// Progressive refinement.
+    pub solve: f64,
+    /// Placing diffusors and computing m.
+    pub meter: f64,
+    /// Rasterizing the view.
+    pub raster: f64,
+    /// Encoding and writing files.
+    pub write: f64,
+}
+
+/// Everything a run reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// diffusor's version.
+    pub version: &'static str,
+    /// The scene file.
+    pub scene: String,
+    /// Patches (shooters).
+    pub patches: usize,
+    /// Elements (receivers).
+    pub elements: usize,
+    /// Vertices (where irradiance is computed).
+    pub vertices: usize,
+    /// Target element edge length, metres.
+    pub element_size: f32,
+    /// Input faces skipped (degenerate or duplicate).
+    pub skipped_faces: usize,
+    /// Shots taken.
+    pub shots: usize,
+    /// Rays cast by the solver.
+    pub rays: u64,
+    /// Unshot power / emitted power at the stop.
+    pub unshot_fraction: f64,
+    /// Solver details, energy bookkeeping included.
+    pub solve: SolveStats,
+    /// Number of diffusors used.
+    pub diffusor_count: usize,
+    /// Median diffusor irradiance (scalar), W·m⁻².
+    pub median_irradiance: f32,
+    /// Scale factor m = π / median.
+    pub m: f32,
+    /// Metering details.
+    pub metering: Metering,
+    /// Ambient irradiance added for display, W·m⁻².
+    pub ambient: [f32; 3],
+    /// Seconds per phase.
+    pub seconds: PhaseTimes,
+    /// Repairs and skipped faces, each naming its object and face.
+    pub warnings: Vec<String>,
+    /// Remarks about this run (e.g. an interrupted solve).
+    pub notes: Vec<String>,
+}

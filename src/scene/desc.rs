@@ -1,0 +1,272 @@
+//! The scene file as written: plain serde structs that mirror the RON text.
+//!
+//! Nothing here is validated beyond its type; [`crate::scene::Scene::from_desc`]
+//! turns a [`SceneDesc`] into a checked [`crate::scene::Scene`]. Every struct denies
+//! unknown fields, so a misspelt setting is an error rather than silently ignored.
+//! `docs/scene-format.md` documents every field with its unit and default.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// A whole scene file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    /// Named materials that objects refer to.
+    #[serde(default)]
+    pub materials: BTreeMap<String, MaterialDesc>,
+    /// The geometry.
+    pub objects: Vec<ObjectDesc>,
+    /// The view; when absent, a camera framing the scene's bounding box.
+    #[serde(default)]
+    pub camera: Option<CameraDesc>,
+    /// How surfaces are cut into elements.
+    #[serde(default)]
+    pub mesh: MeshDesc,
+    /// Progressive refinement settings.
+    #[serde(default)]
+    pub solver: SolverDesc,
+    /// Incident light metering settings.
+    #[serde(default)]
+    pub metering: MeteringDesc,
+}
+
+/// A Lambertian material.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDesc {
+    /// Diffuse reflectance per RGB channel, each in [0, 1).
+    pub reflectance: [f32; 3],
+    /// Emitted radiance Le per RGB channel, W·sr⁻¹·m⁻², ≥ 0.
+    #[serde(default)]
+    pub emission: [f32; 3],
+}
+
+/// One object: a shape, a transform and its materials.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    /// Name used in messages and reports.
+    pub name: String,
+    /// The geometry.
+    pub shape: ShapeDesc,
+    /// Object-to-world transform: scale, then rotate, then translate.
+    #[serde(default)]
+    pub transform: TransformDesc,
+    /// Material of every face (built-in shapes need one; for an OBJ it replaces
+    /// the MTL materials).
+    #[serde(default)]
+    pub material: Option<String>,
+    /// For OBJ shapes: MTL material name → scene material name.
+    #[serde(default)]
+    pub material_overrides: BTreeMap<String, String>,
+}
+
+/// Geometry sources.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ShapeDesc {
+    /// A Wavefront OBJ file, path relative to the scene file.
+    Obj(String),
+    /// One planar quadrilateral; the front side is the one from which the corners
+    /// run counter-clockwise (right-handed normal).
+    Quad(Vec<[f32; 3]>),
+    /// One planar polygon, counter-clockwise seen from its front.
+    Polygon(Vec<[f32; 3]>),
+    /// An axis-aligned box between two corners. `inward: true` makes the faces
+    /// front-facing towards the inside (a room); otherwise towards the outside
+    /// (a block).
+    Box {
+        /// Minimum corner.
+        min: [f32; 3],
+        /// Maximum corner.
+        max: [f32; 3],
+        /// Whether the faces look inwards.
+        #[serde(default)]
+        inward: bool,
+    },
+}
+
+/// Object-to-world transform.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransformDesc {
+    /// Uniform scale factor (e.g. 0.001 for millimetre data).
+    #[serde(default = "one")]
+    pub scale: f32,
+    /// Rotation about x, then y, then z, in degrees.
+    #[serde(default)]
+    pub rotate_degrees: [f32; 3],
+    /// Translation in metres, applied last.
+    #[serde(default)]
+    pub translate: [f32; 3],
+}
+
+impl Default for TransformDesc {
+    fn default() -> Self {
+        Self {
+            scale: 1.0,
+            rotate_degrees: [0.0; 3],
+            translate: [0.0; 3],
+        }
+    }
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+/// A pinhole camera.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    /// Eye position, metres.
+    pub eye: [f32; 3],
+    /// Point looked at, metres.
+    pub target: [f32; 3],
+    /// Up direction (need not be unit or orthogonal to the view direction).
+    #[serde(default = "y_up")]
+    pub up: [f32; 3],
+    /// Vertical field of view, degrees, in (0, 180).
+    pub fov_y_degrees: f32,
+    /// Image width, pixels.
+    #[serde(default = "default_size")]
+    pub width: u32,
+    /// Image height, pixels.
+    #[serde(default = "default_size")]
+    pub height: u32,
+}
+
+fn y_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+fn default_size() -> u32 {
+    512
+}
+
+/// Meshing settings.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshDesc {
+    /// Target element edge length, metres. Default: the scene's bounding-box
+    /// diagonal / 40.
+    #[serde(default)]
+    pub element_size: Option<f32>,
+}
+
+/// Form-factor rule for source cells far from the receiver.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
+pub enum FarFieldRule {
+    /// The exact point-to-polygon form factor of every source cell.
+    #[default]
+    Exact,
+    /// Wallace, Elmquist & Haines' disk estimate cosθs·cosθr·ΔA/(πr² + ΔA).
+    Disk,
+}
+
+/// Progressive refinement settings.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverDesc {
+    /// Stop when the unshot power is below this fraction of the emitted power.
+    #[serde(default = "default_residual")]
+    pub residual: f64,
+    /// Stop after this many shots even if the residual is not reached.
+    #[serde(default = "default_max_shots")]
+    pub max_shots: usize,
+    /// Source cells (shadow-ray targets) per shot, before near-field subdivision.
+    #[serde(default = "default_shooter_cells")]
+    pub shooter_cells: usize,
+    /// Rule for far source cells.
+    #[serde(default)]
+    pub far_field: FarFieldRule,
+    /// Add the ambient term (the estimated effect of unshot power) to what is
+    /// displayed and metered.
+    #[serde(default = "yes")]
+    pub ambient: bool,
+    /// Seed of every random choice (sample jitter).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn default_residual() -> f64 {
+    1e-3
+}
+fn default_max_shots() -> usize {
+    10_000
+}
+fn default_shooter_cells() -> usize {
+    64
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for SolverDesc {
+    fn default() -> Self {
+        Self {
+            residual: default_residual(),
+            max_shots: default_max_shots(),
+            shooter_cells: default_shooter_cells(),
+            far_field: FarFieldRule::default(),
+            ambient: true,
+            seed: 0,
+        }
+    }
+}
+
+/// The scalar taken of a diffusor's RGB irradiance before the median.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
+pub enum MeterScalar {
+    /// Rec. 709 luminance Y.
+    #[default]
+    Luminance,
+    /// (r + g + b) / 3.
+    Mean,
+    /// max(r, g, b).
+    Max,
+}
+
+/// A hand-placed diffusor.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiffusorDesc {
+    /// Position, metres; it should lie on (or within a few millimetres of) a surface.
+    pub position: [f32; 3],
+    /// Normal of the white diffusing surface.
+    pub normal: [f32; 3],
+}
+
+/// Incident light metering settings.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeteringDesc {
+    /// Automatic diffusor grid on the image plane, columns × rows.
+    #[serde(default = "default_grid")]
+    pub grid: [u32; 2],
+    /// Exposure bias c: the display value is clip(c·m·L).
+    #[serde(default = "one")]
+    pub exposure_bias: f32,
+    /// Scalar of the RGB irradiance used for the median.
+    #[serde(default)]
+    pub scalar: MeterScalar,
+    /// Hand-placed diffusors; when given they replace the automatic grid.
+    #[serde(default)]
+    pub diffusors: Option<Vec<DiffusorDesc>>,
+}
+
+fn default_grid() -> [u32; 2] {
+    [10, 10]
+}
+
+impl Default for MeteringDesc {
+    fn default() -> Self {
+        Self {
+            grid: default_grid(),
+            exposure_bias: 1.0,
+            scalar: MeterScalar::default(),
+            diffusors: None,
+        }
+    }
+}

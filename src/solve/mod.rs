@@ -1,0 +1,300 @@
+//! Progressive refinement (Cohen, Chen, Wallace & Greenberg 1988).
+//!
+//! State per vertex: accumulated irradiance E and unshot irradiance ΔE (W·m⁻²).
+//! A patch's unshot power is P = [πLe·A if its emission is unshot] + ρ·∫ΔE dA.
+//! Each shot takes the patch with the largest P (summed over channels), freezes its
+//! unshot radiosity into a [`Shot`], zeroes it, and adds what the estimator delivers
+//! to every other vertex's E and ΔE. It stops when ΣP / Φ_emitted falls below the
+//! residual, or at the shot limit, or when the caller's observer says stop.
+//!
+//! Energy bookkeeping (per channel, in f64): emitted = absorbed + unshot + lost,
+//! where `lost` is the power a shot sent that no receiver took: what escapes
+//! through openings, plus the form factors' quadrature error (in a closed scene
+//! it is that error alone, and may have either sign).
+
+use crate::error::{Error, Result};
+use crate::form_factor::{FormFactorEstimator, Shot, SourceToVertex};
+use crate::mesh::Mesh;
+use crate::random;
+use crate::ray_caster::RayCaster;
+use crate::scene::desc::SolverDesc;
+use glam::{DVec3, Vec3};
+use serde::Serialize;
+use std::f64::consts::PI;
+use std::time::Instant;
+
+/// Why the solve stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// Unshot power fell below the residual.
+    Converged,
+    /// The shot limit was reached first.
+    ShotLimit,
+    /// The caller stopped it (the result is still a valid anytime solution).
+    Interrupted,
+}
+
+/// What one solve did.
+#[derive(Clone, Debug, Serialize)]
+pub struct SolveStats {
+    /// Shots taken.
+    pub shots: usize,
+    /// Rays cast (shadow rays of all shots).
+    pub rays: u64,
+    /// Unshot power / emitted power at the stop (channels summed).
+    pub unshot_fraction: f64,
+    /// Why it stopped.
+    pub stop_reason: StopReason,
+    /// Emitted power Φ = Σ πLe·A, W per channel.
+    pub emitted_power: [f64; 3],
+    /// Power absorbed by surfaces, W per channel: Σ (1 − ρ)·∫E dA.
+    pub absorbed_power: [f64; 3],
+    /// Unshot power at the stop, W per channel.
+    pub unshot_power: [f64; 3],
+    /// Power shot but received by no vertex, W per channel (see module docs).
+    pub lost_power: [f64; 3],
+    /// Wall time of the shooting loop, seconds.
+    pub seconds: f64,
+}
+
+/// A (possibly unconverged) radiosity solution on a mesh's vertices.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// Irradiance E per vertex, W·m⁻², without the ambient term.
+    pub irradiance: Vec<Vec3>,
+    /// Unshot irradiance ΔE per vertex, W·m⁻².
+    pub unshot: Vec<Vec3>,
+    /// Per patch: whether its emission πLe is still unshot.
+    pub emission_pending: Vec<bool>,
+    /// Ambient irradiance added for display and metering, W·m⁻² (zero when the
+    /// ambient term is off).
+    pub ambient: Vec3,
+    /// What the solve did.
+    pub stats: SolveStats,
+}
+
+impl Solution {
+    /// Irradiance at vertex `v` as displayed and metered (with ambient), W·m⁻².
+    #[inline]
+    pub fn shown_irradiance(&self, v: usize) -> Vec3 {
+        self.irradiance[v] + self.ambient
+    }
+
+    /// Outgoing radiance at vertex `v` (with ambient), W·sr⁻¹·m⁻²:
+    /// L = Le + ρ·E/π.
+    #[inline]
+    pub fn radiance(&self, mesh: &Mesh, v: usize) -> Vec3 {
+        let patch = &mesh.patches[mesh.pieces[mesh.vertices[v].piece as usize].patch as usize];
+        patch.emission + patch.reflectance * self.shown_irradiance(v) / std::f32::consts::PI
+    }
+}
+
+/// Progress after a shot.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Shots taken so far.
+    pub shots: usize,
+    /// Current unshot fraction.
+    pub unshot_fraction: f64,
+    /// The stopping threshold.
+    pub residual: f64,
+}
+
+/// The progressive refinement solver.
+pub struct ProgressiveSolver<'a> {
+    mesh: &'a Mesh,
+    caster: &'a RayCaster,
+    estimator: Box<dyn FormFactorEstimator + 'a>,
+    settings: SolverDesc,
+    irradiance: Vec<Vec3>,
+    unshot: Vec<Vec3>,
+    emission_pending: Vec<bool>,
+    patch_power: Vec<DVec3>,
+    emitted: DVec3,
+    lost: DVec3,
+    shots: usize,
+}
+
+impl<'a> ProgressiveSolver<'a> {
+    /// A solver with the default source-to-vertex estimator. Fails when nothing
+    /// in the scene emits.
+    pub fn new(mesh: &'a Mesh, caster: &'a RayCaster, settings: &SolverDesc) -> Result<Self> {
+        let estimator = Box::new(SourceToVertex {
+            far_field: settings.far_field,
+        });
+        Self::with_estimator(mesh, caster, settings, estimator)
+    }
+
+    /// A solver with a given estimator.
+    pub fn with_estimator(
+        mesh: &'a Mesh,
+        caster: &'a RayCaster,
+        settings: &SolverDesc,
+        estimator: Box<dyn FormFactorEstimator + 'a>,
+    ) -> Result<Self> {
+        let patch_power: Vec<DVec3> = mesh
+            .patches
+            .iter()
+            .map(|p| PI * p.emission.as_dvec3() * p.area as f64)
+            .collect();
+        let emitted: DVec3 = patch_power.iter().sum();
+        if emitted.element_sum() <= 0.0 {
+            return Err(Error::invalid(
+                "scene",
+                "nothing emits light: give a material an `emission` (or an MTL `Ke`)",
+            ));
+        }
+        let n = mesh.vertices.len();
+        Ok(Self {
+            mesh,
+            caster,
+            estimator,
+            settings: settings.clone(),
+            irradiance: vec![Vec3::ZERO; n],
+            unshot: vec![Vec3::ZERO; n],
+            emission_pending: mesh
+                .patches
+                .iter()
+                .map(|p| p.emission.max_element() > 0.0)
+                .collect(),
+            patch_power,
+            emitted,
+            lost: DVec3::ZERO,
+            shots: 0,
+        })
+    }
+
+    /// Unshot power / emitted power, channels summed.
+    pub fn unshot_fraction(&self) -> f64 {
+        self.patch_power
+            .iter()
+            .map(|p| p.element_sum())
+            .sum::<f64>()
+            / self.emitted.element_sum()
+    }
+
+    /// Takes one shot from the patch with the most unshot power.
+    pub fn shoot_once(&mut self, delta: &mut [Vec3]) {
+        let mesh = self.mesh;
+        let (j, _) =
+            self.patch_power
+                .iter()
+                .enumerate()
+                .fold((0, f64::NEG_INFINITY), |best, (i, p)| {
+                    let s = p.element_sum();
+                    if s > best.1 { (i, s) } else { best }
+                });
+        let seed = random::hash(self.settings.seed, &[self.shots as u64]);
+        let shot = Shot::new(
+            mesh,
+            j as u32,
+            &self.unshot,
+            self.emission_pending[j],
+            self.settings.shooter_cells,
+            seed,
+        );
+        let removed = self.patch_power[j];
+        self.patch_power[j] = DVec3::ZERO;
+        self.emission_pending[j] = false;
+        let end = shot.first_vertex as usize + shot.vertex_radiosity.len();
+        self.unshot[shot.first_vertex as usize..end].fill(Vec3::ZERO);
+
+        self.estimator.distribute(&shot, mesh, self.caster, delta);
+
+        let mut received = DVec3::ZERO;
+        for (v, d) in delta.iter().enumerate() {
+            if *d == Vec3::ZERO {
+                continue;
+            }
+            let vertex = &mesh.vertices[v];
+            let patch = mesh.pieces[vertex.piece as usize].patch as usize;
+            self.irradiance[v] += *d;
+            self.unshot[v] += *d;
+            let power = d.as_dvec3() * vertex.area_weight as f64;
+            received += power;
+            self.patch_power[patch] += mesh.patches[patch].reflectance.as_dvec3() * power;
+        }
+        self.lost += removed - received;
+        self.shots += 1;
+    }
+
+    /// Shoots until the residual, the shot limit, or until `observer` returns
+    /// false after a shot; returns the solution.
+    pub fn run(mut self, mut observer: impl FnMut(&Progress) -> bool) -> Solution {
+        let start = Instant::now();
+        let mut delta = vec![Vec3::ZERO; self.mesh.vertices.len()];
+        self.caster.take_ray_count();
+        let stop_reason = loop {
+            if self.unshot_fraction() < self.settings.residual {
+                break StopReason::Converged;
+            }
+            if self.shots >= self.settings.max_shots {
+                break StopReason::ShotLimit;
+            }
+            self.shoot_once(&mut delta);
+            let progress = Progress {
+                shots: self.shots,
+                unshot_fraction: self.unshot_fraction(),
+                residual: self.settings.residual,
+            };
+            if !observer(&progress) {
+                break StopReason::Interrupted;
+            }
+        };
+        let rays = self.caster.take_ray_count();
+        self.finish(stop_reason, rays, start.elapsed().as_secs_f64())
+    }
+
+    fn finish(self, stop_reason: StopReason, rays: u64, seconds: f64) -> Solution {
+        let mesh = self.mesh;
+        let mut absorbed = DVec3::ZERO;
+        for (v, e) in self.irradiance.iter().enumerate() {
+            let vertex = &mesh.vertices[v];
+            let rho = mesh.patches[mesh.pieces[vertex.piece as usize].patch as usize].reflectance;
+            absorbed += ((Vec3::ONE - rho) * *e).as_dvec3() * vertex.area_weight as f64;
+        }
+        let unshot: DVec3 = self.patch_power.iter().sum();
+        let ambient = if self.settings.ambient {
+            ambient_irradiance(mesh, unshot)
+        } else {
+            Vec3::ZERO
+        };
+        Solution {
+            irradiance: self.irradiance,
+            unshot: self.unshot,
+            emission_pending: self.emission_pending,
+            ambient,
+            stats: SolveStats {
+                shots: self.shots,
+                rays,
+                unshot_fraction: unshot.element_sum() / self.emitted.element_sum(),
+                stop_reason,
+                emitted_power: self.emitted.to_array(),
+                absorbed_power: absorbed.to_array(),
+                unshot_power: unshot.to_array(),
+                lost_power: self.lost.to_array(),
+                seconds,
+            },
+        }
+    }
+}
+
+/// The ambient term: unshot power spread over all surfaces and reflected
+/// indefinitely at the mean reflectance, as an irradiance (W·m⁻²):
+/// ΣP / ΣA · 1/(1 − ρ̄), ρ̄ the area-weighted mean reflectance.
+pub fn ambient_irradiance(mesh: &Mesh, unshot: DVec3) -> Vec3 {
+    let area: f64 = mesh.patches.iter().map(|p| p.area as f64).sum();
+    let rho: DVec3 = mesh
+        .patches
+        .iter()
+        .map(|p| p.reflectance.as_dvec3() * p.area as f64)
+        .sum::<DVec3>()
+        / area;
+    (unshot / area / (DVec3::ONE - rho)).as_vec3()
+}
+
+/// Solves a mesh with the scene's settings, without progress reporting.
+pub fn solve(mesh: &Mesh, caster: &RayCaster, settings: &SolverDesc) -> Result<Solution> {
+    Ok(ProgressiveSolver::new(mesh, caster, settings)?.run(|_| true))
+}
