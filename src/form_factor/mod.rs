@@ -13,6 +13,7 @@ pub use vertex::SourceToVertex;
 use crate::mesh::{Mesh, Piece};
 use crate::random;
 use crate::ray_caster::RayCaster;
+use crate::scene::desc::SourceRadiosity;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -73,6 +74,7 @@ impl Shot {
         unshot_irradiance: &[Vec3],
         emission_pending: bool,
         cells: usize,
+        source_radiosity: SourceRadiosity,
         seed: u64,
     ) -> Self {
         let p = &mesh.patches[patch as usize];
@@ -85,10 +87,21 @@ impl Shot {
         } else {
             Vec3::ZERO
         };
-        let vertex_radiosity = unshot_irradiance[first_vertex as usize..end_vertex as usize]
+        let mut vertex_radiosity: Vec<Vec3> = unshot_irradiance
+            [first_vertex as usize..end_vertex as usize]
             .iter()
             .map(|&de| emitted + p.reflectance * de)
             .collect();
+        if source_radiosity == SourceRadiosity::PatchAverage {
+            let weights = &mesh.vertices[first_vertex as usize..end_vertex as usize];
+            let mean = vertex_radiosity
+                .iter()
+                .zip(weights)
+                .map(|(b, v)| *b * v.area_weight)
+                .sum::<Vec3>()
+                / p.area;
+            vertex_radiosity.fill(mean);
+        }
         let mut shot = Shot {
             patch,
             seed,

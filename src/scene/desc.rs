@@ -165,6 +165,17 @@ pub enum FarFieldRule {
     Disk,
 }
 
+/// The unshot radiosity a shooter's source sample carries.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
+pub enum SourceRadiosity {
+    /// Interpolated at the sample's own position: a wall shoots as it is lit.
+    #[default]
+    Interpolated,
+    /// The patch's area-weighted average (classic progressive refinement): right
+    /// only when patches are small enough that their radiosity is uniform.
+    PatchAverage,
+}
+
 /// Progressive refinement settings.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -181,6 +192,9 @@ pub struct SolverDesc {
     /// Rule for far source cells.
     #[serde(default)]
     pub far_field: FarFieldRule,
+    /// What unshot radiosity a source sample carries.
+    #[serde(default)]
+    pub source_radiosity: SourceRadiosity,
     /// Add the ambient term (the estimated effect of unshot power) to what is
     /// displayed and metered.
     #[serde(default = "yes")]
@@ -210,6 +224,7 @@ impl Default for SolverDesc {
             max_shots: default_max_shots(),
             shooter_cells: default_shooter_cells(),
             far_field: FarFieldRule::default(),
+            source_radiosity: SourceRadiosity::default(),
             ambient: true,
             seed: 0,
         }

@@ -192,6 +192,7 @@ impl<'a> ProgressiveSolver<'a> {
             &self.unshot,
             self.emission_pending[j],
             self.settings.shooter_cells,
+            self.settings.source_radiosity,
             seed,
         );
         let removed = self.patch_power[j];
