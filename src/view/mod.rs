@@ -88,3 +88,48 @@ fn encode_error(path: &Path, e: impl std::fmt::Display) -> Error {
         message: e.to_string(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn gradient() -> RadianceImage {
+        let pixels = (0..12)
+            .map(|i| Vec3::new(0.01 * i as f32, 1.5 + i as f32, 300.0 / (1 + i) as f32))
+            .collect();
+        RadianceImage {
+            width: 4,
+            height: 3,
+            pixels,
+            covered: 12,
+        }
+    }
+
+    #[test]
+    fn raw_images_read_back_as_written() {
+        let dir = std::env::temp_dir().join(format!("diffusor-raw-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let img = gradient();
+        for (ext, tolerance) in [("exr", 0.0f32), ("hdr", 1.0 / 128.0)] {
+            let path = dir.join(format!("raw.{ext}"));
+            write_raw(&path, &img).unwrap();
+            let back = image::open(&path).unwrap().to_rgb32f();
+            assert_eq!((back.width(), back.height()), (4, 3));
+            for (p, q) in img.pixels.iter().zip(back.pixels()) {
+                for c in 0..3 {
+                    // RGBE keeps an 8-bit mantissa per pixel: relative error < 1/128
+                    // of the largest channel; EXR float is exact.
+                    let scale = p.max_element();
+                    assert!(
+                        (p[c] - q.0[c]).abs() <= tolerance * scale + 1e-6,
+                        "{ext}: {p} vs {:?}",
+                        q.0
+                    );
+                }
+            }
+        }
+        assert!(write_raw(&dir.join("raw.png"), &img).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
