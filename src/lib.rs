@@ -27,6 +27,7 @@
 pub mod camera;
 pub mod color;
 pub mod error;
+pub mod final_gather;
 pub mod form_factor;
 pub mod mesh;
 pub mod meter;

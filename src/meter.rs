@@ -10,6 +10,7 @@
 use crate::camera::Camera;
 use crate::color::luminance;
 use crate::error::{Error, Result};
+use crate::final_gather::FinalGather;
 use crate::mesh::Mesh;
 use crate::ray_caster::RayCaster;
 use crate::scene::desc::{MeterScalar, MeteringDesc};
@@ -17,6 +18,9 @@ use crate::solve::Solution;
 use glam::Vec3;
 use serde::Serialize;
 use std::f32::consts::PI;
+
+/// Seed of the diffusors' gathers: metering is a measurement, fixed once.
+const DIFFUSOR_SEED: u64 = 0x6d65_7465_7269_6e67;
 
 /// One metering diffusor.
 #[derive(Clone, Copy, Debug, Serialize)]
@@ -84,6 +88,17 @@ pub fn meter(
 ) -> Result<Metering> {
     let mut diffusors = Vec::new();
     let mut missed = 0;
+    let gather = settings
+        .gather
+        .map(|g| FinalGather::new(mesh, caster, solution, g, DIFFUSOR_SEED));
+    // A diffusor reads the solution where it sits, or gathers there.
+    let measure = |piece: u32, p: Vec3, n: Vec3, key: u64| match &gather {
+        Some(g) => {
+            g.gather(p, n, mesh.pieces[piece as usize].patch, key)
+                .irradiance
+        }
+        None => irradiance_at(mesh, solution, piece, p),
+    };
     let mut add = |position: Vec3, normal: Vec3, e: Vec3| {
         diffusors.push(Diffusor {
             position: position.to_array(),
@@ -124,7 +139,8 @@ pub fn meter(
                     match caster.closest_hit(camera.eye, dir, 0.0, f32::INFINITY) {
                         Some(h) if h.front => {
                             let n = mesh.pieces[h.piece as usize].normal;
-                            add(h.point, n, irradiance_at(mesh, solution, h.piece, h.point));
+                            let key = (j * cols + i) as u64;
+                            add(h.point, n, measure(h.piece, h.point, n, key));
                         }
                         _ => missed += 1,
                     }

@@ -35,11 +35,6 @@ pub const MAX_DEPTH: u32 = 3;
 /// With the disk rule, leaf cells closer than this many √ΔA use the exact factor;
 /// beyond it the disk estimate's bias, about ΔA/(πr²), is below 2 %.
 pub const DISK_RATIO: f32 = 4.0;
-/// Receiver points are lifted off their surface by this fraction of the scene's
-/// diagonal, and moved this fraction of the way to the piece's centre, so that a
-/// vertex on a shared edge is evaluated inside its own surface, off its
-/// neighbour's plane.
-pub const RECEIVER_OFFSET: f32 = 1e-6;
 
 /// The source-to-vertex estimator.
 #[derive(Clone, Copy, Debug)]
@@ -155,7 +150,6 @@ impl FormFactorEstimator for SourceToVertex {
                     })
             })
             .collect();
-        let lift = RECEIVER_OFFSET * mesh.scene_diagonal;
         out.par_iter_mut().enumerate().for_each(|(vi, o)| {
             let vertex = &mesh.vertices[vi];
             *o = Vec3::ZERO;
@@ -163,9 +157,8 @@ impl FormFactorEstimator for SourceToVertex {
                 return;
             }
             let piece = &mesh.pieces[vertex.piece as usize];
-            let centre = piece.corners.iter().sum::<Vec3>() / 4.0;
             let n = piece.normal;
-            let x = vertex.position + (centre - vertex.position) * 1e-4 + n * lift;
+            let x = mesh.evaluation_point(vertex.piece, vertex.position);
             *o = shot
                 .cells
                 .iter()

@@ -27,6 +27,11 @@ use std::collections::HashMap;
 /// clear error instead of an out-of-memory kill.
 pub const MAX_ELEMENTS: usize = 20_000_000;
 
+/// Receivers are lifted off their surface by this fraction of the scene's diagonal.
+pub const RECEIVER_LIFT: f32 = 1e-6;
+/// Receivers are moved this fraction of the way towards their piece's centre.
+pub const RECEIVER_INSET: f32 = 1e-4;
+
 /// A shooter: one input face.
 #[derive(Clone, Debug)]
 pub struct Patch {
@@ -379,6 +384,32 @@ impl Mesh {
             (e.vertices[tri[1]], w[1]),
             (e.vertices[tri[2]], w[2]),
         ]
+    }
+
+    /// Where a receiver at surface point `p` of `piece` is evaluated: lifted off
+    /// the surface by [`RECEIVER_LIFT`] of the scene's diagonal and moved
+    /// [`RECEIVER_INSET`] of the way towards the piece's centre, so that a point on
+    /// an edge shared with another surface lies inside its own surface and off the
+    /// neighbour's plane (a ray from it cannot start *on* the neighbour).
+    pub fn evaluation_point(&self, piece: u32, p: Vec3) -> Vec3 {
+        let pc = &self.pieces[piece as usize];
+        let centre = pc.corners.iter().sum::<Vec3>() / 4.0;
+        p + (centre - p) * RECEIVER_INSET + pc.normal * (RECEIVER_LIFT * self.scene_diagonal)
+    }
+
+    /// The piece of `patch` nearest to point `p`.
+    pub fn piece_of_patch_near(&self, patch: u32, p: Vec3) -> u32 {
+        let range = self.patches[patch as usize].pieces.clone();
+        range
+            .min_by(|&a, &b| {
+                let d = |i: u32| {
+                    let pc = &self.pieces[i as usize];
+                    let uv = pc.parameters(p);
+                    pc.point(uv.x, uv.y).distance_squared(p)
+                };
+                d(a).total_cmp(&d(b))
+            })
+            .expect("a patch has pieces")
     }
 
     /// The element of `piece` that holds point `p` (on or near the piece).

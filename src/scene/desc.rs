@@ -269,6 +269,10 @@ pub struct MeteringDesc {
     /// Hand-placed diffusors; when given they replace the automatic grid.
     #[serde(default)]
     pub diffusors: Option<Vec<DiffusorDesc>>,
+    /// Measure each diffusor by a final gather (the thesis's metering patches)
+    /// instead of reading the interpolated solution.
+    #[serde(default)]
+    pub gather: Option<crate::final_gather::GatherSettings>,
 }
 
 fn default_grid() -> [u32; 2] {
@@ -282,6 +286,7 @@ impl Default for MeteringDesc {
             exposure_bias: 1.0,
             scalar: MeterScalar::default(),
             diffusors: None,
+            gather: None,
         }
     }
 }
