@@ -4,6 +4,7 @@
 //! scene-level tests both go through here, so what is tested is what runs.
 
 use crate::error::Result;
+use crate::final_gather::{FinalGather, GatherSettings};
 use crate::mesh::Mesh;
 use crate::meter::{Metering, meter};
 use crate::ray_caster::RayCaster;
@@ -12,6 +13,7 @@ use crate::scene::Scene;
 use crate::solve::{Progress, ProgressiveSolver, Solution, StopReason};
 use crate::view::{RadianceImage, rasterize};
 use glam::Vec3;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Everything a render produced, kept for writing and inspection.
@@ -30,10 +32,26 @@ pub struct Rendered {
     pub times: PhaseTimes,
 }
 
+/// Choices of a render beyond the scene file.
+#[derive(Clone, Debug, Default)]
+pub struct RenderOptions {
+    /// Show a final gather at every vertex instead of the solution's values.
+    pub view_gather: Option<GatherSettings>,
+}
+
 /// Meshes, solves, meters and rasterizes a scene. `observer` sees every shot and
 /// may stop the solve early by returning false (the result is then the current
 /// anytime solution).
 pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Rendered> {
+    render_with(scene, &RenderOptions::default(), observer)
+}
+
+/// [`render`] with options.
+pub fn render_with(
+    scene: &Scene,
+    options: &RenderOptions,
+    observer: impl FnMut(&Progress) -> bool,
+) -> Result<Rendered> {
     let mut times = PhaseTimes::default();
     let t = Instant::now();
     let mesh = Mesh::build(scene, scene.element_size)?;
@@ -52,9 +70,12 @@ pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<
     times.meter = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let radiance: Vec<Vec3> = (0..mesh.vertices.len())
-        .map(|v| solution.radiance(&mesh, v))
-        .collect();
+    let radiance: Vec<Vec3> = match options.view_gather {
+        None => (0..mesh.vertices.len())
+            .map(|v| solution.radiance(&mesh, v))
+            .collect(),
+        Some(settings) => gathered_radiance(&mesh, &caster, &solution, settings, scene.solver.seed),
+    };
     let image = rasterize(&scene.camera, &mesh, &radiance);
     times.raster = t.elapsed().as_secs_f64();
 
@@ -66,6 +87,29 @@ pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<
         image,
         times,
     })
+}
+
+/// Radiance L = Le + ρ·E/π at every vertex with E from a final gather there.
+pub fn gathered_radiance(
+    mesh: &Mesh,
+    caster: &RayCaster,
+    solution: &Solution,
+    settings: GatherSettings,
+    seed: u64,
+) -> Vec<Vec3> {
+    let gather = FinalGather::new(mesh, caster, solution, settings, seed);
+    mesh.vertices
+        .par_iter()
+        .enumerate()
+        .map(|(v, vertex)| {
+            let piece = &mesh.pieces[vertex.piece as usize];
+            let patch = &mesh.patches[piece.patch as usize];
+            let e = gather
+                .gather(vertex.position, piece.normal, piece.patch, v as u64)
+                .irradiance;
+            patch.emission + patch.reflectance * e / std::f32::consts::PI
+        })
+        .collect()
 }
 
 impl Rendered {

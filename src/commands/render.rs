@@ -2,7 +2,7 @@
 
 use super::{SolveArgs, load};
 use clap::Args;
-use diffusor::{Error, output_file, pipeline, view};
+use diffusor::{Error, final_gather::GatherSettings, output_file, pipeline, view};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -20,6 +20,10 @@ pub struct RenderArgs {
     /// Write a JSON report of the run.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Show a final gather at every vertex with this many indirect rays (direct
+    /// light exact with shadow rays) instead of the solution's own values.
+    #[arg(long, value_name = "SAMPLES")]
+    pub gather: Option<u32>,
 }
 
 /// Runs `diffusor render`.
@@ -27,7 +31,13 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     let t = Instant::now();
     let scene = load(&args.solve)?;
     let load_time = t.elapsed().as_secs_f64();
-    let mut rendered = pipeline::render(&scene, |_| true)?;
+    let options = pipeline::RenderOptions {
+        view_gather: args.gather.map(|n| GatherSettings {
+            direct_samples: (n / 16).max(16),
+            indirect_samples: n,
+        }),
+    };
+    let mut rendered = pipeline::render_with(&scene, &options, |_| true)?;
     rendered.times.load = load_time;
 
     let t = Instant::now();
