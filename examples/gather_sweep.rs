@@ -1,0 +1,139 @@
+//! Error against time for irradiance read at probe points of the Cornell box:
+//! (a) interpolated from the solution, (b) by a final gather at several sample
+//! counts, on coarse and fine meshes.
+//!
+//! Reference: a 12.5 mm solution (residual 1e-4, 128 source cells) read by a
+//! gather with 256 direct and 16 384 indirect rays per point. Points: 100
+//! area-uniform random points on every surface but the light (fixed seed).
+//! Error: relative RMS of luminance irradiance over the points.
+//!
+//!     cargo run --release --example gather_sweep > docs/final-gather.csv
+
+use diffusor::color::luminance;
+use diffusor::final_gather::{FinalGather, GatherSettings};
+use diffusor::mesh::Mesh;
+use diffusor::meter::irradiance_at;
+use diffusor::random;
+use diffusor::ray_caster::RayCaster;
+use diffusor::scene::Scene;
+use diffusor::solve::{Solution, solve};
+use glam::Vec3;
+use rayon::prelude::*;
+use std::path::Path;
+use std::time::Instant;
+
+struct Solved {
+    mesh: Mesh,
+    caster: RayCaster,
+    solution: Solution,
+    seconds: f64,
+}
+
+fn solved(scene: &Scene, size: f32, cells: usize, residual: f64) -> Solved {
+    let t = Instant::now();
+    let mut settings = scene.solver.clone();
+    settings.shooter_cells = cells;
+    settings.residual = residual;
+    let mesh = Mesh::build(scene, size).unwrap();
+    let caster = RayCaster::new(&mesh);
+    let solution = solve(&mesh, &caster, &settings).unwrap();
+    Solved {
+        mesh,
+        caster,
+        solution,
+        seconds: t.elapsed().as_secs_f64(),
+    }
+}
+
+/// (piece, point, normal) probe points, area-uniform over non-emitting pieces.
+fn probe_points(mesh: &Mesh, count: usize) -> Vec<(u32, Vec3, Vec3)> {
+    let pieces: Vec<u32> = (0..mesh.pieces.len() as u32)
+        .filter(|&p| mesh.patches[mesh.pieces[p as usize].patch as usize].emission == Vec3::ZERO)
+        .collect();
+    let total: f32 = pieces.iter().map(|&p| mesh.pieces[p as usize].area).sum();
+    (0..count as u64)
+        .map(|k| {
+            let (a, b) = random::unit_pair(99, &[k]);
+            let mut pick = random::unit_f32(random::hash(98, &[k])) * total;
+            let mut chosen = pieces[0];
+            for &p in &pieces {
+                chosen = p;
+                pick -= mesh.pieces[p as usize].area;
+                if pick <= 0.0 {
+                    break;
+                }
+            }
+            let pc = &mesh.pieces[chosen as usize];
+            // Uniform in area for the (planar) bilinear pieces: rejection on the
+            // Jacobian would be exact; the pieces here are parallelograms or
+            // triangles, for which uniform (u, v) with the triangle's √ is exact.
+            let (u, v) = if pc.triangle { (b, 1.0 - (1.0 - a).sqrt()) } else { (a, b) };
+            (chosen, pc.point(u, v), pc.normal)
+        })
+        .collect()
+}
+
+fn rel_rms(got: &[f32], want: &[f32]) -> f64 {
+    let num: f64 = got.iter().zip(want).map(|(g, w)| ((g - w) as f64).powi(2)).sum();
+    let den: f64 = want.iter().map(|w| (*w as f64).powi(2)).sum();
+    (num / den).sqrt()
+}
+
+fn gather_all(s: &Solved, points: &[(u32, Vec3, Vec3)], settings: GatherSettings) -> (Vec<f32>, f64) {
+    let t = Instant::now();
+    let g = FinalGather::new(&s.mesh, &s.caster, &s.solution, settings, 5);
+    let values = points
+        .par_iter()
+        .enumerate()
+        .map(|(k, &(piece, p, n))| {
+            luminance(g.gather(p, n, s.mesh.pieces[piece as usize].patch, k as u64).irradiance)
+        })
+        .collect();
+    (values, t.elapsed().as_secs_f64())
+}
+
+fn main() {
+    let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron")).unwrap();
+    let reference = solved(&scene, 0.0125, 128, 1e-4);
+    let points = probe_points(&reference.mesh, 100);
+    let (want, _) = gather_all(
+        &reference,
+        &points,
+        GatherSettings {
+            direct_samples: 256,
+            indirect_samples: 16384,
+        },
+    );
+    eprintln!("reference: {} elements, {:.1} s", reference.mesh.elements.len(), reference.seconds);
+    println!("mesh_mm,elements,method,direct_samples,indirect_samples,solve_seconds,read_seconds,total_seconds,luminance_rel_rms");
+    for size in [0.05f32, 0.025] {
+        let s = solved(&scene, size, 64, 1e-3);
+        let t = Instant::now();
+        let got: Vec<f32> = points
+            .iter()
+            .map(|&(piece, p, _)| luminance(irradiance_at(&s.mesh, &s.solution, piece, p)))
+            .collect();
+        let read = t.elapsed().as_secs_f64();
+        let row = |method: &str, d: u32, i: u32, read: f64, err: f64| {
+            println!(
+                "{:.0},{},{method},{d},{i},{:.3},{read:.4},{:.3},{err:.5}",
+                size * 1000.0,
+                s.mesh.elements.len(),
+                s.seconds,
+                s.seconds + read
+            )
+        };
+        row("interpolated", 0, 0, read, rel_rms(&got, &want));
+        for (d, i) in [(4u32, 16u32), (16, 64), (16, 256), (32, 1024), (64, 4096)] {
+            let (got, read) = gather_all(
+                &s,
+                &points,
+                GatherSettings {
+                    direct_samples: d,
+                    indirect_samples: i,
+                },
+            );
+            row("gather", d, i, read, rel_rms(&got, &want));
+        }
+    }
+}
