@@ -67,33 +67,49 @@ fn probe_points(mesh: &Mesh, count: usize) -> Vec<(u32, Vec3, Vec3)> {
             // Uniform in area for the (planar) bilinear pieces: rejection on the
             // Jacobian would be exact; the pieces here are parallelograms or
             // triangles, for which uniform (u, v) with the triangle's √ is exact.
-            let (u, v) = if pc.triangle { (b, 1.0 - (1.0 - a).sqrt()) } else { (a, b) };
+            let (u, v) = if pc.triangle {
+                (b, 1.0 - (1.0 - a).sqrt())
+            } else {
+                (a, b)
+            };
             (chosen, pc.point(u, v), pc.normal)
         })
         .collect()
 }
 
 fn rel_rms(got: &[f32], want: &[f32]) -> f64 {
-    let num: f64 = got.iter().zip(want).map(|(g, w)| ((g - w) as f64).powi(2)).sum();
+    let num: f64 = got
+        .iter()
+        .zip(want)
+        .map(|(g, w)| ((g - w) as f64).powi(2))
+        .sum();
     let den: f64 = want.iter().map(|w| (*w as f64).powi(2)).sum();
     (num / den).sqrt()
 }
 
-fn gather_all(s: &Solved, points: &[(u32, Vec3, Vec3)], settings: GatherSettings) -> (Vec<f32>, f64) {
+fn gather_all(
+    s: &Solved,
+    points: &[(u32, Vec3, Vec3)],
+    settings: GatherSettings,
+) -> (Vec<f32>, f64) {
     let t = Instant::now();
     let g = FinalGather::new(&s.mesh, &s.caster, &s.solution, settings, 5);
     let values = points
         .par_iter()
         .enumerate()
         .map(|(k, &(piece, p, n))| {
-            luminance(g.gather(p, n, s.mesh.pieces[piece as usize].patch, k as u64).irradiance)
+            luminance(
+                g.gather(p, n, s.mesh.pieces[piece as usize].patch, k as u64)
+                    .irradiance,
+            )
         })
         .collect();
     (values, t.elapsed().as_secs_f64())
 }
 
 fn main() {
-    let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron")).unwrap();
+    let scene =
+        Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron")).unwrap();
     let reference = solved(&scene, 0.0125, 128, 1e-4);
     let points = probe_points(&reference.mesh, 100);
     let (want, _) = gather_all(
@@ -104,8 +120,14 @@ fn main() {
             indirect_samples: 16384,
         },
     );
-    eprintln!("reference: {} elements, {:.1} s", reference.mesh.elements.len(), reference.seconds);
-    println!("mesh_mm,elements,method,direct_samples,indirect_samples,solve_seconds,read_seconds,total_seconds,luminance_rel_rms");
+    eprintln!(
+        "reference: {} elements, {:.1} s",
+        reference.mesh.elements.len(),
+        reference.seconds
+    );
+    println!(
+        "mesh_mm,elements,method,direct_samples,indirect_samples,solve_seconds,read_seconds,total_seconds,luminance_rel_rms"
+    );
     for size in [0.05f32, 0.025] {
         let s = solved(&scene, size, 64, 1e-3);
         let t = Instant::now();
