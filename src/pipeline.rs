@@ -30,10 +30,32 @@ pub struct Rendered {
     pub times: PhaseTimes,
 }
 
-/// Meshes, solves, meters and rasterizes a scene. `observer` sees every shot and
-/// may stop the solve early by returning false (the result is then the current
-/// anytime solution).
-pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Rendered> {
+/// A scene cut into elements with its BVH: ready to solve, or to take a saved
+/// solution.
+pub struct Prepared {
+    /// The element mesh.
+    pub mesh: Mesh,
+    /// The ray caster over it.
+    pub caster: RayCaster,
+    /// Seconds per phase so far (mesh and bvh).
+    pub times: PhaseTimes,
+}
+
+/// A scene with its radiosity solution: everything a view, an export or a saved
+/// solution is made from.
+pub struct Solved {
+    /// The element mesh.
+    pub mesh: Mesh,
+    /// The ray caster over it.
+    pub caster: RayCaster,
+    /// The radiosity solution.
+    pub solution: Solution,
+    /// Seconds per phase so far (mesh, bvh and solve).
+    pub times: PhaseTimes,
+}
+
+/// Meshes a scene and builds its BVH.
+pub fn prepare(scene: &Scene) -> Result<Prepared> {
     let mut times = PhaseTimes::default();
     let t = Instant::now();
     let mesh = Mesh::build(scene, scene.element_size)?;
@@ -42,30 +64,88 @@ pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<
     let t = Instant::now();
     let caster = RayCaster::new(&mesh);
     times.bvh = t.elapsed().as_secs_f64();
-
-    let t = Instant::now();
-    let solution = ProgressiveSolver::new(&mesh, &caster, &scene.solver)?.run(observer);
-    times.solve = t.elapsed().as_secs_f64();
-
-    let t = Instant::now();
-    let metering = meter(&scene.metering, &scene.camera, &mesh, &caster, &solution)?;
-    times.meter = t.elapsed().as_secs_f64();
-
-    let t = Instant::now();
-    let radiance: Vec<Vec3> = (0..mesh.vertices.len())
-        .map(|v| solution.radiance(&mesh, v))
-        .collect();
-    let image = rasterize(&scene.camera, &mesh, &radiance);
-    times.raster = t.elapsed().as_secs_f64();
-
-    Ok(Rendered {
+    Ok(Prepared {
         mesh,
         caster,
-        solution,
-        metering,
-        image,
         times,
     })
+}
+
+impl Prepared {
+    /// Solves with the scene's solver settings; `observer` as in [`render`].
+    pub fn solve(self, scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Solved> {
+        let mut times = self.times;
+        let t = Instant::now();
+        let solution =
+            ProgressiveSolver::new(&self.mesh, &self.caster, &scene.solver)?.run(observer);
+        times.solve = t.elapsed().as_secs_f64();
+        Ok(Solved {
+            mesh: self.mesh,
+            caster: self.caster,
+            solution,
+            times,
+        })
+    }
+
+    /// Takes a solution made earlier on this same mesh (e.g. loaded by
+    /// [`crate::solution_file::load`], which checks that it fits).
+    pub fn with_solution(self, solution: Solution) -> Solved {
+        Solved {
+            mesh: self.mesh,
+            caster: self.caster,
+            solution,
+            times: self.times,
+        }
+    }
+}
+
+/// Meshes and solves a scene; `observer` as in [`render`].
+pub fn solve(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Solved> {
+    prepare(scene)?.solve(scene, observer)
+}
+
+impl Solved {
+    /// Places the scene's diffusors and computes m.
+    pub fn meter(&self, scene: &Scene) -> Result<Metering> {
+        meter(
+            &scene.metering,
+            &scene.camera,
+            &self.mesh,
+            &self.caster,
+            &self.solution,
+        )
+    }
+
+    /// Meters and rasterizes the scene's view of this solution.
+    pub fn render(self, scene: &Scene) -> Result<Rendered> {
+        let mut times = self.times.clone();
+        let t = Instant::now();
+        let metering = self.meter(scene)?;
+        times.meter = t.elapsed().as_secs_f64();
+
+        let t = Instant::now();
+        let radiance: Vec<Vec3> = (0..self.mesh.vertices.len())
+            .map(|v| self.solution.radiance(&self.mesh, v))
+            .collect();
+        let image = rasterize(&scene.camera, &self.mesh, &radiance);
+        times.raster = t.elapsed().as_secs_f64();
+
+        Ok(Rendered {
+            mesh: self.mesh,
+            caster: self.caster,
+            solution: self.solution,
+            metering,
+            image,
+            times,
+        })
+    }
+}
+
+/// Meshes, solves, meters and rasterizes a scene. `observer` sees every shot and
+/// may stop the solve early by returning false (the result is then the current
+/// anytime solution).
+pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Rendered> {
+    solve(scene, observer)?.render(scene)
 }
 
 impl Rendered {

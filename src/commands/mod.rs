@@ -3,7 +3,7 @@
 pub mod render;
 
 use clap::Args;
-use diffusor::{Error, scene::Scene};
+use diffusor::{Error, mesh::Mesh, meter::Metering, scene::Scene, solve::SolveStats};
 use std::path::PathBuf;
 
 /// Settings shared by every command that solves; they override the scene file.
@@ -65,4 +65,31 @@ pub fn load(args: &SolveArgs) -> Result<Scene, Error> {
         scene.solver.max_shots = n;
     }
     Ok(scene)
+}
+
+/// Prints the mesh's warnings and what the solve did (`render` and `solve` alike).
+pub fn print_solve(mesh: &Mesh, stats: &SolveStats) {
+    for w in &mesh.warnings {
+        eprintln!("warning: {w}");
+    }
+    eprintln!(
+        "{} patches, {} elements, {} vertices; {} shots, {} rays, unshot {:.4} % ({:?})",
+        mesh.patches.len(),
+        mesh.elements.len(),
+        mesh.vertices.len(),
+        stats.shots,
+        stats.rays,
+        100.0 * stats.unshot_fraction,
+        stats.stop_reason
+    );
+}
+
+/// Prints the metering result.
+pub fn print_metering(metering: &Metering) {
+    eprintln!(
+        "metering: {} diffusors, median irradiance {:.4} W/m², m = {:.5}",
+        metering.diffusors.len(),
+        metering.median_irradiance,
+        metering.scale
+    );
 }

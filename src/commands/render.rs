@@ -45,23 +45,8 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         output_file::write_atomically(path, &json)?;
     }
     if !args.solve.quiet {
-        for w in &report.warnings {
-            eprintln!("warning: {w}");
-        }
-        eprintln!(
-            "{} patches, {} elements, {} vertices; {} shots, {} rays, unshot {:.4} % ({:?})",
-            report.patches,
-            report.elements,
-            report.vertices,
-            report.shots,
-            report.rays,
-            100.0 * report.unshot_fraction,
-            report.solve.stop_reason
-        );
-        eprintln!(
-            "metering: {} diffusors, median irradiance {:.4} W/m², m = {:.5}",
-            report.diffusor_count, report.median_irradiance, report.m
-        );
+        super::print_solve(&rendered.mesh, &rendered.solution.stats);
+        super::print_metering(&rendered.metering);
         let s = &report.seconds;
         eprintln!(
             "seconds: load {:.3}, mesh {:.3}, bvh {:.3}, solve {:.3}, meter {:.3}, raster {:.3}, write {:.3}",
