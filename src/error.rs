@@ -52,6 +52,16 @@ pub enum Error {
     #[error("metering: {0}")]
     Metering(String),
 
+    /// A saved solution file is truncated, corrupted, foreign, of another version,
+    /// or belongs to another mesh.
+    #[error("{path}: {message}")]
+    SolutionFile {
+        /// The solution file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
+
     /// An image or report could not be encoded.
     #[error("{path}: {message}")]
     Encode {

@@ -36,6 +36,7 @@ pub mod random;
 pub mod ray_caster;
 pub mod report;
 pub mod scene;
+pub mod solution_file;
 pub mod solve;
 pub mod view;
 

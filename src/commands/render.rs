@@ -1,8 +1,8 @@
-//! `diffusor render`: solve, meter, rasterize, write.
+//! `diffusor render`: solve (or load a saved solution), meter, rasterize, write.
 
 use super::{SolveArgs, load};
 use clap::Args;
-use diffusor::{Error, output_file, pipeline, view};
+use diffusor::{Error, output_file, pipeline, solution_file, view};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -20,6 +20,11 @@ pub struct RenderArgs {
     /// Write a JSON report of the run.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Render a solution saved by `diffusor solve --save` instead of solving.
+    /// The scene must mesh as it did then; its camera, image size and metering
+    /// may differ.
+    #[arg(long, value_name = "FILE")]
+    pub solution: Option<PathBuf>,
 }
 
 /// Runs `diffusor render`.
@@ -27,7 +32,15 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     let t = Instant::now();
     let scene = load(&args.solve)?;
     let load_time = t.elapsed().as_secs_f64();
-    let mut rendered = pipeline::render(&scene, |_| true)?;
+    let solved = match &args.solution {
+        Some(path) => {
+            let prepared = pipeline::prepare(&scene)?;
+            let solution = solution_file::load(path, &prepared.mesh)?;
+            prepared.with_solution(solution)
+        }
+        None => pipeline::solve(&scene, |_| true)?,
+    };
+    let mut rendered = solved.render(&scene)?;
     rendered.times.load = load_time;
 
     let t = Instant::now();
@@ -45,6 +58,9 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         output_file::write_atomically(path, &json)?;
     }
     if !args.solve.quiet {
+        if let Some(path) = &args.solution {
+            eprintln!("solution from {} (not re-solved)", path.display());
+        }
         super::print_solve(&rendered.mesh, &rendered.solution.stats);
         super::print_metering(&rendered.metering);
         let s = &report.seconds;

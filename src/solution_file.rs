@@ -1,0 +1,453 @@
+//! Saved solutions (`solve --save`, `render --solution`): solve once, look from
+//! anywhere.
+//!
+//! A radiosity solution is view-independent, so it can be kept and re-rendered
+//! with another camera, resolution or metering. The file stores exactly what a
+//! [`Solution`] holds, bit for bit, so a re-render is identical to the direct one.
+//! It does not store the mesh: the scene is meshed again (deterministically) and
+//! the file's fingerprint of the mesh it was solved on — vertex, element and patch
+//! counts, a hash of the vertex positions and one of the patches' materials —
+//! must match, or the values would land on the wrong vertices.
+//!
+//! Layout, all little-endian:
+//!
+//! | bytes | content |
+//! | --- | --- |
+//! | 8 | magic `DIFFUSOL` |
+//! | 4 | format version (u32, [`VERSION`]) |
+//! | 4 | reserved, 0 |
+//! | 8 × 5 | fingerprint: vertices, elements, patches, position hash, material hash (u64) |
+//! | 12 | ambient irradiance, W·m⁻² (3 × f32) |
+//! | 8 + 8 + 8 + 1 | shots (u64), rays (u64), unshot fraction (f64), stop reason (u8) |
+//! | 8 × 12 + 8 | emitted, absorbed, unshot and lost power, W (4 × 3 × f64); solve seconds (f64) |
+//! | 12 × vertices | irradiance E, W·m⁻² (3 × f32 each) |
+//! | 12 × vertices | unshot irradiance ΔE, W·m⁻² (3 × f32 each) |
+//! | patches | emission pending (u8, 0 or 1 each) |
+//! | 8 | FNV-1a 64 of every byte before it |
+//!
+//! FNV-1a is a dozen lines and catches every single-byte change for certain
+//! (each step is a bijection of the state), which is what a checksum against
+//! truncation and stray edits needs; the file is not defended against malice.
+
+use crate::error::{Error, Result};
+use crate::mesh::Mesh;
+use crate::output_file;
+use crate::solve::{Solution, SolveStats, StopReason};
+use glam::Vec3;
+use std::path::Path;
+
+/// The first eight bytes of every solution file.
+pub const MAGIC: [u8; 8] = *b"DIFFUSOL";
+/// The layout version this build writes and reads.
+pub const VERSION: u32 = 1;
+/// Magic, version, reserved word and fingerprint.
+const HEADER: usize = 8 + 4 + 4 + 8 * 5;
+/// Ambient and stats: the fixed-size part of the payload.
+const FIXED: usize = 12 + 8 + 8 + 8 + 1 + 8 * 12 + 8;
+const CHECKSUM: usize = 8;
+
+/// What identifies the mesh a solution belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fingerprint {
+    /// Number of vertices.
+    pub vertices: u64,
+    /// Number of elements.
+    pub elements: u64,
+    /// Number of patches.
+    pub patches: u64,
+    /// FNV-1a 64 of the vertex positions' f32 bits.
+    pub positions: u64,
+    /// FNV-1a 64 of each patch's material index, reflectance and emission bits.
+    pub materials: u64,
+}
+
+impl Fingerprint {
+    /// The fingerprint of a mesh.
+    pub fn of(mesh: &Mesh) -> Self {
+        let mut positions = Fnv1a::new();
+        for v in &mesh.vertices {
+            for c in v.position.to_array() {
+                positions.write(&c.to_le_bytes());
+            }
+        }
+        let mut materials = Fnv1a::new();
+        for p in &mesh.patches {
+            materials.write(&p.material.to_le_bytes());
+            for c in p
+                .reflectance
+                .to_array()
+                .into_iter()
+                .chain(p.emission.to_array())
+            {
+                materials.write(&c.to_le_bytes());
+            }
+        }
+        Self {
+            vertices: mesh.vertices.len() as u64,
+            elements: mesh.elements.len() as u64,
+            patches: mesh.patches.len() as u64,
+            positions: positions.finish(),
+            materials: materials.finish(),
+        }
+    }
+
+    /// Why a solution with this fingerprint does not fit `mesh`'s, if it does not.
+    fn mismatch(&self, mesh: &Fingerprint) -> Option<String> {
+        let count = |what: &str, file: u64, now: u64| {
+            (file != now)
+                .then(|| format!("it was solved on {file} {what}, the scene now has {now}"))
+        };
+        count("vertices", self.vertices, mesh.vertices)
+            .or_else(|| count("elements", self.elements, mesh.elements))
+            .or_else(|| count("patches", self.patches, mesh.patches))
+            .or_else(|| {
+                (self.positions != mesh.positions)
+                    .then(|| "the vertex positions differ from the scene's".to_owned())
+            })
+            .or_else(|| {
+                (self.materials != mesh.materials)
+                    .then(|| "the surfaces' materials differ from the scene's".to_owned())
+            })
+    }
+}
+
+/// The file's bytes for `solution` on `mesh`.
+pub fn encode(mesh: &Mesh, solution: &Solution) -> Vec<u8> {
+    let f = Fingerprint::of(mesh);
+    let n = mesh.vertices.len();
+    let mut out = Vec::with_capacity(HEADER + FIXED + 24 * n + mesh.patches.len() + CHECKSUM);
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&VERSION.to_le_bytes());
+    out.extend_from_slice(&0u32.to_le_bytes());
+    for x in [f.vertices, f.elements, f.patches, f.positions, f.materials] {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+    let put_vec3 = |out: &mut Vec<u8>, v: Vec3| {
+        for c in v.to_array() {
+            out.extend_from_slice(&c.to_le_bytes());
+        }
+    };
+    put_vec3(&mut out, solution.ambient);
+    let s = &solution.stats;
+    out.extend_from_slice(&(s.shots as u64).to_le_bytes());
+    out.extend_from_slice(&s.rays.to_le_bytes());
+    out.extend_from_slice(&s.unshot_fraction.to_le_bytes());
+    out.push(match s.stop_reason {
+        StopReason::Converged => 0,
+        StopReason::ShotLimit => 1,
+        StopReason::Interrupted => 2,
+    });
+    for power in [
+        s.emitted_power,
+        s.absorbed_power,
+        s.unshot_power,
+        s.lost_power,
+    ] {
+        for c in power {
+            out.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    out.extend_from_slice(&s.seconds.to_le_bytes());
+    for &e in solution.irradiance.iter().chain(&solution.unshot) {
+        put_vec3(&mut out, e);
+    }
+    out.extend(solution.emission_pending.iter().map(|&p| p as u8));
+    let sum = Fnv1a::hash(&out);
+    out.extend_from_slice(&sum.to_le_bytes());
+    out
+}
+
+/// Reads a solution from the file's bytes, checking it against `mesh`. `path`
+/// only names the file in errors.
+pub fn decode(bytes: &[u8], mesh: &Mesh, path: &Path) -> Result<Solution> {
+    let bad = |message: String| Error::SolutionFile {
+        path: path.to_owned(),
+        message,
+    };
+    let len = bytes.len();
+    if len < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
+        if len < MAGIC.len() && MAGIC.starts_with(bytes) {
+            return Err(bad(format!("truncated: only {len} bytes")));
+        }
+        return Err(bad(
+            "not a diffusor solution file (it does not start with DIFFUSOL)".into(),
+        ));
+    }
+    if len < HEADER + CHECKSUM {
+        return Err(bad(format!(
+            "truncated: {len} bytes, shorter than the {} of an empty solution's header",
+            HEADER + CHECKSUM
+        )));
+    }
+    let mut r = Reader {
+        bytes,
+        at: MAGIC.len(),
+    };
+    let version = r.u32();
+    if version != VERSION {
+        return Err(bad(format!(
+            "format version {version}; this diffusor reads version {VERSION} (solve the scene again)"
+        )));
+    }
+    r.u32(); // reserved
+    let file = Fingerprint {
+        vertices: r.u64(),
+        elements: r.u64(),
+        patches: r.u64(),
+        positions: r.u64(),
+        materials: r.u64(),
+    };
+    // The length the header promises, in u128 so that no corrupted count can
+    // overflow it.
+    let expected =
+        (HEADER + FIXED + CHECKSUM) as u128 + 24 * file.vertices as u128 + file.patches as u128;
+    let stored = u64::from_le_bytes(bytes[len - CHECKSUM..].try_into().expect("8 bytes"));
+    let checksum_ok = Fnv1a::hash(&bytes[..len - CHECKSUM]) == stored;
+    if (len as u128) < expected && !checksum_ok {
+        return Err(bad(format!(
+            "truncated: {len} bytes of the {expected} its header promises"
+        )));
+    }
+    if !checksum_ok {
+        return Err(bad(
+            "corrupted: the checksum does not match the contents".into()
+        ));
+    }
+    if len as u128 != expected {
+        return Err(bad(format!(
+            "malformed: {len} bytes where its header promises {expected}"
+        )));
+    }
+    if let Some(why) = file.mismatch(&Fingerprint::of(mesh)) {
+        return Err(bad(format!(
+            "does not belong to this scene's mesh: {why}. The scene (or --element-size) changed since it was saved; solve again"
+        )));
+    }
+
+    let ambient = r.vec3();
+    let shots = r.u64();
+    let rays = r.u64();
+    let unshot_fraction = r.f64();
+    let stop_reason = match r.u8() {
+        0 => StopReason::Converged,
+        1 => StopReason::ShotLimit,
+        2 => StopReason::Interrupted,
+        other => return Err(bad(format!("malformed: unknown stop reason {other}"))),
+    };
+    let mut power = [[0.0f64; 3]; 4];
+    for p in &mut power {
+        *p = [r.f64(), r.f64(), r.f64()];
+    }
+    let seconds = r.f64();
+    let n = file.vertices as usize;
+    let irradiance: Vec<Vec3> = (0..n).map(|_| r.vec3()).collect();
+    let unshot: Vec<Vec3> = (0..n).map(|_| r.vec3()).collect();
+    let mut emission_pending = Vec::with_capacity(file.patches as usize);
+    for i in 0..file.patches {
+        emission_pending.push(match r.u8() {
+            0 => false,
+            1 => true,
+            other => {
+                return Err(bad(format!(
+                    "malformed: patch {i}'s emission flag is {other}, not 0 or 1"
+                )));
+            }
+        });
+    }
+    let finite = ambient.is_finite()
+        && irradiance.iter().chain(&unshot).all(|v| v.is_finite())
+        && unshot_fraction.is_finite();
+    if !finite {
+        return Err(bad("malformed: it holds non-finite irradiance".into()));
+    }
+    Ok(Solution {
+        irradiance,
+        unshot,
+        emission_pending,
+        ambient,
+        stats: SolveStats {
+            shots: shots as usize,
+            rays,
+            unshot_fraction,
+            stop_reason,
+            emitted_power: power[0],
+            absorbed_power: power[1],
+            unshot_power: power[2],
+            lost_power: power[3],
+            seconds,
+        },
+    })
+}
+
+/// Saves `solution` (solved on `mesh`) to `path`, atomically.
+pub fn save(path: &Path, mesh: &Mesh, solution: &Solution) -> Result<()> {
+    output_file::write_atomically(path, &encode(mesh, solution))
+}
+
+/// Loads the solution saved at `path`, checking that it belongs to `mesh`.
+pub fn load(path: &Path, mesh: &Mesh) -> Result<Solution> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    decode(&bytes, mesh, path)
+}
+
+/// Reads little-endian values from a buffer whose length was checked beforehand.
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> [u8; N] {
+        let out = self.bytes[self.at..self.at + N]
+            .try_into()
+            .expect("length checked against the header");
+        self.at += N;
+        out
+    }
+    fn u8(&mut self) -> u8 {
+        self.take::<1>()[0]
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes(self.take())
+    }
+    fn u64(&mut self) -> u64 {
+        u64::from_le_bytes(self.take())
+    }
+    fn f64(&mut self) -> f64 {
+        f64::from_le_bytes(self.take())
+    }
+    fn vec3(&mut self) -> Vec3 {
+        let mut c = [0.0f32; 3];
+        for x in &mut c {
+            *x = f32::from_le_bytes(self.take());
+        }
+        Vec3::from(c)
+    }
+}
+
+/// The 64-bit FNV-1a hash (Fowler, Noll & Vo).
+struct Fnv1a(u64);
+
+impl Fnv1a {
+    const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+
+    fn new() -> Self {
+        Self(Self::OFFSET)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ b as u64).wrapping_mul(Self::PRIME);
+        }
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn hash(bytes: &[u8]) -> u64 {
+        let mut h = Self::new();
+        h.write(bytes);
+        h.finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tests_support::two_quads;
+
+    fn solution(mesh: &Mesh) -> Solution {
+        let n = mesh.vertices.len();
+        Solution {
+            irradiance: (0..n)
+                .map(|i| Vec3::new(i as f32, 0.5, 1e-3 * i as f32))
+                .collect(),
+            unshot: (0..n).map(|i| Vec3::splat(0.25 * i as f32)).collect(),
+            emission_pending: vec![true, false],
+            ambient: Vec3::new(0.1, 0.2, 0.3),
+            stats: SolveStats {
+                shots: 7,
+                rays: 12345,
+                unshot_fraction: 0.01,
+                stop_reason: StopReason::ShotLimit,
+                emitted_power: [1.0, 2.0, 3.0],
+                absorbed_power: [0.5, 1.0, 1.5],
+                unshot_power: [0.1, 0.2, 0.3],
+                lost_power: [0.0, -1e-6, 1e-6],
+                seconds: 0.5,
+            },
+        }
+    }
+
+    #[test]
+    fn fnv1a_matches_the_published_test_vectors() {
+        assert_eq!(Fnv1a::hash(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(Fnv1a::hash(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(Fnv1a::hash(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn round_trips_bit_for_bit() {
+        let mesh = two_quads();
+        let s = solution(&mesh);
+        let back = decode(&encode(&mesh, &s), &mesh, Path::new("s.bin")).unwrap();
+        assert_eq!(back.irradiance, s.irradiance);
+        assert_eq!(back.unshot, s.unshot);
+        assert_eq!(back.emission_pending, s.emission_pending);
+        assert_eq!(back.ambient, s.ambient);
+        assert_eq!(back.stats.shots, 7);
+        assert_eq!(back.stats.stop_reason, StopReason::ShotLimit);
+        assert_eq!(back.stats.lost_power, s.stats.lost_power);
+    }
+
+    #[test]
+    fn every_truncation_and_every_flipped_byte_is_an_error() {
+        let mesh = two_quads();
+        let bytes = encode(&mesh, &solution(&mesh));
+        let path = Path::new("dir/s.bin");
+        for len in 0..bytes.len() {
+            let err = decode(&bytes[..len], &mesh, path).unwrap_err().to_string();
+            assert!(err.starts_with("dir/s.bin: "), "{err}");
+            if len >= MAGIC.len() {
+                assert!(err.contains("truncated"), "{len}: {err}");
+            }
+        }
+        for at in 0..bytes.len() {
+            let mut b = bytes.clone();
+            b[at] ^= 0x10;
+            assert!(decode(&b, &mesh, path).is_err(), "flip at {at} passed");
+        }
+    }
+
+    #[test]
+    fn foreign_newer_and_mismatched_files_say_so() {
+        let mesh = two_quads();
+        let bytes = encode(&mesh, &solution(&mesh));
+        let p = Path::new("s.bin");
+        let err = decode(b"\x89PNG\r\n\x1a\n and more", &mesh, p).unwrap_err();
+        assert!(err.to_string().contains("not a diffusor solution"), "{err}");
+
+        let mut newer = bytes.clone();
+        newer[8] = 2;
+        let err = decode(&newer, &mesh, p).unwrap_err();
+        assert!(err.to_string().contains("version 2"), "{err}");
+
+        // The same counts but a moved vertex: the position hash catches it.
+        let mut moved = mesh.clone();
+        moved.vertices[3].position.x += 1e-3;
+        let err = decode(&bytes, &moved, p).unwrap_err();
+        assert!(err.to_string().contains("vertex positions"), "{err}");
+
+        let mut recoloured = mesh.clone();
+        recoloured.patches[1].reflectance.x = 0.25;
+        let err = decode(&bytes, &recoloured, p).unwrap_err();
+        assert!(err.to_string().contains("materials"), "{err}");
+
+        let mut fewer = mesh.clone();
+        fewer.vertices.pop();
+        let err = decode(&bytes, &fewer, p).unwrap_err();
+        assert!(err.to_string().contains("vertices"), "{err}");
+    }
+}
