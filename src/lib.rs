@@ -27,6 +27,7 @@
 pub mod camera;
 pub mod color;
 pub mod error;
+pub mod export;
 pub mod form_factor;
 pub mod mesh;
 pub mod meter;

@@ -22,12 +22,17 @@ enum Command {
     ///
     /// Example: diffusor render scenes/cornell-box.ron -o cornell.png --report report.json
     Render(commands::render::RenderArgs),
+    /// Solve a scene; export the lit mesh and/or save the solution.
+    ///
+    /// Example: diffusor solve scenes/cornell-box.ron --export lit.glb --save cornell.solution
+    Solve(commands::solve::SolveCommandArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => commands::render::run(args),
+        Command::Solve(args) => commands::solve::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,7 @@
 //! Arguments and loading shared by the subcommands.
 
 pub mod render;
+pub mod solve;
 
 use clap::Args;
 use diffusor::{Error, mesh::Mesh, meter::Metering, scene::Scene, solve::SolveStats};
