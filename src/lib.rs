@@ -27,6 +27,7 @@
 pub mod camera;
 pub mod color;
 pub mod error;
+pub mod export;
 pub mod final_gather;
 pub mod form_factor;
 pub mod mesh;
@@ -37,6 +38,7 @@ pub mod random;
 pub mod ray_caster;
 pub mod report;
 pub mod scene;
+pub mod solution_file;
 pub mod solve;
 pub mod view;
 

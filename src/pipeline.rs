@@ -32,26 +32,32 @@ pub struct Rendered {
     pub times: PhaseTimes,
 }
 
-/// Choices of a render beyond the scene file.
-#[derive(Clone, Debug, Default)]
-pub struct RenderOptions {
-    /// Show a final gather at every vertex instead of the solution's values.
-    pub view_gather: Option<GatherSettings>,
+/// A scene cut into elements with its BVH: ready to solve, or to take a saved
+/// solution.
+pub struct Prepared {
+    /// The element mesh.
+    pub mesh: Mesh,
+    /// The ray caster over it.
+    pub caster: RayCaster,
+    /// Seconds per phase so far (mesh and bvh).
+    pub times: PhaseTimes,
 }
 
-/// Meshes, solves, meters and rasterizes a scene. `observer` sees every shot and
-/// may stop the solve early by returning false (the result is then the current
-/// anytime solution).
-pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Rendered> {
-    render_with(scene, &RenderOptions::default(), observer)
+/// A scene with its radiosity solution: everything a view, an export or a saved
+/// solution is made from.
+pub struct Solved {
+    /// The element mesh.
+    pub mesh: Mesh,
+    /// The ray caster over it.
+    pub caster: RayCaster,
+    /// The radiosity solution.
+    pub solution: Solution,
+    /// Seconds per phase so far (mesh, bvh and solve).
+    pub times: PhaseTimes,
 }
 
-/// [`render`] with options.
-pub fn render_with(
-    scene: &Scene,
-    options: &RenderOptions,
-    observer: impl FnMut(&Progress) -> bool,
-) -> Result<Rendered> {
+/// Meshes a scene and builds its BVH.
+pub fn prepare(scene: &Scene) -> Result<Prepared> {
     let mut times = PhaseTimes::default();
     let t = Instant::now();
     let mesh = Mesh::build(scene, scene.element_size)?;
@@ -60,33 +66,118 @@ pub fn render_with(
     let t = Instant::now();
     let caster = RayCaster::new(&mesh);
     times.bvh = t.elapsed().as_secs_f64();
-
-    let t = Instant::now();
-    let solution = ProgressiveSolver::new(&mesh, &caster, &scene.solver)?.run(observer);
-    times.solve = t.elapsed().as_secs_f64();
-
-    let t = Instant::now();
-    let metering = meter(&scene.metering, &scene.camera, &mesh, &caster, &solution)?;
-    times.meter = t.elapsed().as_secs_f64();
-
-    let t = Instant::now();
-    let radiance: Vec<Vec3> = match options.view_gather {
-        None => (0..mesh.vertices.len())
-            .map(|v| solution.radiance(&mesh, v))
-            .collect(),
-        Some(settings) => gathered_radiance(&mesh, &caster, &solution, settings, scene.solver.seed),
-    };
-    let image = rasterize(&scene.camera, &mesh, &radiance);
-    times.raster = t.elapsed().as_secs_f64();
-
-    Ok(Rendered {
+    Ok(Prepared {
         mesh,
         caster,
-        solution,
-        metering,
-        image,
         times,
     })
+}
+
+impl Prepared {
+    /// Solves with the scene's solver settings; `observer` as in [`render`].
+    pub fn solve(self, scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Solved> {
+        let mut times = self.times;
+        let t = Instant::now();
+        let solution =
+            ProgressiveSolver::new(&self.mesh, &self.caster, &scene.solver)?.run(observer);
+        times.solve = t.elapsed().as_secs_f64();
+        Ok(Solved {
+            mesh: self.mesh,
+            caster: self.caster,
+            solution,
+            times,
+        })
+    }
+
+    /// Takes a solution made earlier on this same mesh (e.g. loaded by
+    /// [`crate::solution_file::load`], which checks that it fits).
+    pub fn with_solution(self, solution: Solution) -> Solved {
+        Solved {
+            mesh: self.mesh,
+            caster: self.caster,
+            solution,
+            times: self.times,
+        }
+    }
+}
+
+/// Meshes and solves a scene; `observer` as in [`render`].
+pub fn solve(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Solved> {
+    prepare(scene)?.solve(scene, observer)
+}
+
+impl Solved {
+    /// Places the scene's diffusors and computes m.
+    pub fn meter(&self, scene: &Scene) -> Result<Metering> {
+        meter(
+            &scene.metering,
+            &scene.camera,
+            &self.mesh,
+            &self.caster,
+            &self.solution,
+        )
+    }
+
+    /// Meters and rasterizes the scene's view of this solution.
+    pub fn render(self, scene: &Scene) -> Result<Rendered> {
+        self.render_with(scene, &RenderOptions::default())
+    }
+
+    /// [`Solved::render`] with options.
+    pub fn render_with(self, scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
+        let mut times = self.times.clone();
+        let t = Instant::now();
+        let metering = self.meter(scene)?;
+        times.meter = t.elapsed().as_secs_f64();
+
+        let t = Instant::now();
+        let radiance: Vec<Vec3> = match options.view_gather {
+            None => (0..self.mesh.vertices.len())
+                .map(|v| self.solution.radiance(&self.mesh, v))
+                .collect(),
+            Some(settings) => gathered_radiance(
+                &self.mesh,
+                &self.caster,
+                &self.solution,
+                settings,
+                scene.solver.seed,
+            ),
+        };
+        let image = rasterize(&scene.camera, &self.mesh, &radiance);
+        times.raster = t.elapsed().as_secs_f64();
+
+        Ok(Rendered {
+            mesh: self.mesh,
+            caster: self.caster,
+            solution: self.solution,
+            metering,
+            image,
+            times,
+        })
+    }
+}
+
+/// Meshes, solves, meters and rasterizes a scene. `observer` sees every shot and
+/// may stop the solve early by returning false (the result is then the current
+/// anytime solution).
+pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Rendered> {
+    solve(scene, observer)?.render(scene)
+}
+
+/// Choices of a render beyond the scene file.
+#[derive(Clone, Debug, Default)]
+pub struct RenderOptions {
+    /// Show a final gather at every vertex instead of the solution's values.
+    pub view_gather: Option<GatherSettings>,
+}
+
+/// [`render`] with options.
+pub fn render_with(
+    scene: &Scene,
+    options: &RenderOptions,
+    observer: impl FnMut(&Progress) -> bool,
+) -> Result<Rendered> {
+    solve(scene, observer)?.render_with(scene, options)
 }
 
 /// Radiance L = Le + ρ·E/π at every vertex with E from a final gather there.

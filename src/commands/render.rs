@@ -1,8 +1,8 @@
-//! `diffusor render`: solve, meter, rasterize, write.
+//! `diffusor render`: solve (or load a saved solution), meter, rasterize, write.
 
 use super::{SolveArgs, load};
 use clap::Args;
-use diffusor::{Error, final_gather::GatherSettings, output_file, pipeline, view};
+use diffusor::{Error, final_gather::GatherSettings, output_file, pipeline, solution_file, view};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -20,6 +20,11 @@ pub struct RenderArgs {
     /// Write a JSON report of the run.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Render a solution saved by `diffusor solve --save` instead of solving.
+    /// The scene must mesh as it did then; its camera, image size and metering
+    /// may differ.
+    #[arg(long, value_name = "FILE")]
+    pub solution: Option<PathBuf>,
     /// Show a final gather at every vertex with this many indirect rays (direct
     /// light exact with shadow rays) instead of the solution's own values.
     #[arg(long, value_name = "SAMPLES")]
@@ -31,13 +36,21 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     let t = Instant::now();
     let scene = load(&args.solve)?;
     let load_time = t.elapsed().as_secs_f64();
+    let solved = match &args.solution {
+        Some(path) => {
+            let prepared = pipeline::prepare(&scene)?;
+            let solution = solution_file::load(path, &prepared.mesh)?;
+            prepared.with_solution(solution)
+        }
+        None => pipeline::solve(&scene, |_| true)?,
+    };
     let options = pipeline::RenderOptions {
         view_gather: args.gather.map(|n| GatherSettings {
             direct_samples: (n / 16).max(16),
             indirect_samples: n,
         }),
     };
-    let mut rendered = pipeline::render_with(&scene, &options, |_| true)?;
+    let mut rendered = solved.render_with(&scene, &options)?;
     rendered.times.load = load_time;
 
     let t = Instant::now();
@@ -55,23 +68,11 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         output_file::write_atomically(path, &json)?;
     }
     if !args.solve.quiet {
-        for w in &report.warnings {
-            eprintln!("warning: {w}");
+        if let Some(path) = &args.solution {
+            eprintln!("solution from {} (not re-solved)", path.display());
         }
-        eprintln!(
-            "{} patches, {} elements, {} vertices; {} shots, {} rays, unshot {:.4} % ({:?})",
-            report.patches,
-            report.elements,
-            report.vertices,
-            report.shots,
-            report.rays,
-            100.0 * report.unshot_fraction,
-            report.solve.stop_reason
-        );
-        eprintln!(
-            "metering: {} diffusors, median irradiance {:.4} W/m², m = {:.5}",
-            report.diffusor_count, report.median_irradiance, report.m
-        );
+        super::print_solve(&rendered.mesh, &rendered.solution.stats);
+        super::print_metering(&rendered.metering);
         let s = &report.seconds;
         eprintln!(
             "seconds: load {:.3}, mesh {:.3}, bvh {:.3}, solve {:.3}, meter {:.3}, raster {:.3}, write {:.3}",
