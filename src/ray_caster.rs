@@ -8,6 +8,14 @@
 //!
 //! The BVH is obvhs' compressed wide BVH (CWBVH, 8-wide, SIMD node tests), built
 //! with PLOC; see ARCHITECTURE.md for why.
+//!
+//! obvhs' node test starts every ray at t ≥ 1e-4 *units* (`cwbvh::node::EPSILON`),
+//! whatever the ray's own t_min: in metres, nothing within 0.1 mm of a ray's
+//! origin could be hit, which in a millimetre-sized scene is everything. So the
+//! BVH lives in a uniformly scaled copy of the scene whose diagonal is about
+//! [`BVH_DIAGONAL`] units. The scale is a power of two, so scaling is exact in
+//! floating point and every ray/triangle test gives the same answer as in metres;
+//! only obvhs' fixed epsilon shrinks to 1e-4 / [`BVH_DIAGONAL`] of the scene.
 
 use crate::mesh::Mesh;
 use glam::{Vec3, Vec3A};
@@ -35,9 +43,14 @@ pub struct Hit {
     pub front: bool,
 }
 
+/// Target bounding-box diagonal of the BVH's copy of the scene, in BVH units.
+pub const BVH_DIAGONAL: f32 = 1024.0;
+
 /// BVH over the mesh's pieces, with counters of the rays it answered.
 pub struct RayCaster {
     bvh: CwBvh,
+    /// BVH units per metre: a power of two (see the module docs).
+    scale: f32,
     /// Triangles in BVH primitive order.
     triangles: Vec<Triangle>,
     /// Piece of each triangle, in BVH primitive order.
@@ -52,10 +65,15 @@ pub struct RayCaster {
 impl RayCaster {
     /// Builds the BVH over every piece of `mesh`.
     pub fn new(mesh: &Mesh) -> Self {
+        let exponent = (BVH_DIAGONAL / mesh.scene_diagonal.max(f32::MIN_POSITIVE))
+            .log2()
+            .round()
+            .clamp(-100.0, 100.0);
+        let scale = exponent.exp2();
         let mut tris = Vec::new();
         let mut piece_of = Vec::new();
         for (pi, piece) in mesh.pieces.iter().enumerate() {
-            let [p00, p10, p11, p01] = piece.corners.map(Vec3A::from);
+            let [p00, p10, p11, p01] = piece.corners.map(|c| Vec3A::from(c * scale));
             tris.push(Triangle {
                 v0: p00,
                 v1: p10,
@@ -91,6 +109,7 @@ impl RayCaster {
                 .collect(),
             piece_of,
             bvh,
+            scale,
             rays: AtomicU64::new(0),
         }
     }
@@ -105,18 +124,25 @@ impl RayCaster {
         t_max: f32,
     ) -> Option<Hit> {
         self.rays.fetch_add(1, Ordering::Relaxed);
-        let ray = Ray::new(origin.into(), direction.into(), t_min, t_max);
+        let k = self.scale;
+        let ray = Ray::new(
+            (origin * k).into(),
+            positive_zeros(direction).into(),
+            t_min * k,
+            t_max * k,
+        );
         let mut hit = RayHit::none();
         if self
             .bvh
             .ray_traverse(ray, &mut hit, |ray, id| intersect(&self.triangles[id], ray))
         {
             let id = hit.primitive_id as usize;
+            let t = hit.t / k;
             Some(Hit {
-                t: hit.t,
+                t,
                 piece: self.piece_of[id],
                 patch: self.patch_of[id],
-                point: origin + hit.t * direction,
+                point: origin + t * direction,
                 front: self.normal_of[id].dot(direction.into()) < 0.0,
             })
         } else {
@@ -138,7 +164,13 @@ impl RayCaster {
             return false;
         }
         let dir = d / len;
-        let ray = Ray::new(from.into(), dir.into(), 0.0, len * (1.0 - 1e-5));
+        let k = self.scale;
+        let ray = Ray::new(
+            (from * k).into(),
+            positive_zeros(dir).into(),
+            0.0,
+            len * k * (1.0 - 1e-5),
+        );
         !self.bvh.ray_traverse_miss(ray, |ray, id| {
             let patch = self.patch_of[id];
             if patch == ignore_a || patch == ignore_b {
@@ -153,6 +185,15 @@ impl RayCaster {
     pub fn take_ray_count(&self) -> u64 {
         self.rays.swap(0, Ordering::Relaxed)
     }
+}
+
+/// The direction with every −0.0 component made +0.0. obvhs takes the sign of a
+/// zero component from `signum` in one place and from `< 0` in another, and a ray
+/// with a −0.0 component (a negated axis, such as a diffusor's −normal) misses
+/// everything.
+#[inline]
+fn positive_zeros(d: Vec3) -> Vec3 {
+    Vec3::select(d.cmpeq(Vec3::ZERO), Vec3::ZERO, d)
 }
 
 /// Barycentric slack that makes triangles sharing an edge overlap by a hair, so a
@@ -192,6 +233,33 @@ mod tests {
     use crate::mesh::tests_support::two_quads;
 
     #[test]
+    fn hits_closer_than_a_tenth_of_a_millimetre_are_found_in_a_tiny_scene() {
+        // obvhs' node test ignores t < 1e-4 units; the BVH's scaled copy of the
+        // scene keeps that far below the scene's size. Here the scene is 1 mm.
+        use crate::mesh::tests_support::scene;
+        let s = scene(
+            r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [
+                (name: "floor", shape: Quad([(0,0,0), (0.001,0,0), (0.001,0.001,0), (0,0.001,0)]), material: "m"),
+                (name: "roof", shape: Quad([(0,0,0.001), (0,0.001,0.001), (0.001,0.001,0.001), (0.001,0,0.001)]), material: "m"),
+            ],
+        )"#,
+        );
+        let mesh = Mesh::build(&s, 0.00025).unwrap();
+        let caster = RayCaster::new(&mesh);
+        let from = Vec3::new(0.0004, 0.0006, 0.00002);
+        let hit = caster.closest_hit(from, Vec3::new(0.1, 0.0, -1.0).normalize(), 0.0, 1.0);
+        assert!(
+            hit.is_some_and(|h| h.patch == 0 && (h.t - 2.01e-5).abs() < 1e-7),
+            "{hit:?}"
+        );
+        let up = Vec3::new(0.0004, 0.0006, 0.00098);
+        assert!(caster.occluded(from, up + Vec3::new(0.0, 0.0, 0.00004), 99, 99));
+        assert!(!caster.occluded(from, up, 99, 99));
+    }
+
+    #[test]
     fn closest_hit_and_occlusion_agree_with_geometry() {
         let mesh = two_quads();
         let caster = RayCaster::new(&mesh);
@@ -210,6 +278,15 @@ mod tests {
         // A ray exactly along a quad's diagonal edge still hits it.
         let diag = caster.closest_hit(Vec3::new(0.25, 0.25, -1.0), Vec3::Z, 0.0, f32::INFINITY);
         assert!(diag.is_some_and(|h| h.patch == 0 && (h.t - 1.0).abs() < 1e-5));
+        // A negated axis has −0.0 components: still a hit (obvhs missed it).
+        let down = caster.closest_hit(Vec3::new(0.3, 0.6, 3.0), -Vec3::Z, 0.0, f32::INFINITY);
+        assert!(down.is_some_and(|h| h.patch == 1), "{down:?}");
+        assert!(caster.occluded(
+            Vec3::new(0.3, 0.6, 3.0),
+            Vec3::new(0.3, 0.6, 3.0) - 2.5 * Vec3::Z,
+            0,
+            0
+        ));
         // A segment beside the quads is free.
         assert!(!caster.occluded(Vec3::new(3.0, 0.5, 0.0), Vec3::new(3.0, 0.5, 2.0), 0, 0));
     }
