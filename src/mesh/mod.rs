@@ -278,7 +278,36 @@ impl Mesh {
                 "no usable faces (all degenerate or duplicate)",
             ));
         }
+        mesh.warn_about_emitters_facing_nothing(scene, tolerance);
         Ok(mesh)
+    }
+
+    /// Faces are one-sided: an emitter whose front half-space holds no other
+    /// surface sends all its power into the void, which is almost always a face
+    /// wound the wrong way. Such emitters get a warning (they are kept).
+    fn warn_about_emitters_facing_nothing(&mut self, scene: &Scene, tolerance: f32) {
+        for (pi, patch) in self.patches.iter().enumerate() {
+            if patch.emission.max_element() <= 0.0 {
+                continue;
+            }
+            let own = &self.pieces[patch.pieces.start as usize..patch.pieces.end as usize];
+            let faces_something = self.pieces.iter().any(|other| {
+                other.patch as usize != pi
+                    && own.iter().any(|sp| {
+                        other
+                            .corners
+                            .iter()
+                            .any(|c| sp.normal.dot(*c - sp.corners[0]) > tolerance)
+                    })
+            });
+            if !faces_something {
+                self.warnings.push(format!(
+                    "object '{}' face {}: emits light but no surface lies in front of it (faces are one-sided, their front is the side from which the vertices run counter-clockwise): its power is lost",
+                    scene.objects[patch.object as usize].name,
+                    patch.face + 1
+                ));
+            }
+        }
     }
 
     /// Adds one piece with its grid of elements and vertices; returns its area.
@@ -442,6 +471,32 @@ mod tests {
                 assert!((value - f(p)).abs() < 1e-4, "{value} vs {}", f(p));
             }
         }
+    }
+
+    #[test]
+    fn an_emitter_facing_away_from_every_surface_is_warned_about() {
+        let text = |panel: &str| {
+            format!(
+                r#"(
+                materials: {{ "m": (reflectance: (0.5, 0.5, 0.5)), "e": (reflectance: (0, 0, 0), emission: (1, 1, 1)) }},
+                objects: [
+                    (name: "floor", shape: Quad([(0,0,0), (0,0,1), (1,0,1), (1,0,0)]), material: "m"),
+                    (name: "lamp", shape: Quad([{panel}]), material: "e"),
+                ],
+            )"#
+            )
+        };
+        let up = "(0,1,0), (0,1,1), (1,1,1), (1,1,0)";
+        let down = "(0,1,0), (1,1,0), (1,1,1), (0,1,1)";
+        let mesh = Mesh::build(&scene(&text(up)), 0.5).unwrap();
+        assert!(
+            mesh.warnings.iter().any(|w| w
+                .contains("object 'lamp' face 1: emits light but no surface lies in front of it")),
+            "{:?}",
+            mesh.warnings
+        );
+        let mesh = Mesh::build(&scene(&text(down)), 0.5).unwrap();
+        assert!(mesh.warnings.is_empty(), "{:?}", mesh.warnings);
     }
 
     #[test]
