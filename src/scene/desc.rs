@@ -188,6 +188,11 @@ pub struct SolverDesc {
     /// Seed of every random choice (sample jitter).
     #[serde(default)]
     pub seed: u64,
+    /// Overshooting (Gortler, Cohen & Slusallek; Feda & Purgathofer): each shot
+    /// also sends the shooter's estimated share of the ambient light, leaving
+    /// it a negative unshot that later shots correct.
+    #[serde(default)]
+    pub overshoot: bool,
 }
 
 fn default_residual() -> f64 {
@@ -212,6 +217,7 @@ impl Default for SolverDesc {
             far_field: FarFieldRule::default(),
             ambient: true,
             seed: 0,
+            overshoot: false,
         }
     }
 }

@@ -114,6 +114,10 @@ pub struct ProgressiveSolver<'a> {
     emitted: DVec3,
     lost: DVec3,
     shots: usize,
+    total_area: f64,
+    /// With overshooting: per patch, [πLe·A if pending] + ρ·∫|ΔE| dA. Signed
+    /// unshot can cancel within a patch, so selection and stopping use this.
+    patch_magnitude: Vec<DVec3>,
 }
 
 impl<'a> ProgressiveSolver<'a> {
@@ -158,33 +162,65 @@ impl<'a> ProgressiveSolver<'a> {
                 .iter()
                 .map(|p| p.emission.max_element() > 0.0)
                 .collect(),
-            patch_power,
             emitted,
             lost: DVec3::ZERO,
             shots: 0,
+            total_area: mesh.patches.iter().map(|p| p.area as f64).sum(),
+            patch_magnitude: patch_power.clone(),
+            patch_power,
         })
     }
 
-    /// Unshot power / emitted power, channels summed.
+    /// Unshot power / emitted power, channels summed. With overshooting, unshot
+    /// power may be negative; its magnitude counts.
     pub fn unshot_fraction(&self) -> f64 {
-        self.patch_power
+        self.selection_power()
             .iter()
-            .map(|p| p.element_sum())
+            .map(|p| p.abs().element_sum())
             .sum::<f64>()
             / self.emitted.element_sum()
     }
 
-    /// Takes one shot from the patch with the most unshot power.
+    /// What shooter selection and stopping look at: the unshot power, or with
+    /// overshooting its magnitude.
+    fn selection_power(&self) -> &[DVec3] {
+        if self.settings.overshoot {
+            &self.patch_magnitude
+        } else {
+            &self.patch_power
+        }
+    }
+
+    /// Takes one shot from the patch with the most unshot power (in magnitude).
     pub fn shoot_once(&mut self, delta: &mut [Vec3]) {
         let mesh = self.mesh;
-        let (j, _) =
-            self.patch_power
-                .iter()
-                .enumerate()
-                .fold((0, f64::NEG_INFINITY), |best, (i, p)| {
-                    let s = p.element_sum();
-                    if s > best.1 { (i, s) } else { best }
-                });
+        let (j, _) = self.selection_power().iter().enumerate().fold(
+            (0, f64::NEG_INFINITY),
+            |best, (i, p)| {
+                let s = p.abs().element_sum();
+                if s > best.1 { (i, s) } else { best }
+            },
+        );
+        let patch = &mesh.patches[j];
+        let first = mesh.pieces[patch.pieces.start as usize].first_vertex as usize;
+        let last = &mesh.pieces[patch.pieces.end as usize - 1];
+        let end = (last.first_vertex + last.vertex_count()) as usize;
+        // Overshooting: the shooter also sends, reflected, the irradiance the
+        // other patches' unshot power will bring it in their next shots
+        // (estimated as the mean unshot radiosity ΣP/ΣA, the first term of the
+        // ambient series), and keeps it as a negative unshot to be corrected.
+        let over = if self.settings.overshoot {
+            let others: DVec3 = self.patch_power.iter().sum::<DVec3>() - self.patch_power[j];
+            (others / self.total_area).as_vec3()
+        } else {
+            Vec3::ZERO
+        };
+        let over_power = patch.reflectance.as_dvec3() * over.as_dvec3() * patch.area as f64;
+        if over != Vec3::ZERO {
+            for u in &mut self.unshot[first..end] {
+                *u += over;
+            }
+        }
         let seed = random::hash(self.settings.seed, &[self.shots as u64]);
         let shot = Shot::new(
             mesh,
@@ -194,11 +230,11 @@ impl<'a> ProgressiveSolver<'a> {
             self.settings.shooter_cells,
             seed,
         );
-        let removed = self.patch_power[j];
-        self.patch_power[j] = DVec3::ZERO;
+        let removed = self.patch_power[j] + over_power;
+        self.patch_power[j] = -over_power;
+        self.patch_magnitude[j] = over_power.abs();
         self.emission_pending[j] = false;
-        let end = shot.first_vertex as usize + shot.vertex_radiosity.len();
-        self.unshot[shot.first_vertex as usize..end].fill(Vec3::ZERO);
+        self.unshot[first..end].fill(Vec3::ZERO - over);
 
         self.estimator.distribute(&shot, mesh, self.caster, delta);
 
@@ -210,10 +246,16 @@ impl<'a> ProgressiveSolver<'a> {
             let vertex = &mesh.vertices[v];
             let patch = mesh.pieces[vertex.piece as usize].patch as usize;
             self.irradiance[v] += *d;
+            let before = self.unshot[v];
             self.unshot[v] += *d;
             let power = d.as_dvec3() * vertex.area_weight as f64;
             received += power;
-            self.patch_power[patch] += mesh.patches[patch].reflectance.as_dvec3() * power;
+            let rho = mesh.patches[patch].reflectance.as_dvec3();
+            self.patch_power[patch] += rho * power;
+            if self.settings.overshoot {
+                let change = self.unshot[v].abs().as_dvec3() - before.abs().as_dvec3();
+                self.patch_magnitude[patch] += rho * change * vertex.area_weight as f64;
+            }
         }
         self.lost += removed - received;
         self.shots += 1;
@@ -255,6 +297,7 @@ impl<'a> ProgressiveSolver<'a> {
             absorbed += ((Vec3::ONE - rho) * *e).as_dvec3() * vertex.area_weight as f64;
         }
         let unshot: DVec3 = self.patch_power.iter().sum();
+        let unshot_fraction = self.unshot_fraction();
         let ambient = if self.settings.ambient {
             ambient_irradiance(mesh, unshot)
         } else {
@@ -268,7 +311,7 @@ impl<'a> ProgressiveSolver<'a> {
             stats: SolveStats {
                 shots: self.shots,
                 rays,
-                unshot_fraction: unshot.element_sum() / self.emitted.element_sum(),
+                unshot_fraction,
                 stop_reason,
                 emitted_power: self.emitted.to_array(),
                 absorbed_power: absorbed.to_array(),

@@ -101,3 +101,69 @@ fn shot_limit_is_never_exceeded() {
     assert_eq!(s.stop_reason, StopReason::ShotLimit);
     assert!(s.unshot_fraction > 1e-3);
 }
+
+/// Overshooting at ρ = 0.9 (`solver.overshoot`): shot counts with and without,
+/// on the furnace and on a room with a box (ρ = 0.9 everywhere, one ceiling
+/// panel), and the room faces' means against a tight plain solve. (Against a
+/// reference with another seed even the plain solve differs by 2.6 % on a room
+/// face here: at ρ = 0.9 the jitter noise of h = 0.25 elements is amplified by
+/// 1/(1 − ρ). Same seed, so the comparison isolates what overshooting changes.)
+#[test]
+fn overshooting_at_rho_09() {
+    let mut furnace_shots = [0; 2];
+    for (k, overshoot) in [false, true].into_iter().enumerate() {
+        let o = run(0.9, &format!(", overshoot: {overshoot}"));
+        println!(
+            "furnace ρ = 0.9, overshoot {overshoot}: {} shots ({:?}), worst vertex B error {:.3} %",
+            o.shots,
+            o.stop,
+            100.0 * o.worst_with_ambient
+        );
+        assert_eq!(o.stop, StopReason::Converged);
+        assert!(o.worst_with_ambient < 0.005);
+        furnace_shots[k] = o.shots;
+    }
+    let room = |solver: &str| {
+        scene(
+            &scene_text("box-on-floor.ron")
+                .replace("0.5, 0.5, 0.5", "0.9, 0.9, 0.9")
+                .replace("element_size: 0.125", "element_size: 0.25")
+                .replace("solver: (residual: 0.001, ambient: false)", solver),
+        )
+    };
+    let (_m, _c, reference) = solve(&room("solver: (residual: 1e-5, ambient: false)"));
+    let mut room_shots = [0; 2];
+    for (k, overshoot) in [false, true].into_iter().enumerate() {
+        let (mesh, _c, s) = solve(&room(&format!(
+            "solver: (residual: 0.001, ambient: false, overshoot: {overshoot})"
+        )));
+        let st = &s.stats;
+        assert_eq!(st.stop_reason, StopReason::Converged);
+        for c in 0..3 {
+            let sum = st.absorbed_power[c] + st.unshot_power[c] + st.lost_power[c];
+            assert!((sum - st.emitted_power[c]).abs() < 1e-6 * st.emitted_power[c]);
+        }
+        let mut worst = 0.0f32;
+        // The room's six faces (the box's small faces carry the seed's
+        // penumbra noise, a few % between seeds with or without overshooting).
+        for p in 0..6u32 {
+            let b = patch_mean(&mesh, &reference.irradiance, &[p]).x;
+            if b > 0.0 {
+                worst = worst.max((patch_mean(&mesh, &s.irradiance, &[p]).x - b).abs() / b);
+            }
+        }
+        println!(
+            "room ρ = 0.9, overshoot {overshoot}: {} shots (reference {}), worst room-face mean difference {:.3} %",
+            st.shots,
+            reference.stats.shots,
+            100.0 * worst
+        );
+        // Measured: 0.11 % plain (it shares its first 273 shots with the
+        // reference), 1.1 % overshooting: below the 2.6 % seed-to-seed noise.
+        assert!(worst < 0.02, "{worst}");
+        room_shots[k] = st.shots;
+    }
+    // Overshooting cuts the shot count by a third or more at ρ = 0.9.
+    assert!(3 * furnace_shots[1] < 2 * furnace_shots[0]);
+    assert!(3 * room_shots[1] < 2 * room_shots[0]);
+}
