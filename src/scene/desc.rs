@@ -202,6 +202,11 @@ pub struct SolverDesc {
     /// Seed of every random choice (sample jitter).
     #[serde(default)]
     pub seed: u64,
+    /// Overshooting (Gortler, Cohen & Slusallek; Feda & Purgathofer): each shot
+    /// also sends the shooter's estimated share of the ambient light, leaving
+    /// it a negative unshot that later shots correct.
+    #[serde(default)]
+    pub overshoot: bool,
 }
 
 fn default_residual() -> f64 {
@@ -227,6 +232,7 @@ impl Default for SolverDesc {
             source_radiosity: SourceRadiosity::default(),
             ambient: true,
             seed: 0,
+            overshoot: false,
         }
     }
 }
