@@ -104,6 +104,7 @@ impl Rendered {
             metering: self.metering.clone(),
             ambient: self.solution.ambient.to_array(),
             seconds: self.times.clone(),
+            peak_memory_bytes: crate::report::peak_memory_bytes(),
             warnings: self.mesh.warnings.clone(),
             notes,
         }

@@ -131,22 +131,45 @@ impl RayCaster {
     /// block a segment that ends on it from its front side) and removes the
     /// self-intersection errors that plague epsilon offsets.
     pub fn occluded(&self, from: Vec3, to: Vec3, ignore_a: u32, ignore_b: u32) -> bool {
-        self.rays.fetch_add(1, Ordering::Relaxed);
         let d = to - from;
         let len = d.length();
         if len <= 0.0 {
+            self.rays.fetch_add(1, Ordering::Relaxed);
             return false;
         }
-        let dir = d / len;
-        let ray = Ray::new(from.into(), dir.into(), 0.0, len * (1.0 - 1e-5));
+        self.occluded_ray(from, d / len, len * (1.0 - 1e-5), [ignore_a, ignore_b])
+    }
+
+    /// Whether any surface other than the patches in `ignore` lies on the ray
+    /// from `origin` along unit `direction` within (0, `t_max`): the query behind
+    /// [`Self::occluded`], for callers that already have the ray.
+    #[inline]
+    pub fn occluded_ray(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        t_max: f32,
+        ignore: [u32; 2],
+    ) -> bool {
+        self.rays.fetch_add(1, Ordering::Relaxed);
+        let ray = Ray::new(origin.into(), direction.into(), 0.0, t_max);
         !self.bvh.ray_traverse_miss(ray, |ray, id| {
             let patch = self.patch_of[id];
-            if patch == ignore_a || patch == ignore_b {
+            if patch == ignore[0] || patch == ignore[1] {
                 f32::INFINITY
             } else {
                 intersect(&self.triangles[id], ray)
             }
         })
+    }
+
+    /// The BVH's triangles (two per quad piece, one per triangle piece) as
+    /// `[v0, v1, v2]`, in BVH primitive order: for exporting the same geometry to
+    /// another ray tracer.
+    pub fn triangles(&self) -> impl Iterator<Item = [Vec3; 3]> + '_ {
+        self.triangles
+            .iter()
+            .map(|t| [t.v0.into(), t.v1.into(), t.v2.into()])
     }
 
     /// Rays answered since construction (or the last [`Self::take_ray_count`]).

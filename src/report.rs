@@ -60,8 +60,38 @@ pub struct Report {
     pub ambient: [f32; 3],
     /// Seconds per phase.
     pub seconds: PhaseTimes,
+    /// Peak resident memory of the process so far, bytes: `VmHWM` from
+    /// /proc/self/status on Linux; `null` where that is not available.
+    pub peak_memory_bytes: Option<u64>,
     /// Repairs and skipped faces, each naming its object and face.
     pub warnings: Vec<String>,
     /// Remarks about this run (e.g. an interrupted solve).
     pub notes: Vec<String>,
+}
+
+/// Peak resident set size of this process so far ("high water mark"), bytes:
+/// the `VmHWM` line of /proc/self/status on Linux. `None` on other systems or
+/// when the file cannot be read.
+pub fn peak_memory_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line
+        .trim_start_matches("VmHWM:")
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kib * 1024)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn peak_memory_is_read_on_linux() {
+        let peak = super::peak_memory_bytes();
+        if cfg!(target_os = "linux") {
+            assert!(peak.is_some_and(|b| b > 1 << 20), "{peak:?}");
+        }
+    }
 }

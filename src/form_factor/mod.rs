@@ -8,7 +8,7 @@
 pub mod lambert;
 mod vertex;
 
-pub use vertex::SourceToVertex;
+pub use vertex::{SourceToVertex, receiver_point};
 
 use crate::mesh::{Mesh, Piece};
 use crate::random;

@@ -128,6 +128,22 @@ impl SourceToVertex {
     }
 }
 
+/// Where vertex `v` receives: its position moved a hair towards its piece's
+/// centre and lifted off the surface (see [`RECEIVER_OFFSET`]), and the unit
+/// normal there.
+#[inline]
+pub fn receiver_point(mesh: &Mesh, v: usize) -> (Vec3, Vec3) {
+    let vertex = &mesh.vertices[v];
+    let piece = &mesh.pieces[vertex.piece as usize];
+    let lift = RECEIVER_OFFSET * mesh.scene_diagonal;
+    let centre = piece.corners.iter().sum::<Vec3>() / 4.0;
+    let n = piece.normal;
+    (
+        vertex.position + (centre - vertex.position) * 1e-4 + n * lift,
+        n,
+    )
+}
+
 impl FormFactorEstimator for SourceToVertex {
     fn name(&self) -> &'static str {
         "vertex"
@@ -155,7 +171,6 @@ impl FormFactorEstimator for SourceToVertex {
                     })
             })
             .collect();
-        let lift = RECEIVER_OFFSET * mesh.scene_diagonal;
         out.par_iter_mut().enumerate().for_each(|(vi, o)| {
             let vertex = &mesh.vertices[vi];
             *o = Vec3::ZERO;
@@ -163,9 +178,7 @@ impl FormFactorEstimator for SourceToVertex {
                 return;
             }
             let piece = &mesh.pieces[vertex.piece as usize];
-            let centre = piece.corners.iter().sum::<Vec3>() / 4.0;
-            let n = piece.normal;
-            let x = vertex.position + (centre - vertex.position) * 1e-4 + n * lift;
+            let (x, n) = receiver_point(mesh, vi);
             *o = shot
                 .cells
                 .iter()

@@ -1,0 +1,46 @@
+//! A full Cornell box solve (to the scene's residual, 0.1 % unshot) at three
+//! element densities: ≈1 k, 10 k and 100 k elements.
+//!
+//! `cargo bench --bench solve`; uses the global rayon pool. The 100 k solve
+//! takes tens of seconds, so it runs the minimum sample count (10).
+
+mod support;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use diffusor::mesh::Mesh;
+use diffusor::ray_caster::RayCaster;
+use diffusor::solve::solve;
+use std::time::Duration;
+
+/// Element sizes (m) giving about 1 k, 10 k and 100 k elements.
+pub const SIZES: [(&str, f32); 3] = [("1k", 0.045), ("10k", 0.0142), ("100k", 0.00449)];
+
+fn cornell_solve(c: &mut Criterion) {
+    let mut g = c.benchmark_group("solve/cornell");
+    for (label, size) in SIZES {
+        let scene = support::cornell(Some(size));
+        let mesh = Mesh::build(&scene, size).unwrap();
+        let caster = RayCaster::new(&mesh);
+        let elements = mesh.elements.len();
+        eprintln!(
+            "{label}: {elements} elements, {} vertices",
+            mesh.vertices.len()
+        );
+        g.throughput(Throughput::Elements(elements as u64));
+        g.sample_size(10);
+        let secs = match label {
+            "1k" => 5,
+            "10k" => 10,
+            _ => 1,
+        };
+        g.warm_up_time(Duration::from_millis(100))
+            .measurement_time(Duration::from_secs(secs));
+        g.bench_with_input(BenchmarkId::from_parameter(label), &mesh, |b, mesh| {
+            b.iter(|| solve(mesh, &caster, &scene.solver).unwrap().stats.shots)
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, cornell_solve);
+criterion_main!(benches);
