@@ -131,13 +131,26 @@ impl RayCaster {
     /// block a segment that ends on it from its front side) and removes the
     /// self-intersection errors that plague epsilon offsets.
     pub fn occluded(&self, from: Vec3, to: Vec3, ignore_a: u32, ignore_b: u32) -> bool {
+        self.rays.fetch_add(1, Ordering::Relaxed);
+        self.occluded_uncounted(from, to, ignore_a, ignore_b)
+    }
+
+    /// [`Self::occluded`] without counting the ray: for callers that count their
+    /// rays in bulk with [`Self::count_rays`].
+    #[inline]
+    pub fn occluded_uncounted(&self, from: Vec3, to: Vec3, ignore_a: u32, ignore_b: u32) -> bool {
         let d = to - from;
         let len = d.length();
         if len <= 0.0 {
-            self.rays.fetch_add(1, Ordering::Relaxed);
             return false;
         }
-        self.occluded_ray(from, d / len, len * (1.0 - 1e-5), [ignore_a, ignore_b])
+        self.occluded_ray_uncounted(from, d / len, len * (1.0 - 1e-5), [ignore_a, ignore_b])
+    }
+
+    /// Adds `n` rays to the count that [`Self::take_ray_count`] returns.
+    #[inline]
+    pub fn count_rays(&self, n: u64) {
+        self.rays.fetch_add(n, Ordering::Relaxed);
     }
 
     /// Whether any surface other than the patches in `ignore` lies on the ray
@@ -152,6 +165,17 @@ impl RayCaster {
         ignore: [u32; 2],
     ) -> bool {
         self.rays.fetch_add(1, Ordering::Relaxed);
+        self.occluded_ray_uncounted(origin, direction, t_max, ignore)
+    }
+
+    #[inline]
+    fn occluded_ray_uncounted(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        t_max: f32,
+        ignore: [u32; 2],
+    ) -> bool {
         let ray = Ray::new(origin.into(), direction.into(), 0.0, t_max);
         !self.bvh.ray_traverse_miss(ray, |ray, id| {
             let patch = self.patch_of[id];

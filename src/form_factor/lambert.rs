@@ -46,9 +46,18 @@ pub fn point_to_polygon(x: Vec3, n: Vec3, polygon: &[Vec3]) -> f32 {
     if k < 3 {
         return 0.0;
     }
+    unclipped_point_to_polygon(x, n, &clipped[..k])
+}
+
+/// [`point_to_polygon`] for a polygon (of at least 3 vertices) already wholly
+/// above the tangent plane (n·(q − x) ≥ 0 for every vertex q), which clipping
+/// would return unchanged: the same result without the clipping pass.
+#[inline]
+pub fn unclipped_point_to_polygon(x: Vec3, n: Vec3, polygon: &[Vec3]) -> f32 {
+    let k = polygon.len();
     let mut sum = 0.0f32;
-    let mut r_prev = (clipped[k - 1] - x).normalize_or_zero();
-    for q in &clipped[..k] {
+    let mut r_prev = (polygon[k - 1] - x).normalize_or_zero();
+    for q in polygon {
         let r = (*q - x).normalize_or_zero();
         let c = r_prev.cross(r);
         let s = c.length();
@@ -58,6 +67,29 @@ pub fn point_to_polygon(x: Vec3, n: Vec3, polygon: &[Vec3]) -> f32 {
         }
         r_prev = r;
     }
+    (sum.abs() / (2.0 * PI)).min(1.0)
+}
+
+/// One edge's term of the unclipped sum, γ·n·(a × b)/|a × b| for unit (or zero)
+/// directions `a`, `b` from the receiver to consecutive vertices, or 0 when they
+/// are parallel: exactly what [`unclipped_point_to_polygon`] adds for that edge.
+/// Reversing the edge negates the term exactly.
+#[inline]
+pub fn edge_term(n: Vec3, a: Vec3, b: Vec3) -> f32 {
+    let c = a.cross(b);
+    let s = c.length();
+    if s > 0.0 {
+        let gamma = s.atan2(a.dot(b));
+        gamma * n.dot(c) / s
+    } else {
+        0.0
+    }
+}
+
+/// The form factor from a sum of edge terms, as [`unclipped_point_to_polygon`]
+/// finishes it.
+#[inline]
+pub fn factor_from_sum(sum: f32) -> f32 {
     (sum.abs() / (2.0 * PI)).min(1.0)
 }
 
@@ -107,6 +139,18 @@ mod tests {
         let a = point_to_polygon(Vec3::ZERO, Vec3::Z, &above);
         let b = point_to_polygon(Vec3::ZERO, Vec3::Z, &through);
         assert!(a > 0.01 && (a - b).abs() < 1e-6, "{a} {b}");
+    }
+
+    #[test]
+    fn unclipped_matches_clipped_for_polygons_above_the_plane() {
+        for h in [0.5f32, 1.0, 3.0] {
+            let square = corner_rect(1.0, 0.7, h).map(|p| p + Vec3::new(-0.3, 0.2, 0.0));
+            let n = Vec3::new(0.1, -0.2, 1.0).normalize();
+            assert!(square.iter().all(|q| n.dot(*q) >= 0.0));
+            let a = point_to_polygon(Vec3::ZERO, n, &square);
+            let b = unclipped_point_to_polygon(Vec3::ZERO, n, &square);
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
     }
 
     #[test]

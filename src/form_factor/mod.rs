@@ -47,6 +47,19 @@ pub struct SourceCell {
     pub key: u64,
 }
 
+/// The source cells of one piece: a `cu × cv` grid of parameter rectangles,
+/// stored row by row (cell (i, j) at `first_cell + j·cu + i`). Neighbouring cells
+/// share their corner points exactly.
+#[derive(Clone, Copy, Debug)]
+pub struct CellGrid {
+    /// Index of cell (0, 0) in [`Shot::cells`].
+    pub first_cell: u32,
+    /// Cells along u.
+    pub cu: u32,
+    /// Cells along v.
+    pub cv: u32,
+}
+
 /// One shot of progressive refinement: a patch and a frozen copy of its unshot
 /// radiosity, cut into source cells.
 pub struct Shot {
@@ -56,6 +69,8 @@ pub struct Shot {
     pub seed: u64,
     /// Source cells covering the patch exactly.
     pub cells: Vec<SourceCell>,
+    /// How `cells` are laid out: one `cu × cv` grid per source piece, in order.
+    pub grids: Vec<CellGrid>,
     /// Unshot radiosity ΔB (W·m⁻²) of the patch's vertices at the shot's start,
     /// indexed from `first_vertex`.
     pub vertex_radiosity: Vec<Vec3>,
@@ -93,6 +108,7 @@ impl Shot {
             patch,
             seed,
             cells: Vec::new(),
+            grids: Vec::new(),
             vertex_radiosity,
             first_vertex,
         };
@@ -105,6 +121,11 @@ impl Shot {
             let len_v = piece.corners[0].distance(piece.corners[3]).max(1e-12);
             let cu = ((share as f32 * len_u / len_v).sqrt().round() as u32).clamp(1, piece.nu);
             let cv = ((share as f32 / cu as f32).round() as u32).clamp(1, piece.nv);
+            shot.grids.push(CellGrid {
+                first_cell: shot.cells.len() as u32,
+                cu,
+                cv,
+            });
             for j in 0..cv {
                 for i in 0..cu {
                     let uv_min = Vec2::new(i as f32 / cu as f32, j as f32 / cv as f32);

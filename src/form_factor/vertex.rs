@@ -62,13 +62,18 @@ impl SourceToVertex {
         shot: &Shot,
         mesh: &Mesh,
         caster: &RayCaster,
+        rays: &mut u64,
+        grid: Option<(&mut EdgeCache, usize, usize)>,
     ) -> Vec3 {
         let source_normal = mesh.pieces[cell.piece as usize].normal;
         // Lambertian surfaces radiate from their front side only.
         if source_normal.dot(x - cell.corners[0]) <= 0.0 {
             return Vec3::ZERO;
         }
-        if cell.corners.iter().all(|c| n.dot(*c - x) <= 0.0) {
+        // Heights of the corners above the receiver's tangent plane, as the
+        // clipping in `lambert` computes them.
+        let above = cell.corners.map(|c| n.dot(c - x));
+        if above.iter().all(|&h| h <= 0.0) {
             return Vec3::ZERO;
         }
         let d = cell.sample - x;
@@ -88,14 +93,33 @@ impl SourceToVertex {
                 .map(|(k, &(a, b))| {
                     let sub =
                         shot.cell(mesh, cell.piece, a, b, random::hash(cell.key, &[k as u64]));
-                    self.cell_irradiance(x, n, receiver, &sub, depth + 1, shot, mesh, caster)
+                    self.cell_irradiance(
+                        x,
+                        n,
+                        receiver,
+                        &sub,
+                        depth + 1,
+                        shot,
+                        mesh,
+                        caster,
+                        rays,
+                        None,
+                    )
                 })
                 .sum();
         }
         let exact =
             self.far_field == FarFieldRule::Exact || r2 < DISK_RATIO * DISK_RATIO * cell.area;
         let factor = if exact {
-            lambert::point_to_polygon(x, n, &cell.corners)
+            if above.iter().all(|&h| h >= 0.0) {
+                // Wholly above the plane: clipping would change nothing.
+                match grid {
+                    Some((cache, i, j)) => cache.factor(x, n, &cell.corners, i, j),
+                    None => lambert::unclipped_point_to_polygon(x, n, &cell.corners),
+                }
+            } else {
+                lambert::point_to_polygon(x, n, &cell.corners)
+            }
         } else {
             let r = r2.sqrt();
             let cos_r = n.dot(d) / r;
@@ -121,10 +145,86 @@ impl SourceToVertex {
             }
             clipped[..k].iter().sum::<Vec3>() / k as f32
         };
-        if caster.occluded(x, target, receiver, shot.patch) {
+        *rays += 1;
+        if caster.occluded_uncounted(x, target, receiver, shot.patch) {
             return Vec3::ZERO;
         }
         cell.radiosity * factor
+    }
+}
+
+/// One receiver's memo of the exact factor's edge terms over one cell grid.
+///
+/// Neighbouring cells of a [`super::CellGrid`] share corner points exactly, so
+/// the unit directions from the receiver to the grid's nodes and the edge terms
+/// of [`lambert::edge_term`] can be computed once and used by both cells of an
+/// edge (with the sign flipped): about half the `atan2`s and a quarter of the
+/// normalisations, with bit-identical sums. Entries are NaN until computed.
+#[derive(Default)]
+struct EdgeCache {
+    cu: usize,
+    /// Unit direction to node (i, j) at `j·(cu + 1) + i`.
+    dirs: Vec<Vec3>,
+    /// Term of edge (i, j) → (i + 1, j) at `j·cu + i`.
+    along_u: Vec<f32>,
+    /// Term of edge (i, j) → (i, j + 1) at `j·(cu + 1) + i`.
+    along_v: Vec<f32>,
+}
+
+impl EdgeCache {
+    fn reset(&mut self, cu: usize, cv: usize) {
+        self.cu = cu;
+        self.dirs.clear();
+        self.dirs.resize((cu + 1) * (cv + 1), Vec3::NAN);
+        self.along_u.clear();
+        self.along_u.resize(cu * (cv + 1), f32::NAN);
+        self.along_v.clear();
+        self.along_v.resize((cu + 1) * cv, f32::NAN);
+    }
+
+    #[inline]
+    fn dir(&mut self, x: Vec3, p: Vec3, i: usize, j: usize) -> Vec3 {
+        let k = j * (self.cu + 1) + i;
+        if self.dirs[k].x.is_nan() {
+            self.dirs[k] = (p - x).normalize_or_zero();
+        }
+        self.dirs[k]
+    }
+
+    /// Term of the edge from node (i, j) at `a` to node (i + 1, j) at `b`.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn u_term(&mut self, x: Vec3, n: Vec3, a: Vec3, b: Vec3, i: usize, j: usize) -> f32 {
+        let k = j * self.cu + i;
+        if self.along_u[k].is_nan() {
+            let (ra, rb) = (self.dir(x, a, i, j), self.dir(x, b, i + 1, j));
+            self.along_u[k] = lambert::edge_term(n, ra, rb);
+        }
+        self.along_u[k]
+    }
+
+    /// Term of the edge from node (i, j) at `a` to node (i, j + 1) at `b`.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn v_term(&mut self, x: Vec3, n: Vec3, a: Vec3, b: Vec3, i: usize, j: usize) -> f32 {
+        let k = j * (self.cu + 1) + i;
+        if self.along_v[k].is_nan() {
+            let (ra, rb) = (self.dir(x, a, i, j), self.dir(x, b, i, j + 1));
+            self.along_v[k] = lambert::edge_term(n, ra, rb);
+        }
+        self.along_v[k]
+    }
+
+    /// [`lambert::unclipped_point_to_polygon`] of cell (i, j) with corners
+    /// `c` = [p00, p10, p11, p01], summing its edges in the same order
+    /// (p01→p00, p00→p10, p10→p11, p11→p01).
+    fn factor(&mut self, x: Vec3, n: Vec3, c: &[Vec3; 4], i: usize, j: usize) -> f32 {
+        let mut sum = 0.0f32;
+        sum += -self.v_term(x, n, c[0], c[3], i, j);
+        sum += self.u_term(x, n, c[0], c[1], i, j);
+        sum += self.v_term(x, n, c[1], c[2], i + 1, j);
+        sum += -self.u_term(x, n, c[3], c[2], i, j + 1);
+        lambert::factor_from_sum(sum)
     }
 }
 
@@ -171,19 +271,79 @@ impl FormFactorEstimator for SourceToVertex {
                     })
             })
             .collect();
-        out.par_iter_mut().enumerate().for_each(|(vi, o)| {
-            let vertex = &mesh.vertices[vi];
-            *o = Vec3::ZERO;
-            if !reachable[vertex.piece as usize] {
-                return;
+        out.par_iter_mut()
+            .enumerate()
+            .for_each_init(EdgeCache::default, |cache, (vi, o)| {
+                let vertex = &mesh.vertices[vi];
+                *o = Vec3::ZERO;
+                if !reachable[vertex.piece as usize] {
+                    return;
+                }
+                let piece = &mesh.pieces[vertex.piece as usize];
+                let (x, n) = receiver_point(mesh, vi);
+                // Rays are counted per vertex, not per ray: one shared atomic
+                // counter per shadow ray is a contended cache line once several
+                // threads shoot.
+                let mut rays = 0;
+                // Cells in `shot.cells` order, so the sum is the same.
+                let mut total = Vec3::ZERO;
+                for g in &shot.grids {
+                    let (cu, cv) = (g.cu as usize, g.cv as usize);
+                    cache.reset(cu, cv);
+                    for j in 0..cv {
+                        for i in 0..cu {
+                            let cell = &shot.cells[g.first_cell as usize + j * cu + i];
+                            total += self.cell_irradiance(
+                                x,
+                                n,
+                                piece.patch,
+                                cell,
+                                0,
+                                shot,
+                                mesh,
+                                caster,
+                                &mut rays,
+                                Some((cache, i, j)),
+                            );
+                        }
+                    }
+                }
+                *o = total;
+                caster.count_rays(rays);
+            });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tests_support::two_quads;
+
+    #[test]
+    fn shared_edge_terms_give_the_per_cell_factor_bit_for_bit() {
+        let mesh = two_quads();
+        let unshot = vec![Vec3::ZERO; mesh.vertices.len()];
+        // Shoot from the ceiling (patch 1) at floor points.
+        let shot = Shot::new(&mesh, 1, &unshot, false, 16, 3);
+        let mut cache = EdgeCache::default();
+        for v in 0..mesh.vertices.len() {
+            if mesh.pieces[mesh.vertices[v].piece as usize].patch != 0 {
+                continue;
             }
-            let piece = &mesh.pieces[vertex.piece as usize];
-            let (x, n) = receiver_point(mesh, vi);
-            *o = shot
-                .cells
-                .iter()
-                .map(|c| self.cell_irradiance(x, n, piece.patch, c, 0, shot, mesh, caster))
-                .sum();
-        });
+            let (x, n) = receiver_point(&mesh, v);
+            for g in &shot.grids {
+                let (cu, cv) = (g.cu as usize, g.cv as usize);
+                cache.reset(cu, cv);
+                for j in 0..cv {
+                    for i in 0..cu {
+                        let cell = &shot.cells[g.first_cell as usize + j * cu + i];
+                        let shared = cache.factor(x, n, &cell.corners, i, j);
+                        let alone = lambert::unclipped_point_to_polygon(x, n, &cell.corners);
+                        assert!(alone > 0.0);
+                        assert_eq!(shared.to_bits(), alone.to_bits(), "vertex {v} cell {i},{j}");
+                    }
+                }
+            }
+        }
     }
 }
