@@ -1,8 +1,11 @@
 //! A full Cornell box solve (to the scene's residual, 0.1 % unshot) at three
 //! element densities: ≈1 k, 10 k and 100 k elements.
 //!
-//! `cargo bench --bench solve`; uses the global rayon pool. The 100 k solve
-//! takes tens of seconds, so it runs the minimum sample count (10).
+//! `cargo bench --bench solve`; uses the global rayon pool. A full solve at
+//! 100 k elements takes about 85 s on the 2-core machine (docs/performance.md),
+//! so ten samples of it would take a quarter of an hour: that density is
+//! benchmarked over its first 10 shots instead (about 10 s a sample); its full
+//! solve time comes from `examples/scaling.rs --converge`.
 
 mod support;
 
@@ -18,7 +21,10 @@ pub const SIZES: [(&str, f32); 3] = [("1k", 0.045), ("10k", 0.0142), ("100k", 0.
 fn cornell_solve(c: &mut Criterion) {
     let mut g = c.benchmark_group("solve/cornell");
     for (label, size) in SIZES {
-        let scene = support::cornell(Some(size));
+        let mut scene = support::cornell(Some(size));
+        if label == "100k" {
+            scene.solver.max_shots = 10;
+        }
         let mesh = Mesh::build(&scene, size).unwrap();
         let caster = RayCaster::new(&mesh);
         let elements = mesh.elements.len();
@@ -35,7 +41,12 @@ fn cornell_solve(c: &mut Criterion) {
         };
         g.warm_up_time(Duration::from_millis(100))
             .measurement_time(Duration::from_secs(secs));
-        g.bench_with_input(BenchmarkId::from_parameter(label), &mesh, |b, mesh| {
+        let id = if label == "100k" {
+            "100k-first-10-shots"
+        } else {
+            label
+        };
+        g.bench_with_input(BenchmarkId::from_parameter(id), &mesh, |b, mesh| {
             b.iter(|| solve(mesh, &caster, &scene.solver).unwrap().stats.shots)
         });
     }
