@@ -20,6 +20,9 @@ use obvhs::{
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
+/// Piece (and patch) id of the BVH's padding triangle, which is never hit.
+const NO_PIECE: u32 = u32::MAX;
+
 /// The first surface along a ray.
 #[derive(Clone, Copy, Debug)]
 pub struct Hit {
@@ -71,6 +74,30 @@ impl RayCaster {
                 piece_of.push(pi as u32);
             }
         }
+        // obvhs sorts primitives by 21-bit Morton codes of their centres scaled to
+        // the primitives' bounding box, and a centre exactly on the box's maximum
+        // face maps to 2^21, which its encoder masks to 0: the ceiling and the
+        // far walls of a room are sorted among the floor and the near walls, and
+        // PLOC pairs them into nodes that span the room (on a room whose walls are
+        // 128 × 128 quads, 198 triangle tests per ray instead of ~10). A zero-area
+        // triangle just beyond the maximum corner keeps every real centre below
+        // that face. It can never be hit (its determinant is 0).
+        let (lo, hi) = tris.iter().fold(
+            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
+            |(lo, hi), t| {
+                (
+                    lo.min(t.v0.min(t.v1.min(t.v2))),
+                    hi.max(t.v0.max(t.v1.max(t.v2))),
+                )
+            },
+        );
+        let pad = hi + 0.01 * (hi - lo).max(Vec3A::splat((hi - lo).length().max(1e-3)));
+        tris.push(Triangle {
+            v0: pad,
+            v1: pad,
+            v2: pad,
+        });
+        piece_of.push(NO_PIECE);
         let bvh = build_cwbvh_from_tris(
             &tris,
             BvhBuildParams::medium_build(),
@@ -83,11 +110,15 @@ impl RayCaster {
             triangles: order.iter().map(|&i| tris[i]).collect(),
             patch_of: piece_of
                 .iter()
-                .map(|&p| mesh.pieces[p as usize].patch)
+                .map(|&p| mesh.pieces.get(p as usize).map_or(NO_PIECE, |pc| pc.patch))
                 .collect(),
             normal_of: piece_of
                 .iter()
-                .map(|&p| Vec3A::from(mesh.pieces[p as usize].normal))
+                .map(|&p| {
+                    mesh.pieces
+                        .get(p as usize)
+                        .map_or(Vec3A::ZERO, |pc| Vec3A::from(pc.normal))
+                })
                 .collect(),
             piece_of,
             bvh,
@@ -193,7 +224,9 @@ impl RayCaster {
     pub fn triangles(&self) -> impl Iterator<Item = [Vec3; 3]> + '_ {
         self.triangles
             .iter()
-            .map(|t| [t.v0.into(), t.v1.into(), t.v2.into()])
+            .zip(&self.piece_of)
+            .filter(|&(_, &p)| p != NO_PIECE)
+            .map(|(t, _)| [t.v0.into(), t.v1.into(), t.v2.into()])
     }
 
     /// Rays answered since construction (or the last [`Self::take_ray_count`]).
@@ -259,5 +292,14 @@ mod tests {
         assert!(diag.is_some_and(|h| h.patch == 0 && (h.t - 1.0).abs() < 1e-5));
         // A segment beside the quads is free.
         assert!(!caster.occluded(Vec3::new(3.0, 0.5, 0.0), Vec3::new(3.0, 0.5, 2.0), 0, 0));
+        // The padding triangle is not part of the exported geometry and is
+        // never hit, even by a ray aimed at it.
+        assert_eq!(caster.triangles().count(), 2 * mesh.pieces.len());
+        let beyond = Vec3::splat(1.0 + 0.01 * 3f32.sqrt());
+        let from = beyond + Vec3::ONE;
+        // Stops just past the padding point, short of the quads' corner (1, 1, 1).
+        let to_pad = from.distance(beyond);
+        let hit = caster.closest_hit(from, -Vec3::ONE.normalize(), 0.0, to_pad + 1e-3);
+        assert!(hit.is_none(), "{hit:?}");
     }
 }
