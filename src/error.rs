@@ -39,6 +39,17 @@ pub enum Error {
         message: String,
     },
 
+    /// An OBJ or MTL file is wrong at a known line.
+    #[error("{path}:{line}: {message}")]
+    ObjLine {
+        /// The OBJ (or MTL) file.
+        path: PathBuf,
+        /// 1-based line of the problem.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+
     /// The scene parsed but is not physically or geometrically valid.
     #[error("{context}: {message}")]
     InvalidScene {
@@ -68,6 +79,33 @@ impl Error {
         Error::InvalidScene {
             context: context.into(),
             message: message.into(),
+        }
+    }
+}
+
+impl Error {
+    /// Names the scene file in an error that does not name a file yet, so every
+    /// message says where the problem is: an [`Error::InvalidScene`] whose context
+    /// is a setting, material or object gets `path: ` in front (a bare "scene"
+    /// context becomes the path), and a metering error becomes an
+    /// [`Error::InvalidScene`] in `path: metering`. Errors that already name a
+    /// file (I/O, syntax, OBJ) are returned unchanged.
+    pub fn in_file(self, path: &std::path::Path) -> Self {
+        let file = path.display().to_string();
+        match self {
+            Error::InvalidScene { context, message } if !context.starts_with(&file) => {
+                let context = if context == "scene" {
+                    file
+                } else {
+                    format!("{file}: {context}")
+                };
+                Error::InvalidScene { context, message }
+            }
+            Error::Metering(message) => Error::InvalidScene {
+                context: format!("{file}: metering"),
+                message,
+            },
+            other => other,
         }
     }
 }

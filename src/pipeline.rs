@@ -34,6 +34,11 @@ pub struct Rendered {
 /// may stop the solve early by returning false (the result is then the current
 /// anytime solution).
 pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Rendered> {
+    // Errors from here on are about the scene as a whole: name its file.
+    render_unnamed(scene, observer).map_err(|e| e.in_file(&scene.source))
+}
+
+fn render_unnamed(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Rendered> {
     let mut times = PhaseTimes::default();
     let t = Instant::now();
     let mesh = Mesh::build(scene, scene.element_size)?;

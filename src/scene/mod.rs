@@ -7,6 +7,7 @@
 
 pub mod desc;
 mod obj;
+mod obj_scan;
 mod shapes;
 
 use crate::camera::Camera;
@@ -143,6 +144,10 @@ impl Scene {
     /// Validates a description. Relative OBJ paths are resolved against `base`;
     /// `source` names the scene in messages.
     pub fn from_desc(desc: SceneDesc, source: &Path, base: &Path) -> Result<Self> {
+        Self::checked(desc, source, base).map_err(|e| e.in_file(source))
+    }
+
+    fn checked(desc: SceneDesc, source: &Path, base: &Path) -> Result<Self> {
         let mut materials = Vec::new();
         let mut by_name = BTreeMap::new();
         for (name, m) in &desc.materials {

@@ -4,11 +4,12 @@
 //! patches. `Kd` is the diffuse reflectance and `Ke` the emitted radiance in
 //! W·sr⁻¹·m⁻²; every other MTL statement is ignored by a diffuse solver.
 
-use super::{Face, Material, SceneObject};
+use super::{Face, Material, SceneObject, obj_scan};
 use crate::error::{Error, Result};
 use glam::Vec3;
+use std::cell::RefCell;
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Loads the objects of one OBJ file. MTL materials are appended to `materials`
 /// unless `forced` replaces them all or `overrides` maps them to scene materials.
@@ -25,16 +26,70 @@ pub(super) fn load(
             message: "no such OBJ file".into(),
         });
     }
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let text = obj_scan::utf8(path, &bytes)?;
     let options = tobj::LoadOptions {
         triangulate: false,
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
     };
-    let (models, mtl) = tobj::load_obj(path, &options).map_err(|e| Error::Obj {
-        path: path.to_owned(),
-        message: format!("{e}"),
-    })?;
+    // MTL files are read here rather than by tobj so that a problem can name
+    // the MTL file and line, and so that what would panic tobj never reaches it.
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mtl_files: RefCell<Vec<(PathBuf, String)>> = RefCell::new(Vec::new());
+    let mtl_problem: RefCell<Option<Error>> = RefCell::new(None);
+    let load_mtl = |name: &Path| -> tobj::MTLLoadResult {
+        let mtl_path = dir.join(name);
+        let checked = std::fs::read(&mtl_path)
+            .map_err(|source| Error::Io {
+                path: mtl_path.clone(),
+                source,
+            })
+            .and_then(|b| {
+                let t = obj_scan::utf8(&mtl_path, &b)?.to_owned();
+                obj_scan::check_mtl(&mtl_path, &t)?;
+                Ok(t)
+            });
+        match checked {
+            Ok(t) => {
+                let result = tobj::load_mtl_buf(&mut t.as_bytes());
+                mtl_files.borrow_mut().push((mtl_path, t));
+                result
+            }
+            Err(e) => {
+                mtl_problem.borrow_mut().get_or_insert(e);
+                Err(tobj::LoadError::MaterialParseError)
+            }
+        }
+    };
+    let for_tobj = obj_scan::without_texcoords_and_normals(text);
+    let (models, mtl) =
+        tobj::load_obj_buf(&mut for_tobj.as_bytes(), &options, load_mtl).map_err(|e| {
+            match obj_scan::locate_obj_error(text, &e) {
+                Some((line, message)) => Error::ObjLine {
+                    path: path.to_owned(),
+                    line,
+                    message,
+                },
+                None => Error::Obj {
+                    path: path.to_owned(),
+                    message: format!("{e}"),
+                },
+            }
+        })?;
+    let mtl_files = mtl_files.into_inner();
+    let mtl = match (mtl, mtl_problem.into_inner()) {
+        (Err(_), Some(problem)) => Err(problem),
+        (Err(e), None) => Err(Error::Obj {
+            path: path.to_owned(),
+            message: format!("MTL: {e}"),
+        }),
+        (Ok(list), _) => Ok(list),
+    };
 
     // MTL materials become scene materials named "<object>/<mtl name>".
     let mut mtl_index = Vec::new();
@@ -42,12 +97,11 @@ pub(super) fn load(
         (_, Some(_)) => Vec::new(),
         (Ok(list), None) => list.clone(),
         (Err(e), None) => {
-            return Err(Error::Obj {
-                path: path.to_owned(),
-                message: format!(
-                    "its MTL file could not be read ({e}); fix it or give the object a `material`"
-                ),
-            });
+            // The MTL's own error names the MTL file (and line); say what it is for.
+            return Err(Error::invalid(
+                format!("{}: its MTL file", path.display()),
+                format!("{e}; fix it or give the object a `material`"),
+            ));
         }
     };
     for m in &mtl_materials {
@@ -59,7 +113,20 @@ pub(super) fn load(
         let kd = m.diffuse.unwrap_or([0.0; 3]);
         let ke = m.emissive.unwrap_or([0.0; 3]);
         mtl_index.push(materials.len());
-        materials.push(Material::checked(&name, kd, ke)?);
+        let material = Material::checked(&name, kd, ke).map_err(|e| {
+            match mtl_files
+                .iter()
+                .find_map(|(p, t)| Some((p, obj_scan::newmtl_line(t, &m.name)?)))
+            {
+                Some((p, line)) => Error::ObjLine {
+                    path: p.clone(),
+                    line,
+                    message: e.to_string(),
+                },
+                None => e,
+            }
+        })?;
+        materials.push(material);
     }
     for name in overrides.keys() {
         if !mtl_materials.iter().any(|m| &m.name == name) {
@@ -76,6 +143,10 @@ pub(super) fn load(
     let mut objects = Vec::new();
     for model in &models {
         let mesh = &model.mesh;
+        // A group without faces (only vertices, points or lines) adds nothing.
+        if mesh.indices.is_empty() {
+            continue;
+        }
         let who = format!("{}: object '{}'", path.display(), model.name);
         let material = match (forced, mesh.material_id) {
             (Some(m), _) => m,
@@ -87,6 +158,20 @@ pub(super) fn load(
                 ),
             })?,
             (None, None) => {
+                let defined: Vec<&str> = mtl_materials.iter().map(|m| m.name.as_str()).collect();
+                if let Some((line, name)) = obj_scan::usemtl_names(text)
+                    .into_iter()
+                    .find(|(_, n)| !defined.contains(&n.as_str()))
+                {
+                    return Err(Error::ObjLine {
+                        path: path.to_owned(),
+                        line,
+                        message: format!(
+                            "`usemtl {name}`: no MTL file defines it (defined: {})",
+                            defined.join(", ")
+                        ),
+                    });
+                }
                 return Err(Error::invalid(
                     who,
                     "faces have no material (no `usemtl`); give the object a `material`",
@@ -121,18 +206,36 @@ pub(super) fn load(
             let vertices = idx
                 .iter()
                 .map(|&i| {
-                    positions
-                        .get(i as usize)
-                        .copied()
-                        .ok_or_else(|| Error::Obj {
-                            path: path.to_owned(),
-                            message: format!(
-                                "object '{}' face {}: vertex index {} is out of range",
-                                model.name,
-                                fi + 1,
-                                i + 1
-                            ),
-                        })
+                    let p = positions.get(i as usize).copied();
+                    if p.is_some_and(|p| !p.is_finite()) {
+                        let what = "coordinate is NaN, infinite or beyond ±3.4e38";
+                        // A finite x y z divided by a tiny w can overflow too:
+                        // then no line shows a non-finite number.
+                        return Err(match obj_scan::first_nonfinite_vertex(text) {
+                            Some((line, statement)) => Error::ObjLine {
+                                path: path.to_owned(),
+                                line,
+                                message: format!("{statement}: {what}"),
+                            },
+                            None => Error::Obj {
+                                path: path.to_owned(),
+                                message: format!(
+                                    "object '{}' face {}: vertex {what}",
+                                    model.name,
+                                    fi + 1
+                                ),
+                            },
+                        });
+                    }
+                    p.ok_or_else(|| Error::Obj {
+                        path: path.to_owned(),
+                        message: format!(
+                            "object '{}' face {}: vertex index {} is out of range",
+                            model.name,
+                            fi + 1,
+                            i + 1
+                        ),
+                    })
                 })
                 .collect::<Result<Vec<_>>>()?;
             faces.push(Face { vertices, material });
