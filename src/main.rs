@@ -8,9 +8,18 @@ mod commands;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// The exit codes, shown by every `--help` and documented in README.md.
+const EXIT_CODES: &str = "\
+Exit codes:
+  0    success
+  1    bad input (scene, OBJ/MTL, a setting) or an output that could not be written
+  2    usage error (unknown flag, missing argument)
+  130  interrupted by Ctrl-C: after the first, the anytime result was written;
+       after a second, nothing was";
+
 /// Progressive radiosity with incident light metering.
 #[derive(Parser)]
-#[command(version, about, long_about = None)]
+#[command(version, about, long_about = None, after_help = EXIT_CODES)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -19,23 +28,51 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Solve a scene and write the metered image.
-    ///
-    /// Example: diffusor render scenes/cornell-box.ron -o cornell.png --report report.json
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  diffusor render scenes/cornell-box.ron -o cornell.png\n",
+        "  diffusor render scenes/cornell-box.ron -o cornell.png --hdr cornell.exr --report report.json\n",
+        "  diffusor render model.obj -o quick.png --element-size 0.1 --residual 0.01 -q\n",
+        "\n",
+        "Flags override the scene file's settings of the same name \
+         (--element-size is mesh.element_size, --residual solver.residual, ...).\n",
+        "Ctrl-C once stops shooting and writes the current result; twice quits without writing.\n\n",
+        "Exit codes: 0 success, 1 bad input, 2 usage, 130 interrupted."
+    ))]
     Render(commands::render::RenderArgs),
+    /// Describe a scene without solving it: objects, patches, elements,
+    /// emitters, emitted power, bounding box, warnings.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  diffusor info scenes/cornell-box.ron\n",
+        "  diffusor info model.obj --element-size 0.05 --verbose\n\n",
+        "Exit codes: 0 success, 1 bad input, 2 usage."
+    ))]
+    Info(commands::info::InfoArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => commands::render::run(args),
+        Command::Info(args) => commands::info::run(args),
     };
     match result {
+        Ok(()) if commands::interrupt::requested() => {
+            ExitCode::from(commands::interrupt::EXIT_CODE)
+        }
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            // One line saying what and where, then the causes not already in it.
+            let mut shown = e.to_string();
+            eprintln!("error: {shown}");
             let mut source = std::error::Error::source(&e);
             while let Some(s) = source {
-                eprintln!("  caused by: {s}");
+                let text = s.to_string();
+                if !shown.contains(&text) {
+                    eprintln!("  caused by: {text}");
+                }
+                shown = text;
                 source = s.source();
             }
             ExitCode::from(1)

@@ -1,5 +1,8 @@
 //! Arguments and loading shared by the subcommands.
 
+pub mod info;
+pub mod interrupt;
+pub mod progress;
 pub mod render;
 
 use clap::Args;
@@ -29,6 +32,20 @@ pub struct SolveArgs {
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Print more: a line per decade of unshot power, the energy bookkeeping.
+    #[arg(short, long, conflicts_with = "quiet")]
+    pub verbose: bool,
+}
+
+impl SolveArgs {
+    /// How much to print, from -q and -v.
+    pub fn verbosity(&self) -> progress::Verbosity {
+        match (self.quiet, self.verbose) {
+            (true, _) => progress::Verbosity::Quiet,
+            (false, true) => progress::Verbosity::Verbose,
+            (false, false) => progress::Verbosity::Normal,
+        }
+    }
 }
 
 /// Reads the scene and applies the command-line overrides.
@@ -44,12 +61,7 @@ pub fn load(args: &SolveArgs) -> Result<Scene, Error> {
         scene.solver.seed = seed;
     }
     if let Some(size) = args.element_size {
-        if !(size.is_finite() && size > 0.0) {
-            return Err(Error::invalid(
-                "--element-size",
-                format!("{size} must be a positive length in metres"),
-            ));
-        }
+        check_element_size(size)?;
         scene.element_size = size;
     }
     if let Some(r) = args.residual {
@@ -65,4 +77,16 @@ pub fn load(args: &SolveArgs) -> Result<Scene, Error> {
         scene.solver.max_shots = n;
     }
     Ok(scene)
+}
+
+/// Checks an `--element-size` value.
+pub fn check_element_size(size: f32) -> Result<(), Error> {
+    if size.is_finite() && size > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "--element-size",
+            format!("{size} must be a positive length in metres"),
+        ))
+    }
 }

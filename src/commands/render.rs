@@ -1,5 +1,6 @@
 //! `diffusor render`: solve, meter, rasterize, write.
 
+use super::progress::{SolveProgress, Verbosity};
 use super::{SolveArgs, load};
 use clap::Args;
 use diffusor::{Error, output_file, pipeline, view};
@@ -27,7 +28,13 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     let t = Instant::now();
     let scene = load(&args.solve)?;
     let load_time = t.elapsed().as_secs_f64();
-    let mut rendered = pipeline::render(&scene, |_| true)?;
+    let mut progress = SolveProgress::new(
+        args.solve.verbosity(),
+        scene.solver.residual,
+        scene.solver.max_shots,
+    );
+    let mut rendered = pipeline::render(&scene, |p| progress.observe(p))?;
+    drop(progress);
     rendered.times.load = load_time;
 
     let t = Instant::now();
@@ -44,7 +51,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         })?;
         output_file::write_atomically(path, &json)?;
     }
-    if !args.solve.quiet {
+    if args.solve.verbosity() >= Verbosity::Normal {
         for w in &report.warnings {
             eprintln!("warning: {w}");
         }
@@ -67,6 +74,27 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             "seconds: load {:.3}, mesh {:.3}, bvh {:.3}, solve {:.3}, meter {:.3}, raster {:.3}, write {:.3}",
             s.load, s.mesh, s.bvh, s.solve, s.meter, s.raster, s.write
         );
+        if args.solve.verbosity() >= Verbosity::Verbose {
+            let e = &report.solve;
+            let w = |p: [f64; 3]| format!("{:.4} {:.4} {:.4}", p[0], p[1], p[2]);
+            eprintln!(
+                "energy (W, r g b): emitted {}, absorbed {}, unshot {}, lost {}",
+                w(e.emitted_power),
+                w(e.absorbed_power),
+                w(e.unshot_power),
+                w(e.lost_power)
+            );
+            if e.seconds > 0.0 {
+                eprintln!(
+                    "solve rate: {:.1} shots/s, {:.3e} rays/s",
+                    e.shots as f64 / e.seconds,
+                    e.rays as f64 / e.seconds
+                );
+            }
+        }
+        for note in &report.notes {
+            eprintln!("note: {note}");
+        }
         eprintln!("wrote {}", args.output.display());
     }
     Ok(())

@@ -1,0 +1,183 @@
+//! `diffusor info`: what a scene contains, without solving it.
+
+use clap::Args;
+use diffusor::{Error, mesh::Mesh, scene::Scene};
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+/// Arguments of `diffusor info`.
+#[derive(Args)]
+pub struct InfoArgs {
+    /// Scene file (.ron) or a bare .obj.
+    pub scene: PathBuf,
+    /// Target element edge length, metres (overrides mesh.element_size).
+    #[arg(long)]
+    pub element_size: Option<f32>,
+    /// List every object (by default the first 20).
+    #[arg(short, long)]
+    pub verbose: bool,
+}
+
+/// Objects listed without --verbose.
+const LISTED: usize = 20;
+
+/// Runs `diffusor info`: prints to stdout, so it can be piped.
+pub fn run(args: InfoArgs) -> Result<(), Error> {
+    let mut scene = Scene::load(&args.scene)?;
+    if let Some(size) = args.element_size {
+        super::check_element_size(size)?;
+        scene.element_size = size;
+    }
+    let mesh = Mesh::build(&scene, scene.element_size).map_err(|e| e.in_file(&scene.source))?;
+    print!("{}", describe(&scene, &mesh, args.verbose));
+    Ok(())
+}
+
+/// The report `info` prints.
+fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let (lo, hi) = scene.bounds();
+    let faces: usize = scene.objects.iter().map(|o| o.faces.len()).sum();
+    let _ = writeln!(s, "scene:    {}", scene.source.display());
+    let _ = writeln!(
+        s,
+        "objects:  {} ({} faces, {} materials)",
+        scene.objects.len(),
+        faces,
+        scene.materials.len()
+    );
+    // Patches per object, and which objects emit.
+    let mut patches = vec![0usize; scene.objects.len()];
+    let mut emitting = vec![false; scene.objects.len()];
+    let mut power = [0f64; 3];
+    let mut emitters = 0;
+    for p in &mesh.patches {
+        patches[p.object as usize] += 1;
+        if p.emission.max_element() > 0.0 {
+            emitters += 1;
+            emitting[p.object as usize] = true;
+            for (c, w) in power.iter_mut().enumerate() {
+                *w += PI * p.emission[c] as f64 * p.area as f64;
+            }
+        }
+    }
+    for (i, o) in scene.objects.iter().enumerate() {
+        if i == LISTED && !all {
+            let _ = writeln!(
+                s,
+                "  … and {} more (--verbose lists all)",
+                scene.objects.len() - LISTED
+            );
+            break;
+        }
+        let _ = writeln!(
+            s,
+            "  {:<24} {} faces, {} patches{}",
+            o.name,
+            o.faces.len(),
+            patches[i],
+            if emitting[i] { ", emits" } else { "" }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "patches:  {} ({} input faces skipped)",
+        mesh.patches.len(),
+        mesh.skipped_faces
+    );
+    let _ = writeln!(
+        s,
+        "elements: {} (element size {} m), {} vertices",
+        mesh.elements.len(),
+        mesh.element_size,
+        mesh.vertices.len()
+    );
+    let names: Vec<&str> = scene
+        .objects
+        .iter()
+        .zip(&emitting)
+        .filter(|(_, e)| **e)
+        .map(|(o, _)| o.name.as_str())
+        .collect();
+    let _ = writeln!(
+        s,
+        "emitters: {} patches in {} objects{}{}",
+        emitters,
+        names.len(),
+        if names.is_empty() { "" } else { ": " },
+        names.join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "emitted power: {:.6} {:.6} {:.6} W (r g b; Σ π·Le·A)",
+        power[0], power[1], power[2]
+    );
+    let _ = writeln!(
+        s,
+        "bounding box: ({}, {}, {}) to ({}, {}, {}) m, diagonal {} m",
+        lo.x,
+        lo.y,
+        lo.z,
+        hi.x,
+        hi.y,
+        hi.z,
+        (hi - lo).length()
+    );
+    let c = &scene.camera;
+    let _ = writeln!(
+        s,
+        "camera:   {} × {} px, fov {}°, eye ({}, {}, {})",
+        c.width, c.height, c.fov_y_degrees, c.eye.x, c.eye.y, c.eye.z
+    );
+    let v = &scene.solver;
+    let _ = writeln!(
+        s,
+        "solver:   residual {}, max_shots {}, shooter_cells {}, far_field {:?}, ambient {}, seed {}",
+        v.residual, v.max_shots, v.shooter_cells, v.far_field, v.ambient, v.seed
+    );
+    let _ = writeln!(s, "warnings: {}", mesh.warnings.len());
+    for w in &mesh.warnings {
+        let _ = writeln!(s, "  {w}");
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn counts_and_emitted_power_of_a_small_scene() {
+        let text = r#"(
+            materials: {
+                "grey": (reflectance: (0.5, 0.5, 0.5)),
+                "lamp": (reflectance: (0.5, 0.5, 0.5), emission: (2, 1, 0)),
+            },
+            objects: [
+                (name: "floor", material: "grey", shape: Quad([(0,0,0), (2,0,0), (2,0,-1), (0,0,-1)])),
+                (name: "light", material: "lamp", shape: Quad([(0,1,0), (0,1,-1), (1,1,-1), (1,1,0)])),
+            ],
+            mesh: (element_size: 0.5),
+        )"#;
+        let desc = diffusor::scene::parse_ron(text, Path::new("t.ron")).unwrap();
+        let scene = Scene::from_desc(desc, Path::new("t.ron"), Path::new(".")).unwrap();
+        let mesh = Mesh::build(&scene, scene.element_size).unwrap();
+        let out = describe(&scene, &mesh, false);
+        assert!(out.contains("objects:  2 (2 faces, 2 materials)"), "{out}");
+        assert!(out.contains("patches:  2 "), "{out}");
+        // 2 m × 1 m at 0.5 m is 4 × 2 elements; 1 m² is 2 × 2.
+        assert!(out.contains("elements: 12 "), "{out}");
+        assert!(
+            out.contains("emitters: 1 patches in 1 objects: light"),
+            "{out}"
+        );
+        // π · (2, 1, 0) W·sr⁻¹·m⁻² · 1 m².
+        assert!(
+            out.contains("emitted power: 6.283185 3.141593 0.000000 W"),
+            "{out}"
+        );
+        assert!(out.contains("(0, 0, -1) to (2, 1, 0) m"), "{out}");
+    }
+}
