@@ -85,7 +85,8 @@ pub struct SolveProgress {
     window: VecDeque<Sample>,
     ln_residual: f64,
     max_shots: usize,
-    /// The next power of ten of the unshot fraction to report at -v.
+    /// The next power of ten of the unshot fraction to report at -v (from 10⁰,
+    /// so the first shot is reported: a sign the solve has started).
     next_decade: i32,
     told_interrupt: bool,
 }
@@ -120,7 +121,7 @@ impl SolveProgress {
             window: VecDeque::new(),
             ln_residual: residual.ln(),
             max_shots,
-            next_decade: -1,
+            next_decade: 0,
             told_interrupt: false,
         }
     }
