@@ -1,0 +1,48 @@
+//! The same scene, settings and seed give byte-identical output whatever the
+//! number of threads: the PNG and the report, timings aside.
+
+use std::path::Path;
+use std::process::Command;
+
+fn render(threads: &str, dir: &Path) -> (Vec<u8>, serde_json::Value) {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron");
+    let png = dir.join(format!("t{threads}.png"));
+    let report = dir.join(format!("t{threads}.json"));
+    let run = Command::new(env!("CARGO_BIN_EXE_diffusor"))
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&png)
+        .arg("--report")
+        .arg(&report)
+        .args(["--element-size", "0.1", "--threads", threads, "-q"])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    // Wall-clock times are the only thing allowed to differ.
+    json.as_object_mut().unwrap().remove("seconds").unwrap();
+    json["solve"]
+        .as_object_mut()
+        .unwrap()
+        .remove("seconds")
+        .unwrap();
+    (std::fs::read(&png).unwrap(), json)
+}
+
+#[test]
+fn one_and_two_threads_give_identical_png_and_report() {
+    let dir = std::env::temp_dir().join(format!("diffusor-determinism-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (png1, report1) = render("1", &dir);
+    let (png2, report2) = render("2", &dir);
+    assert!(report1["shots"].as_u64().unwrap() > 10, "{report1}");
+    assert_eq!(report1, report2);
+    assert!(png1 == png2, "the PNGs differ");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
