@@ -5,7 +5,8 @@
 //! solve observer checks after each shot; the command then meters and writes the
 //! current solution and exits with [`EXIT_CODE`]. A second Ctrl-C means "now":
 //! the process exits with [`EXIT_CODE`] without writing anything more (outputs
-//! are renamed into place whole, so none is left half-written).
+//! are renamed into place whole, so none is left half-written, and the
+//! temporary file of a write under way is removed).
 
 use std::sync::Once;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -32,6 +33,9 @@ pub fn install() {
 fn on_ctrl_c() {
     if PRESSES.fetch_add(1, Ordering::SeqCst) >= 1 {
         eprintln!("\ninterrupted again: exiting without writing");
+        // A write under way is abandoned: its temporary file goes, its target
+        // stays as it was.
+        diffusor::output_file::remove_unfinished();
         std::process::exit(EXIT_CODE.into());
     }
 }
