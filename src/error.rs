@@ -112,3 +112,26 @@ impl Error {
 
 /// Result with the library's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn in_file_names_the_scene_once() {
+        let p = Path::new("s.ron");
+        let e = Error::invalid("material 'a'", "bad").in_file(p);
+        assert_eq!(e.to_string(), "s.ron: material 'a': bad");
+        assert_eq!(e.in_file(p).to_string(), "s.ron: material 'a': bad");
+        let e = Error::invalid("scene", "nothing emits").in_file(p);
+        assert_eq!(e.to_string(), "s.ron: nothing emits");
+        let e = Error::Metering("dark".into()).in_file(p);
+        assert_eq!(e.to_string(), "s.ron: metering: dark");
+        let e = Error::Obj {
+            path: "m.obj".into(),
+            message: "x".into(),
+        };
+        assert_eq!(e.in_file(p).to_string(), "m.obj: x");
+    }
+}
