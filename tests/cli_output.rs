@@ -99,3 +99,35 @@ fn info_describes_the_cornell_box() {
         "{expected:.6}\n{out}"
     );
 }
+
+#[test]
+fn flags_override_the_scene_file() {
+    let dir = std::env::temp_dir().join(format!("diffusor-override-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let report = dir.join("r.json");
+    let png = dir.join("r.png");
+    let run = diffusor(&[
+        "render",
+        "scenes/cornell-box.ron",
+        "-o",
+        png.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+        "--element-size",
+        "0.2",
+        "--max-shots",
+        "3",
+        "-q",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    // The file says element_size 0.025 and no shot limit short of 10 000.
+    assert_eq!(r["element_size"].as_f64().unwrap() as f32, 0.2);
+    assert_eq!(r["shots"], 3);
+    assert_eq!(r["solve"]["stop_reason"], "shot_limit");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
