@@ -100,8 +100,9 @@ fn second_ctrl_c_exits_at_once_without_writing() {
     let mut child = start(&dir);
     sigint(&child);
     // Apart enough that the two signals are not merged into one, and well
-    // inside the shot under way (a shot of this mesh takes far longer).
-    std::thread::sleep(Duration::from_millis(50));
+    // inside the shot under way: a shot of this mesh takes about a second on
+    // one thread, and after it the raster and write take longer than 20 ms too.
+    std::thread::sleep(Duration::from_millis(20));
     sigint(&child);
     let status = wait(&mut child);
     assert_eq!(status.code(), Some(130), "{status:?}");
