@@ -39,6 +39,17 @@ pub enum Error {
         message: String,
     },
 
+    /// An OBJ or MTL file is wrong at a known line.
+    #[error("{path}:{line}: {message}")]
+    ObjLine {
+        /// The OBJ (or MTL) file.
+        path: PathBuf,
+        /// 1-based line of the problem.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+
     /// The scene parsed but is not physically or geometrically valid.
     #[error("{context}: {message}")]
     InvalidScene {
@@ -82,5 +93,55 @@ impl Error {
     }
 }
 
+impl Error {
+    /// Names the scene file in an error that does not name a file yet, so every
+    /// message says where the problem is: an [`Error::InvalidScene`] whose context
+    /// is a setting, material or object gets `path: ` in front (a bare "scene"
+    /// context becomes the path), and a metering error becomes an
+    /// [`Error::InvalidScene`] in `path: metering`. Errors that already name a
+    /// file (I/O, syntax, OBJ) are returned unchanged.
+    pub fn in_file(self, path: &std::path::Path) -> Self {
+        let file = path.display().to_string();
+        match self {
+            Error::InvalidScene { context, message } if !context.starts_with(&file) => {
+                let context = if context == "scene" {
+                    file
+                } else {
+                    format!("{file}: {context}")
+                };
+                Error::InvalidScene { context, message }
+            }
+            Error::Metering(message) => Error::InvalidScene {
+                context: format!("{file}: metering"),
+                message,
+            },
+            other => other,
+        }
+    }
+}
+
 /// Result with the library's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn in_file_names_the_scene_once() {
+        let p = Path::new("s.ron");
+        let e = Error::invalid("material 'a'", "bad").in_file(p);
+        assert_eq!(e.to_string(), "s.ron: material 'a': bad");
+        assert_eq!(e.in_file(p).to_string(), "s.ron: material 'a': bad");
+        let e = Error::invalid("scene", "nothing emits").in_file(p);
+        assert_eq!(e.to_string(), "s.ron: nothing emits");
+        let e = Error::Metering("dark".into()).in_file(p);
+        assert_eq!(e.to_string(), "s.ron: metering: dark");
+        let e = Error::Obj {
+            path: "m.obj".into(),
+            message: "x".into(),
+        };
+        assert_eq!(e.in_file(p).to_string(), "m.obj: x");
+    }
+}

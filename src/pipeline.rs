@@ -57,7 +57,13 @@ pub struct Solved {
 }
 
 /// Meshes a scene and builds its BVH.
+///
+/// Errors from here on are about the scene as a whole, so they name its file.
 pub fn prepare(scene: &Scene) -> Result<Prepared> {
+    prepare_unnamed(scene).map_err(|e| e.in_file(&scene.source))
+}
+
+fn prepare_unnamed(scene: &Scene) -> Result<Prepared> {
     let mut times = PhaseTimes::default();
     let t = Instant::now();
     let mesh = Mesh::build(scene, scene.element_size)?;
@@ -78,8 +84,9 @@ impl Prepared {
     pub fn solve(self, scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Solved> {
         let mut times = self.times;
         let t = Instant::now();
-        let solution =
-            ProgressiveSolver::new(&self.mesh, &self.caster, &scene.solver)?.run(observer);
+        let solution = ProgressiveSolver::new(&self.mesh, &self.caster, &scene.solver)
+            .map_err(|e| e.in_file(&scene.source))?
+            .run(observer);
         times.solve = t.elapsed().as_secs_f64();
         Ok(Solved {
             mesh: self.mesh,
@@ -116,6 +123,7 @@ impl Solved {
             &self.caster,
             &self.solution,
         )
+        .map_err(|e| e.in_file(&scene.source))
     }
 
     /// Meters and rasterizes the scene's view of this solution.

@@ -1,5 +1,8 @@
 //! Arguments and loading shared by the subcommands.
 
+pub mod info;
+pub mod interrupt;
+pub mod progress;
 pub mod render;
 pub mod solve;
 
@@ -30,6 +33,20 @@ pub struct SolveArgs {
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Print more: a line per decade of unshot power, the energy bookkeeping.
+    #[arg(short, long, conflicts_with = "quiet")]
+    pub verbose: bool,
+}
+
+impl SolveArgs {
+    /// How much to print, from -q and -v.
+    pub fn verbosity(&self) -> progress::Verbosity {
+        match (self.quiet, self.verbose) {
+            (true, _) => progress::Verbosity::Quiet,
+            (false, true) => progress::Verbosity::Verbose,
+            (false, false) => progress::Verbosity::Normal,
+        }
+    }
 }
 
 /// Reads the scene and applies the command-line overrides.
@@ -45,12 +62,7 @@ pub fn load(args: &SolveArgs) -> Result<Scene, Error> {
         scene.solver.seed = seed;
     }
     if let Some(size) = args.element_size {
-        if !(size.is_finite() && size > 0.0) {
-            return Err(Error::invalid(
-                "--element-size",
-                format!("{size} must be a positive length in metres"),
-            ));
-        }
+        check_element_size(size)?;
         scene.element_size = size;
     }
     if let Some(r) = args.residual {
@@ -93,4 +105,35 @@ pub fn print_metering(metering: &Metering) {
         metering.median_irradiance,
         metering.scale
     );
+}
+
+/// Prints the energy bookkeeping and the solve rate (`-v`).
+pub fn print_energy(e: &SolveStats) {
+    let w = |p: [f64; 3]| format!("{:.4} {:.4} {:.4}", p[0], p[1], p[2]);
+    eprintln!(
+        "energy (W, r g b): emitted {}, absorbed {}, unshot {}, lost {}",
+        w(e.emitted_power),
+        w(e.absorbed_power),
+        w(e.unshot_power),
+        w(e.lost_power)
+    );
+    if e.seconds > 0.0 {
+        eprintln!(
+            "solve rate: {:.1} shots/s, {:.3e} rays/s",
+            e.shots as f64 / e.seconds,
+            e.rays as f64 / e.seconds
+        );
+    }
+}
+
+/// Checks an `--element-size` value.
+pub fn check_element_size(size: f32) -> Result<(), Error> {
+    if size.is_finite() && size > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "--element-size",
+            format!("{size} must be a positive length in metres"),
+        ))
+    }
 }

@@ -1,5 +1,6 @@
 //! `diffusor render`: solve (or load a saved solution), meter, rasterize, write.
 
+use super::progress::{SolveProgress, Verbosity};
 use super::{SolveArgs, load};
 use clap::Args;
 use diffusor::{Error, final_gather::GatherSettings, output_file, pipeline, solution_file, view};
@@ -42,7 +43,16 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             let solution = solution_file::load(path, &prepared.mesh)?;
             prepared.with_solution(solution)
         }
-        None => pipeline::solve(&scene, |_| true)?,
+        None => {
+            let mut progress = SolveProgress::new(
+                args.solve.verbosity(),
+                scene.solver.residual,
+                scene.solver.max_shots,
+            );
+            let solved = pipeline::solve(&scene, |p| progress.observe(p))?;
+            drop(progress);
+            solved
+        }
     };
     let options = pipeline::RenderOptions {
         view_gather: args.gather.map(|n| GatherSettings {
@@ -67,7 +77,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         })?;
         output_file::write_atomically(path, &json)?;
     }
-    if !args.solve.quiet {
+    if args.solve.verbosity() >= Verbosity::Normal {
         if let Some(path) = &args.solution {
             eprintln!("solution from {} (not re-solved)", path.display());
         }
@@ -78,6 +88,12 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             "seconds: load {:.3}, mesh {:.3}, bvh {:.3}, solve {:.3}, meter {:.3}, raster {:.3}, write {:.3}",
             s.load, s.mesh, s.bvh, s.solve, s.meter, s.raster, s.write
         );
+        if args.solve.verbosity() >= Verbosity::Verbose {
+            super::print_energy(&report.solve);
+        }
+        for note in &report.notes {
+            eprintln!("note: {note}");
+        }
         eprintln!("wrote {}", args.output.display());
     }
     Ok(())

@@ -1,7 +1,8 @@
 //! `diffusor solve`: solve once, then export the lit mesh and/or save the
 //! solution for `render --solution`.
 
-use super::{SolveArgs, load, print_metering, print_solve};
+use super::progress::{SolveProgress, Verbosity};
+use super::{SolveArgs, load, print_energy, print_metering, print_solve};
 use clap::{Args, ValueEnum};
 use diffusor::export::{ColorMode, ExportMesh, Format};
 use diffusor::{Error, pipeline, solution_file};
@@ -51,10 +52,19 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
         Colors::Irradiance => ColorMode::Irradiance,
     };
     let scene = load(&args.solve)?;
-    let solved = pipeline::solve(&scene, |_| true)?;
-    let quiet = args.solve.quiet;
+    let mut progress = SolveProgress::new(
+        args.solve.verbosity(),
+        scene.solver.residual,
+        scene.solver.max_shots,
+    );
+    let solved = pipeline::solve(&scene, |p| progress.observe(p))?;
+    drop(progress);
+    let quiet = args.solve.verbosity() == Verbosity::Quiet;
     if !quiet {
         print_solve(&solved.mesh, &solved.solution.stats);
+        if args.solve.verbosity() >= Verbosity::Verbose {
+            print_energy(&solved.solution.stats);
+        }
     }
     if let Some(path) = &args.save {
         solution_file::save(path, &solved.mesh, &solved.solution)?;
