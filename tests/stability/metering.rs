@@ -1,7 +1,7 @@
 //! 10. Metering edge cases: every failure is a clear error, never m = ∞ or NaN.
 
 use crate::support::scene;
-use diffusor::{Error, pipeline};
+use diffusor::pipeline;
 use std::f32::consts::PI;
 
 fn room(objects: &str, camera: &str, metering: &str) -> String {
@@ -116,7 +116,8 @@ fn manual_diffusors_off_every_surface_are_named() {
     let text = room(&format!("{ROOM} {PANEL}"), INSIDE, metering);
     let err = pipeline::render(&scene(&text), |_| true).err().unwrap();
     println!("{err}");
-    assert!(matches!(err, Error::Metering(_)));
+    // The pipeline names the scene file in front of the metering error.
+    assert!(err.to_string().contains("test.ron: metering"), "{err}");
     assert!(err.to_string().contains("metering.diffusors[0]"), "{err}");
     // A diffusor on the floor is accepted.
     let metering = "(diffusors: [(position: (1, 0, 1), normal: (0, 1, 0))])";

@@ -91,12 +91,13 @@ fn bad_numbers_are_named() {
     expect_err(
         "NaN coordinate in an OBJ",
         from_text(&scene_with(GREY, "Obj(\"nan.obj\")")),
-        &["object 'thing/tri' face 1", "NaN"],
+        // The OBJ pre-scan names the file and the line of the bad vertex.
+        &["nan.obj:5:", "NaN"],
     );
     expect_err(
         "infinite coordinate in an OBJ",
         from_text(&scene_with(GREY, "Obj(\"inf.obj\")")),
-        &["object 'thing/tri' face 1", "infinite"],
+        &["inf.obj:", "infinite"],
     );
 }
 
