@@ -27,13 +27,16 @@
 pub mod camera;
 pub mod color;
 pub mod error;
+pub mod error_metrics;
 pub mod form_factor;
 pub mod mesh;
 pub mod meter;
 pub mod output_file;
 pub mod pipeline;
+pub mod probe;
 pub mod random;
 pub mod ray_caster;
+pub mod reference;
 pub mod report;
 pub mod scene;
 pub mod solve;

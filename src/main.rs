@@ -22,12 +22,18 @@ enum Command {
     ///
     /// Example: diffusor render scenes/cornell-box.ron -o cornell.png --report report.json
     Render(commands::render::RenderArgs),
+    /// Irradiance at given points (like rtrace -I), from the solution or the
+    /// Monte Carlo reference.
+    ///
+    /// Example: diffusor probe scenes/cornell-box.ron --points points.csv -o out.csv
+    Probe(commands::probe::ProbeArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => commands::render::run(args),
+        Command::Probe(args) => commands::probe::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,9 +1,10 @@
 //! Arguments and loading shared by the subcommands.
 
+pub mod probe;
 pub mod render;
 
 use clap::Args;
-use diffusor::{Error, scene::Scene};
+use diffusor::{Error, scene::Scene, scene::desc::EstimatorKind};
 use std::path::PathBuf;
 
 /// Settings shared by every command that solves; they override the scene file.
@@ -26,6 +27,13 @@ pub struct SolveArgs {
     /// Shot limit (overrides solver.max_shots).
     #[arg(long)]
     pub max_shots: Option<usize>,
+    /// Form-factor estimator: vertex (source-to-vertex) or shooting (Monte
+    /// Carlo; overrides solver.estimator).
+    #[arg(long, value_parser = ["vertex", "shooting"])]
+    pub estimator: Option<String>,
+    /// Rays per shot of the shooting estimator (overrides solver.shooting_rays).
+    #[arg(long)]
+    pub shooting_rays: Option<usize>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -63,6 +71,21 @@ pub fn load(args: &SolveArgs) -> Result<Scene, Error> {
     }
     if let Some(n) = args.max_shots {
         scene.solver.max_shots = n;
+    }
+    if let Some(e) = &args.estimator {
+        scene.solver.estimator = match e.as_str() {
+            "shooting" => EstimatorKind::Shooting,
+            _ => EstimatorKind::Vertex,
+        };
+    }
+    if let Some(n) = args.shooting_rays {
+        if n == 0 || n > 1 << 26 {
+            return Err(Error::invalid(
+                "--shooting-rays",
+                format!("{n} must be between 1 and 67108864"),
+            ));
+        }
+        scene.solver.shooting_rays = n;
     }
     Ok(scene)
 }

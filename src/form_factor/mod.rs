@@ -3,11 +3,14 @@
 //! A [`Shot`] is the shooting patch cut into source cells, each carrying the
 //! unshot radiosity of the element under its sample point. A
 //! [`FormFactorEstimator`] turns a shot into the irradiance it delivers to every
-//! mesh vertex. One estimator per file; [`SourceToVertex`] is the default.
+//! mesh vertex. One estimator per file; [`SourceToVertex`] is the default,
+//! [`Shooting`] (Monte Carlo shooting) the alternative.
 
 pub mod lambert;
+mod shooting;
 mod vertex;
 
+pub use shooting::Shooting;
 pub use vertex::SourceToVertex;
 
 use crate::mesh::{Mesh, Piece};

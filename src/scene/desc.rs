@@ -165,6 +165,19 @@ pub enum FarFieldRule {
     Disk,
 }
 
+/// Which form-factor estimator distributes each shot.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
+pub enum EstimatorKind {
+    /// Source-to-vertex ray casting with exact near-field form factors
+    /// ([`crate::form_factor::SourceToVertex`]).
+    #[default]
+    Vertex,
+    /// Monte Carlo shooting: `shooting_rays` cosine-distributed rays per shot,
+    /// each carrying its share of the power to the element it hits
+    /// ([`crate::form_factor::Shooting`]).
+    Shooting,
+}
+
 /// Progressive refinement settings.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -188,6 +201,16 @@ pub struct SolverDesc {
     /// Seed of every random choice (sample jitter).
     #[serde(default)]
     pub seed: u64,
+    /// Form-factor estimator (default `Vertex`).
+    #[serde(default)]
+    pub estimator: EstimatorKind,
+    /// Rays per shot of the `Shooting` estimator (default 65536).
+    #[serde(default = "default_shooting_rays")]
+    pub shooting_rays: usize,
+}
+
+fn default_shooting_rays() -> usize {
+    65_536
 }
 
 fn default_residual() -> f64 {
@@ -212,6 +235,8 @@ impl Default for SolverDesc {
             far_field: FarFieldRule::default(),
             ambient: true,
             seed: 0,
+            estimator: EstimatorKind::default(),
+            shooting_rays: default_shooting_rays(),
         }
     }
 }

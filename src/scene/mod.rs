@@ -325,6 +325,12 @@ fn check_solver(s: &SolverDesc) -> Result<()> {
             format!("{} must be between 1 and 65536", s.shooter_cells),
         ));
     }
+    if s.shooting_rays == 0 || s.shooting_rays > 1 << 26 {
+        return Err(Error::invalid(
+            "solver.shooting_rays",
+            format!("{} must be between 1 and 67108864", s.shooting_rays),
+        ));
+    }
     Ok(())
 }
 

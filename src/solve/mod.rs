@@ -13,11 +13,11 @@
 //! it is that error alone, and may have either sign).
 
 use crate::error::{Error, Result};
-use crate::form_factor::{FormFactorEstimator, Shot, SourceToVertex};
+use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex};
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
-use crate::scene::desc::SolverDesc;
+use crate::scene::desc::{EstimatorKind, SolverDesc};
 use glam::{DVec3, Vec3};
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -117,12 +117,17 @@ pub struct ProgressiveSolver<'a> {
 }
 
 impl<'a> ProgressiveSolver<'a> {
-    /// A solver with the default source-to-vertex estimator. Fails when nothing
-    /// in the scene emits.
+    /// A solver with the estimator the settings name (`solver.estimator`).
+    /// Fails when nothing in the scene emits.
     pub fn new(mesh: &'a Mesh, caster: &'a RayCaster, settings: &SolverDesc) -> Result<Self> {
-        let estimator = Box::new(SourceToVertex {
-            far_field: settings.far_field,
-        });
+        let estimator: Box<dyn FormFactorEstimator> = match settings.estimator {
+            EstimatorKind::Vertex => Box::new(SourceToVertex {
+                far_field: settings.far_field,
+            }),
+            EstimatorKind::Shooting => Box::new(Shooting {
+                rays: settings.shooting_rays,
+            }),
+        };
         Self::with_estimator(mesh, caster, settings, estimator)
     }
 

@@ -1,0 +1,430 @@
+//! Irradiance at given points (`diffusor probe`), like RADIANCE's `rtrace -I`.
+//!
+//! Input: a CSV of points `x,y,z,nx,ny,nz` (metres; the normal need not be unit
+//! length). Each point is matched to the nearest surface (piece) within a
+//! distance tolerance whose unit normal agrees with the point's (cosine ≥
+//! [`NORMAL_AGREEMENT`]); the point is projected onto it and the irradiance read
+//! from the solution there, interpolated on the element's triangles exactly as
+//! the view and the meter do ([`crate::meter::irradiance_at`], ambient included).
+//! A point that matches no surface gets an explicit status, never a silent zero:
+//!
+//! | status | meaning |
+//! |---|---|
+//! | `ok` | on a surface facing the given normal; value from the solution (or the reference) |
+//! | `off-surface` | no surface within the tolerance; no value from a solution |
+//! | `normal-mismatch` | a surface is within the tolerance but faces elsewhere (e.g. its back) |
+//! | `free-space` | reference mode only: no surface there, so the gather was done in free space |
+//!
+//! With a [`Reference`] instead of a solution the value is the Monte Carlo gather
+//! at the same projected point and surface normal, with its standard error.
+
+use crate::error::{Error, Result};
+use crate::mesh::{Mesh, Piece};
+use crate::meter::irradiance_at;
+use crate::reference::Reference;
+use crate::solve::Solution;
+use glam::Vec3;
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Minimum cosine between a point's normal and a surface's for them to agree
+/// (about 25°, as for hand-placed metering diffusors).
+pub const NORMAL_AGREEMENT: f32 = 0.9;
+
+/// Default distance tolerance as a fraction of the scene's diagonal.
+pub const DEFAULT_TOLERANCE: f32 = 1e-3;
+
+/// One input point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProbePoint {
+    /// 1-based line in its file.
+    pub line: usize,
+    /// Position, metres.
+    pub position: Vec3,
+    /// Unit normal.
+    pub normal: Vec3,
+}
+
+/// How a point relates to the surfaces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// On a surface facing the normal.
+    Ok,
+    /// No surface within the tolerance.
+    OffSurface,
+    /// A surface within the tolerance faces elsewhere.
+    NormalMismatch,
+    /// Reference mode, no surface: gathered in free space.
+    FreeSpace,
+}
+
+impl Status {
+    /// The word written to the CSV.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::OffSurface => "off-surface",
+            Status::NormalMismatch => "normal-mismatch",
+            Status::FreeSpace => "free-space",
+        }
+    }
+}
+
+/// The surface found for a point.
+#[derive(Clone, Copy, Debug)]
+pub struct Located {
+    /// Ok, off-surface or normal-mismatch.
+    pub status: Status,
+    /// The matched piece (for `Ok`).
+    pub piece: Option<u32>,
+    /// The point projected onto it (the input point otherwise).
+    pub surface_point: Vec3,
+    /// Distance from the input point to the nearest surface considered, metres
+    /// (infinite when none is near).
+    pub distance: f32,
+}
+
+/// One output row.
+#[derive(Clone, Copy, Debug)]
+pub struct ProbeResult {
+    /// The input point.
+    pub point: ProbePoint,
+    /// Where it landed.
+    pub located: Located,
+    /// Irradiance, W·m⁻² per channel (None when there is no value).
+    pub irradiance: Option<Vec3>,
+    /// Standard error, W·m⁻² (reference mode only).
+    pub std_error: Option<Vec3>,
+}
+
+/// Reads a points CSV (see [`parse_points`]).
+pub fn read_points(path: &Path) -> Result<Vec<ProbePoint>> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    parse_points(&text, path)
+}
+
+/// Parses points: comma-separated, one per line; blank lines and lines starting
+/// with `#` are skipped. An optional header names the columns (any order, extra
+/// columns ignored; `x,y,z,nx,ny,nz` required); without one the first six
+/// columns are x, y, z, nx, ny, nz. Errors name `file:line`.
+pub fn parse_points(text: &str, path: &Path) -> Result<Vec<ProbePoint>> {
+    const NAMES: [&str; 6] = ["x", "y", "z", "nx", "ny", "nz"];
+    let at = |line: usize| format!("{}:{line}", path.display());
+    let mut columns: Option<[usize; 6]> = None;
+    let mut width = 6;
+    let mut points = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        let trimmed = raw.trim().trim_start_matches('\u{feff}');
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = trimmed.split(',').map(str::trim).collect();
+        if columns.is_none() {
+            let numeric = fields.iter().all(|f| f.parse::<f64>().is_ok());
+            if !numeric {
+                let mut idx = [0usize; 6];
+                for (k, name) in NAMES.iter().enumerate() {
+                    idx[k] = fields
+                        .iter()
+                        .position(|f| f.eq_ignore_ascii_case(name))
+                        .ok_or_else(|| {
+                            Error::invalid(
+                                at(line),
+                                format!(
+                                    "header '{trimmed}' lacks column '{name}' (need x,y,z,nx,ny,nz)"
+                                ),
+                            )
+                        })?;
+                }
+                columns = Some(idx);
+                width = fields.len();
+                continue;
+            }
+            columns = Some([0, 1, 2, 3, 4, 5]);
+            width = fields.len().max(6);
+        }
+        let idx = columns.unwrap();
+        if fields.len() < 6 || fields.len() != width {
+            return Err(Error::invalid(
+                at(line),
+                format!("{} fields, expected {width}", fields.len()),
+            ));
+        }
+        let mut v = [0f32; 6];
+        for (k, &c) in idx.iter().enumerate() {
+            let f = fields[c];
+            v[k] = f
+                .parse::<f32>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    Error::invalid(
+                        at(line),
+                        format!("column '{}': '{f}' is not a finite number", NAMES[k]),
+                    )
+                })?;
+        }
+        let n = Vec3::new(v[3], v[4], v[5]);
+        if !(n.length_squared() > 0.0 && n.length_squared().is_finite()) {
+            return Err(Error::invalid(at(line), "the normal (nx,ny,nz) is zero"));
+        }
+        points.push(ProbePoint {
+            line,
+            position: Vec3::new(v[0], v[1], v[2]),
+            normal: n.normalize(),
+        });
+    }
+    if points.is_empty() {
+        return Err(Error::invalid(
+            path.display().to_string(),
+            "no points (expected lines x,y,z,nx,ny,nz)",
+        ));
+    }
+    Ok(points)
+}
+
+/// The closest point of a piece to `p`: of its triangles (p00, p10, p11) and
+/// (p00, p11, p01), the same ones the ray caster intersects, so a slightly
+/// non-planar quad is measured as it is traced.
+fn closest_on_piece(piece: &Piece, p: Vec3) -> Vec3 {
+    let [p00, p10, p11, p01] = piece.corners;
+    let a = closest_on_triangle(p, p00, p10, p11);
+    if piece.triangle {
+        return a;
+    }
+    let b = closest_on_triangle(p, p00, p11, p01);
+    if a.distance_squared(p) <= b.distance_squared(p) {
+        a
+    } else {
+        b
+    }
+}
+
+/// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
+fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    a + ab * (vb * denom) + ac * (vc * denom)
+}
+
+/// Finds the surface of point `p` with unit normal `n`: the nearest piece
+/// within `tolerance` metres whose normal agrees.
+pub fn locate(mesh: &Mesh, p: Vec3, n: Vec3, tolerance: f32) -> Located {
+    let mut best: Option<(f32, u32, Vec3)> = None;
+    let mut nearest = f32::INFINITY;
+    for (i, piece) in mesh.pieces.iter().enumerate() {
+        let q = closest_on_piece(piece, p);
+        let d = q.distance(p);
+        nearest = nearest.min(d);
+        if d <= tolerance
+            && piece.normal.dot(n) >= NORMAL_AGREEMENT
+            && best.is_none_or(|(bd, _, _)| d < bd)
+        {
+            best = Some((d, i as u32, q));
+        }
+    }
+    match best {
+        Some((d, piece, q)) => Located {
+            status: Status::Ok,
+            piece: Some(piece),
+            surface_point: q,
+            distance: d,
+        },
+        None => Located {
+            status: if nearest <= tolerance {
+                Status::NormalMismatch
+            } else {
+                Status::OffSurface
+            },
+            piece: None,
+            surface_point: p,
+            distance: nearest,
+        },
+    }
+}
+
+/// Reads the solution at each point.
+pub fn probe_solution(
+    mesh: &Mesh,
+    solution: &Solution,
+    points: &[ProbePoint],
+    tolerance: f32,
+) -> Vec<ProbeResult> {
+    points
+        .par_iter()
+        .map(|pt| {
+            let located = locate(mesh, pt.position, pt.normal, tolerance);
+            let irradiance = located
+                .piece
+                .map(|piece| irradiance_at(mesh, solution, piece, located.surface_point));
+            ProbeResult {
+                point: *pt,
+                located,
+                irradiance,
+                std_error: None,
+            }
+        })
+        .collect()
+}
+
+/// Gathers the reference at each point with `samples` paths. Points on a
+/// surface are gathered at their projection with the surface's normal; points
+/// near no surface in free space with their own normal (`free-space`).
+pub fn probe_reference(
+    reference: &Reference,
+    points: &[ProbePoint],
+    tolerance: f32,
+    samples: u32,
+) -> Vec<ProbeResult> {
+    let mesh = reference.mesh();
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, pt)| {
+            let mut located = locate(mesh, pt.position, pt.normal, tolerance);
+            let gather = match (located.status, located.piece) {
+                (Status::Ok, Some(piece)) => {
+                    let pc = &mesh.pieces[piece as usize];
+                    Some((located.surface_point, pc.normal, Some(pc.patch)))
+                }
+                (Status::OffSurface, _) => {
+                    located.status = Status::FreeSpace;
+                    Some((pt.position, pt.normal, None))
+                }
+                _ => None,
+            };
+            let est =
+                gather.map(|(x, n, patch)| reference.irradiance(x, n, patch, samples, i as u64));
+            ProbeResult {
+                point: *pt,
+                located,
+                irradiance: est.map(|e| e.value()),
+                std_error: est.map(|e| e.error()),
+            }
+        })
+        .collect()
+}
+
+/// The output CSV: the input columns, `E_r,E_g,E_b` (W·m⁻²), the standard
+/// errors `se_r,se_g,se_b` when given, `status` and `distance_m` (to the
+/// matched or nearest surface). Rows without a value have empty E fields.
+pub fn to_csv(results: &[ProbeResult]) -> String {
+    let with_errors = results.iter().any(|r| r.std_error.is_some());
+    let mut s = String::from("x,y,z,nx,ny,nz,E_r,E_g,E_b");
+    if with_errors {
+        s.push_str(",se_r,se_g,se_b");
+    }
+    s.push_str(",status,distance_m\n");
+    let triple = |s: &mut String, v: Option<Vec3>| match v {
+        Some(v) => {
+            let _ = write!(s, ",{},{},{}", v.x, v.y, v.z);
+        }
+        None => s.push_str(",,,"),
+    };
+    for r in results {
+        let (p, n) = (r.point.position, r.point.normal);
+        let _ = write!(s, "{},{},{},{},{},{}", p.x, p.y, p.z, n.x, n.y, n.z);
+        triple(&mut s, r.irradiance);
+        if with_errors {
+            triple(&mut s, r.std_error);
+        }
+        let d = r.located.distance;
+        let _ = writeln!(
+            s,
+            ",{},{}",
+            r.located.status.as_str(),
+            if d.is_finite() {
+                d.to_string()
+            } else {
+                String::new()
+            }
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tests_support::two_quads;
+
+    #[test]
+    fn csv_with_header_comments_and_any_column_order() {
+        let text =
+            "# probe grid\nnz,x,y,z,nx,ny,label\n1,0.5,0.5,0,0,0,a\n\n2, 0.25,0.5,1e-4,0,0,b\n";
+        let pts = parse_points(text, Path::new("p.csv")).unwrap();
+        assert_eq!(pts.len(), 2);
+        assert_eq!(pts[1].line, 5);
+        assert_eq!(pts[1].position, Vec3::new(0.25, 0.5, 1e-4));
+        assert_eq!(pts[1].normal, Vec3::Z);
+    }
+
+    #[test]
+    fn bad_csv_names_file_and_line() {
+        let cases = [
+            ("0,0,0,0,0,1\n0,0,zero,0,0,1\n", "p.csv:2", "'zero'"),
+            ("0,0,0,0,0,1\n0,0,0,0,0\n", "p.csv:2", "5 fields"),
+            ("x,y,z,nx,ny\n", "p.csv:1", "'nz'"),
+            ("\n\n0,0,0,0,0,0\n", "p.csv:3", "normal"),
+            ("0,0,0,0,0,inf\n", "p.csv:1", "finite"),
+        ];
+        for (text, at, what) in cases {
+            let e = parse_points(text, Path::new("p.csv"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(at) && e.contains(what), "{e}");
+        }
+        assert!(parse_points("# nothing\n", Path::new("p.csv")).is_err());
+    }
+
+    #[test]
+    fn points_are_located_or_flagged() {
+        let mesh = two_quads(); // floor z = 0 facing +z, ceiling z = 1 facing −z
+        let tol = 1e-3;
+        let on = locate(&mesh, Vec3::new(0.3, 0.6, 5e-4), Vec3::Z, tol);
+        assert_eq!(on.status, Status::Ok);
+        assert_eq!(on.piece, Some(0));
+        assert!((on.surface_point - Vec3::new(0.3, 0.6, 0.0)).length() < 1e-6);
+        // The ceiling seen with the floor's normal: its back.
+        let back = locate(&mesh, Vec3::new(0.3, 0.6, 1.0), Vec3::Z, tol);
+        assert_eq!(back.status, Status::NormalMismatch);
+        let off = locate(&mesh, Vec3::new(0.3, 0.6, 0.5), Vec3::Z, tol);
+        assert_eq!(off.status, Status::OffSurface);
+        assert!((off.distance - 0.5).abs() < 1e-6);
+        // Just outside the floor's edge, within the tolerance: still on it.
+        let edge = locate(&mesh, Vec3::new(1.0005, 0.5, 0.0), Vec3::Z, tol);
+        assert_eq!(edge.status, Status::Ok);
+        assert!((edge.surface_point.x - 1.0).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,343 @@
+//! An independent reference: Monte Carlo gathering of irradiance at a point.
+//!
+//! It shares only the geometry (the mesh's pieces, their patches' reflectance and
+//! emission) and the ray caster with the solver: no elements, vertices, shots,
+//! form factors or interpolation. So when it agrees with the solver, the agreement
+//! means something.
+//!
+//! ## The estimator
+//! Irradiance at x with unit normal n is E(x) = ∫ L(x, ω) cosθ dω. Every surface
+//! is Lambertian: L_out(y) = Le(y) + ρ(y)/π · E(y). One sample is a path:
+//! - at x itself and at every later path vertex y_k, **next-event estimation**:
+//!   pick a point z on an emitting triangle with probability density p_A(z)
+//!   (triangle chosen ∝ its power, point uniform on it), cast a shadow ray, and
+//!   add β · Le(z) cosθ_y cosθ_z / (|z − y|² p_A(z));
+//! - then continue by a **cosine-distributed** direction (pdf cosθ/π), so the
+//!   throughput β is multiplied by exactly ρ of the surface hit (π·ρ/π);
+//! - emission met by these continuation rays is **never** added: every path
+//!   vertex's direct light was already taken by NEE, including at x (the
+//!   probe point plays the camera's role, so the gather's direct part is NEE
+//!   alone and nothing is counted twice);
+//! - **Russian roulette** after every bounce: survive with q = min(1, max β),
+//!   then β /= q (unbiased). Paths stop on a miss, on the back of a surface
+//!   (surfaces are one-sided: their back is black), or after [`MAX_BOUNCES`]
+//!   bounces (the only bias: at most ρ_max^MAX_BOUNCES of the indirect part).
+//!
+//! ## Determinism
+//! Every random number is a pure function of (seed, point index, sample index,
+//! bounce, purpose) ([`crate::random`]). Samples run in fixed blocks of
+//! [`BLOCK`] in parallel; block sums are reduced in block order, so the result
+//! is bit-identical for any thread count.
+
+use crate::mesh::Mesh;
+use crate::random;
+use crate::ray_caster::RayCaster;
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::f32::consts::PI;
+
+/// Path length limit (bounces after the probe point). With ρ ≤ 0.95 the
+/// truncated indirect fraction is below 0.95^256 ≈ 2e-6.
+pub const MAX_BOUNCES: u32 = 256;
+/// Samples per parallel block.
+pub const BLOCK: u32 = 256;
+/// Ray origins are lifted off their surface by this fraction of the scene's
+/// diagonal (the same scale as the solver's receiver offset).
+pub const LIFT: f32 = 1e-6;
+
+/// An emitting triangle, for next-event estimation.
+#[derive(Clone, Copy, Debug)]
+struct EmitterTriangle {
+    corners: [Vec3; 3],
+    normal: Vec3,
+    emission: Vec3,
+    patch: u32,
+    area: f32,
+    /// Probability of choosing this triangle.
+    probability: f32,
+}
+
+/// An irradiance estimate with its standard error.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Estimate {
+    /// Irradiance E, W·m⁻² per channel.
+    pub irradiance: [f64; 3],
+    /// Standard error of the mean, W·m⁻² per channel.
+    pub std_error: [f64; 3],
+    /// Paths traced.
+    pub samples: u32,
+}
+
+impl Estimate {
+    /// Irradiance as a `Vec3`.
+    pub fn value(&self) -> Vec3 {
+        DVec3::from(self.irradiance).as_vec3()
+    }
+
+    /// Standard error as a `Vec3`.
+    pub fn error(&self) -> Vec3 {
+        DVec3::from(self.std_error).as_vec3()
+    }
+}
+
+/// The Monte Carlo gatherer over one mesh.
+pub struct Reference<'a> {
+    mesh: &'a Mesh,
+    caster: &'a RayCaster,
+    emitters: Vec<EmitterTriangle>,
+    /// Cumulative probabilities of `emitters`.
+    cdf: Vec<f32>,
+    seed: u64,
+    lift: f32,
+}
+
+/// Purposes, mixed into the random keys so no two decisions share a number.
+const NEE_CHOICE: u64 = 1;
+const NEE_POINT: u64 = 2;
+const BOUNCE_DIR: u64 = 3;
+const ROULETTE: u64 = 4;
+
+impl<'a> Reference<'a> {
+    /// A gatherer over `mesh`; `seed` fixes every random choice.
+    pub fn new(mesh: &'a Mesh, caster: &'a RayCaster, seed: u64) -> Self {
+        let mut emitters = Vec::new();
+        for piece in &mesh.pieces {
+            let patch = &mesh.patches[piece.patch as usize];
+            if patch.emission.max_element() <= 0.0 {
+                continue;
+            }
+            let [p00, p10, p11, p01] = piece.corners;
+            let mut tris = vec![[p00, p10, p11]];
+            if !piece.triangle {
+                tris.push([p00, p11, p01]);
+            }
+            for corners in tris {
+                let area = 0.5
+                    * (corners[1] - corners[0])
+                        .cross(corners[2] - corners[0])
+                        .length();
+                if area > 0.0 {
+                    emitters.push(EmitterTriangle {
+                        corners,
+                        normal: piece.normal,
+                        emission: patch.emission,
+                        patch: piece.patch,
+                        area,
+                        probability: 0.0,
+                    });
+                }
+            }
+        }
+        let total: f64 = emitters
+            .iter()
+            .map(|e| (e.area * e.emission.element_sum()) as f64)
+            .sum();
+        let mut cdf = Vec::with_capacity(emitters.len());
+        let mut acc = 0.0f64;
+        for e in &mut emitters {
+            let p = (e.area * e.emission.element_sum()) as f64 / total;
+            e.probability = p as f32;
+            acc += p;
+            cdf.push(acc as f32);
+        }
+        if let Some(last) = cdf.last_mut() {
+            *last = 1.0;
+        }
+        Self {
+            mesh,
+            caster,
+            emitters,
+            cdf,
+            seed,
+            lift: LIFT * mesh.scene_diagonal,
+        }
+    }
+
+    /// Irradiance at point `x` with normal `n` (any length) from `samples` paths.
+    /// `patch` is the patch `x` lies on, if any (ignored by its shadow rays);
+    /// `index` keys the random numbers, so different points get independent
+    /// samples.
+    pub fn irradiance(
+        &self,
+        x: Vec3,
+        n: Vec3,
+        patch: Option<u32>,
+        samples: u32,
+        index: u64,
+    ) -> Estimate {
+        let n = n.normalize();
+        let samples = samples.max(2);
+        let blocks = samples.div_ceil(BLOCK);
+        let sums: Vec<(DVec3, DVec3)> = (0..blocks)
+            .into_par_iter()
+            .map(|b| {
+                let mut s = DVec3::ZERO;
+                let mut s2 = DVec3::ZERO;
+                for k in b * BLOCK..((b + 1) * BLOCK).min(samples) {
+                    let v = self.path(x, n, patch, index, k).as_dvec3();
+                    s += v;
+                    s2 += v * v;
+                }
+                (s, s2)
+            })
+            .collect();
+        let (s, s2) = sums
+            .iter()
+            .fold((DVec3::ZERO, DVec3::ZERO), |(a, b), (c, d)| {
+                (a + *c, b + *d)
+            });
+        let nf = samples as f64;
+        let mean = s / nf;
+        let var = ((s2 - s * s / nf) / (nf - 1.0)).max(DVec3::ZERO);
+        Estimate {
+            irradiance: mean.to_array(),
+            std_error: (var / nf).map(f64::sqrt).to_array(),
+            samples,
+        }
+    }
+
+    /// One path's irradiance estimate.
+    fn path(&self, x: Vec3, n: Vec3, patch: Option<u32>, index: u64, sample: u32) -> Vec3 {
+        let key = |bounce: u32, purpose: u64| {
+            random::hash(self.seed, &[index, sample as u64, bounce as u64, purpose])
+        };
+        let none = u32::MAX;
+        let mut y = x + n * self.lift;
+        let mut normal = n;
+        let mut on = patch.unwrap_or(none);
+        let mut beta = Vec3::ONE;
+        let mut total = Vec3::ZERO;
+        for bounce in 0..=MAX_BOUNCES {
+            total += beta * self.next_event(y, normal, on, key(bounce, NEE_CHOICE));
+            if bounce == MAX_BOUNCES {
+                break;
+            }
+            let (a, b) = random::unit_pair(key(bounce, BOUNCE_DIR), &[]);
+            let dir = cosine_direction(normal, a, b);
+            let Some(hit) = self.caster.closest_hit(y, dir, 0.0, f32::INFINITY) else {
+                break;
+            };
+            if !hit.front {
+                break;
+            }
+            let rho = self.mesh.patches[hit.patch as usize].reflectance;
+            beta *= rho;
+            let q = beta.max_element().min(1.0);
+            if q <= 0.0 || random::unit_f32(key(bounce, ROULETTE)) >= q {
+                break;
+            }
+            beta /= q;
+            normal = self.mesh.pieces[hit.piece as usize].normal;
+            y = hit.point + normal * self.lift;
+            on = hit.patch;
+        }
+        total
+    }
+
+    /// Direct irradiance estimate at `y` (normal `n`, on patch `on`) from one
+    /// emitter sample: Le cosθ_y cosθ_z / (r² p_A).
+    fn next_event(&self, y: Vec3, n: Vec3, on: u32, key: u64) -> Vec3 {
+        if self.emitters.is_empty() {
+            return Vec3::ZERO;
+        }
+        let u = random::unit_f32(key);
+        let i = self
+            .cdf
+            .partition_point(|&c| c <= u)
+            .min(self.emitters.len() - 1);
+        let e = &self.emitters[i];
+        let (a, b) = random::unit_pair(key, &[NEE_POINT]);
+        // Uniform point on the triangle (square-root parametrisation).
+        let s = a.sqrt();
+        let z = (1.0 - s) * e.corners[0] + s * (1.0 - b) * e.corners[1] + s * b * e.corners[2];
+        let d = z - y;
+        let r2 = d.length_squared();
+        if r2 <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let r = r2.sqrt();
+        let cos_y = n.dot(d) / r;
+        let cos_z = -e.normal.dot(d) / r;
+        if cos_y <= 0.0 || cos_z <= 0.0 {
+            return Vec3::ZERO;
+        }
+        if self.caster.occluded(y, z, on, e.patch) {
+            return Vec3::ZERO;
+        }
+        let pdf_area = e.probability / e.area;
+        e.emission * (cos_y * cos_z / (r2 * pdf_area))
+    }
+
+    /// The mesh it gathers over.
+    pub fn mesh(&self) -> &Mesh {
+        self.mesh
+    }
+}
+
+/// A cosine-distributed direction about unit `n` from two uniform numbers
+/// (Malley's method: uniform on the disk, projected up).
+pub fn cosine_direction(n: Vec3, a: f32, b: f32) -> Vec3 {
+    let r = a.sqrt();
+    let phi = 2.0 * PI * b;
+    let (t, bt) = n.any_orthonormal_pair();
+    let z = (1.0 - a).max(0.0).sqrt();
+    (t * (r * phi.cos()) + bt * (r * phi.sin()) + n * z).normalize()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tests_support::scene;
+
+    /// An emitting unit square at height 1 facing down over a black floor.
+    const LAMP: &str = r#"(
+        materials: {
+            "lamp": (reflectance: (0, 0, 0), emission: (1, 2, 3)),
+            "black": (reflectance: (0, 0, 0)),
+        },
+        objects: [
+            (name: "lamp", shape: Quad([(0,1,0), (1,1,0), (1,1,1), (0,1,1)]), material: "lamp"),
+            (name: "floor", shape: Quad([(-1,0,-1), (-1,0,2), (2,0,2), (2,0,-1)]), material: "black"),
+        ],
+    )"#;
+
+    #[test]
+    fn cosine_directions_have_the_right_mean_cosine() {
+        // E[cosθ] = 2/3 for the cosine distribution.
+        let n = Vec3::new(0.3, 0.9, -0.2).normalize();
+        let m: f32 = (0..20_000)
+            .map(|i| {
+                let (a, b) = random::unit_pair(5, &[i]);
+                let d = cosine_direction(n, a, b);
+                assert!(d.dot(n) >= 0.0 && (d.length() - 1.0).abs() < 1e-5);
+                d.dot(n)
+            })
+            .sum::<f32>()
+            / 20_000.0;
+        assert!((m - 2.0 / 3.0).abs() < 0.01, "{m}");
+    }
+
+    #[test]
+    fn corner_of_a_lamp_matches_lambert_and_is_deterministic() {
+        let mesh = Mesh::build(&scene(LAMP), 0.5).unwrap();
+        let caster = RayCaster::new(&mesh);
+        let r = Reference::new(&mesh, &caster, 7);
+        // Under the lamp's corner at h = 1: F = 0.138532, E = π Le F.
+        let est = r.irradiance(Vec3::ZERO, Vec3::Y, Some(1), 8192, 0);
+        for c in 0..3 {
+            let exact = PI as f64 * (c + 1) as f64 * 0.138532;
+            let err = (est.irradiance[c] - exact).abs();
+            assert!(err < 4.0 * est.std_error[c], "{c}: {est:?} vs {exact}");
+            assert!(est.std_error[c] < 0.03 * exact, "{est:?}");
+        }
+        // Same numbers on one thread.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let again = pool.install(|| r.irradiance(Vec3::ZERO, Vec3::Y, Some(1), 8192, 0));
+        assert_eq!(est.irradiance, again.irradiance);
+        assert_eq!(est.std_error, again.std_error);
+    }
+}

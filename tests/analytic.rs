@@ -1,0 +1,513 @@
+//! Analytic and identity tests of the solver's estimator and of the independent
+//! Monte Carlo reference (docs/accuracy.md explains each tolerance).
+//!
+//! Every test prints its figures (`cargo test --test analytic -- --nocapture`).
+
+use diffusor::form_factor::lambert::point_to_polygon;
+use diffusor::mesh::Mesh;
+use diffusor::meter::irradiance_at;
+use diffusor::ray_caster::RayCaster;
+use diffusor::reference::Reference;
+use diffusor::scene::{Scene, parse_ron};
+use diffusor::solve::{ProgressiveSolver, Solution};
+use glam::Vec3;
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn scene(text: &str) -> Scene {
+    let desc = parse_ron(text, Path::new("test.ron")).unwrap();
+    Scene::from_desc(desc, Path::new("test.ron"), Path::new(".")).unwrap()
+}
+
+fn solve(scene: &Scene) -> (Mesh, RayCaster, Solution) {
+    let mesh = Mesh::build(scene, scene.element_size).unwrap();
+    let caster = RayCaster::new(&mesh);
+    let solution = ProgressiveSolver::new(&mesh, &caster, &scene.solver)
+        .unwrap()
+        .run(|_| true);
+    (mesh, caster, solution)
+}
+
+fn quad(name: &str, material: &str, c: [[f32; 3]; 4]) -> String {
+    let pts: Vec<String> = c
+        .iter()
+        .map(|p| format!("({}, {}, {})", p[0], p[1], p[2]))
+        .collect();
+    format!(
+        "(name: \"{name}\", material: \"{material}\", shape: Quad([{}])),\n",
+        pts.join(", ")
+    )
+}
+
+/// Corner formula of the notes, signed (odd in a and b) so that rectangles add up.
+fn corner_factor(a: f64, b: f64, h: f64) -> f64 {
+    let (x, y) = (a / h, b / h);
+    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+    (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / (2.0 * PI)
+}
+
+/// Form factor from a point (px, pz) of the floor y = 0 (normal +y) to the
+/// rectangle [x0, x1] × [z0, z1] at height h facing down.
+fn rect_factor(px: f64, pz: f64, [x0, x1, z0, z1]: [f64; 4], h: f64) -> f64 {
+    corner_factor(x1 - px, z1 - pz, h)
+        - corner_factor(x0 - px, z1 - pz, h)
+        - corner_factor(x1 - px, z0 - pz, h)
+        + corner_factor(x0 - px, z0 - pz, h)
+}
+
+/// A black floor (reflectance 0) with a vertex at the origin, and an emitter of
+/// radiance `le` (reflectance 0) given as RON object text.
+fn lamp_scene(emitter: &str, le: f32, floor_half: f32, element: f32) -> String {
+    let f = floor_half;
+    format!(
+        "(materials: {{ \"lamp\": (reflectance: (0, 0, 0), emission: ({le}, {le}, {le})),
+                        \"black\": (reflectance: (0, 0, 0)) }},
+          objects: [ {floor}{emitter} ],
+          camera: (eye: (0, 0.5, -3), target: (0, 0.5, 0), fov_y_degrees: 60),
+          mesh: (element_size: {element}),
+        )",
+        floor = quad(
+            "floor",
+            "black",
+            [[-f, 0.0, -f], [-f, 0.0, f], [f, 0.0, f], [f, 0.0, -f]]
+        ),
+    )
+}
+
+/// E/(π Le) at the origin (normal +y) from the solver and from the reference.
+fn factor_at_origin(text: &str, le: f32, samples: u32) -> (f64, f64, f64) {
+    let s = scene(text);
+    let (mesh, caster, sol) = solve(&s);
+    let floor = 0u32;
+    assert_eq!(mesh.patches[0].object, 0);
+    let e = irradiance_at(&mesh, &sol, mesh.patches[0].pieces.start, Vec3::ZERO);
+    let solver = e.x as f64 / (PI * le as f64);
+    let r =
+        Reference::new(&mesh, &caster, 11).irradiance(Vec3::ZERO, Vec3::Y, Some(floor), samples, 0);
+    let scale = PI * le as f64;
+    (solver, r.irradiance[0] / scale, r.std_error[0] / scale)
+}
+
+#[test]
+fn point_under_rectangle_corner() {
+    // (a, b, h) → F from the notes' closed form.
+    let le = 3.0;
+    let mut table = String::new();
+    for &(a, b, h, f) in &[
+        (1.0f32, 1.0f32, 1.0f32, 0.138532f64),
+        (2.0, 1.0, 1.0, 0.167375),
+        (1.0, 1.0, 2.0, 0.059864),
+    ] {
+        assert!((corner_factor(a as f64, b as f64, h as f64) - f).abs() < 1e-6);
+        let emitter = quad(
+            "lamp",
+            "lamp",
+            [[0.0, h, 0.0], [a, h, 0.0], [a, h, b], [0.0, h, b]],
+        );
+        let text = lamp_scene(&emitter, le, 3.0, 0.25);
+        let (solver, reference, se) = factor_at_origin(&text, le, 16384);
+        writeln!(
+            table,
+            "corner {a}×{b} at {h}: exact {f:.6}, solver {solver:.6}, reference {reference:.6} ± {se:.6}"
+        )
+        .unwrap();
+        // Solver: exact Lambert per source cell, unoccluded: f32 rounding plus the
+        // receiver offset (1e-4 of the way to the floor's centre, 3e-4 m here,
+        // times |∇F| < 0.2 /m) stay below 1e-4.
+        assert!((solver - f).abs() < 1e-4, "{table}");
+        // Reference: unbiased (no bounces on black surfaces): within 4 σ.
+        assert!((reference - f).abs() < 4.0 * se, "{table}");
+        assert!(se < 0.01 * f, "{table}");
+    }
+    println!("{table}");
+}
+
+#[test]
+fn point_under_coaxial_disk() {
+    // A regular 256-gon of circumradius R stands in for the disk: it lies between
+    // the disks of radius R cos(π/256) and R, so F lies between their factors.
+    let n = 256;
+    let le = 2.0;
+    let mut table = String::new();
+    for &(r, h, f) in &[(1.0f64, 1.0f64, 0.5f64), (0.5, 1.0, 0.2), (2.0, 1.0, 0.8)] {
+        let disk = |r: f64| r * r / (r * r + h * h);
+        assert!((disk(r) - f).abs() < 1e-12);
+        let lo = disk(r * (PI / n as f64).cos());
+        let pts: Vec<String> = (0..n)
+            .map(|k| {
+                let phi = 2.0 * PI * k as f64 / n as f64;
+                format!("({}, {h}, {})", r * phi.cos(), r * phi.sin())
+            })
+            .collect();
+        let emitter = format!(
+            "(name: \"disk\", material: \"lamp\", shape: Polygon([{}])),",
+            pts.join(", ")
+        );
+        let text = lamp_scene(&emitter, le, 3.0, 1.0);
+        let (solver, reference, se) = factor_at_origin(&text, le, 16384);
+        writeln!(
+            table,
+            "disk R={r} h={h}: exact {f:.6} (256-gon in [{lo:.6}, {f:.6}]), solver {solver:.6}, reference {reference:.6} ± {se:.6}"
+        )
+        .unwrap();
+        assert!(solver > lo - 1e-4 && solver < f + 1e-4, "{table}");
+        assert!(
+            reference > lo - 4.0 * se && reference < f + 4.0 * se,
+            "{table}"
+        );
+    }
+    println!("{table}");
+}
+
+#[test]
+fn direct_irradiance_on_a_parallel_plane() {
+    // A 1 × 0.6 m emitter at h = 0.8 over the floor; E at every floor vertex
+    // against π Le F from the superposed corner formula.
+    let (le, h) = (5.0f32, 0.8f32);
+    let rect = [-0.3f32, 0.7, -0.2, 0.4];
+    let emitter = quad(
+        "lamp",
+        "lamp",
+        [
+            [rect[0], h, rect[2]],
+            [rect[1], h, rect[2]],
+            [rect[1], h, rect[3]],
+            [rect[0], h, rect[3]],
+        ],
+    );
+    let s = scene(&lamp_scene(&emitter, le, 1.5, 0.1));
+    let (mesh, caster, sol) = solve(&s);
+    let floor = &mesh.pieces[0];
+    let rect64 = rect.map(|x| x as f64);
+    let mut worst = 0.0f64;
+    let mut count = 0;
+    for v in floor.first_vertex..floor.first_vertex + floor.vertex_count() {
+        let p = mesh.vertices[v as usize].position;
+        let exact = PI * le as f64 * rect_factor(p.x as f64, p.z as f64, rect64, h as f64);
+        let got = sol.shown_irradiance(v as usize).x as f64;
+        worst = worst.max((got - exact).abs());
+        count += 1;
+    }
+    // Tolerance: f32 rounding and the receiver offset (≤ 1e-4 · 2.1 m toward the
+    // floor's centre, |∇E| ≤ π Le · 1 /m) give ≤ 2e-4 · π Le.
+    let tol = 2e-4 * PI * le as f64;
+    println!(
+        "parallel plane: {count} vertices, worst |E − E_exact| = {worst:.2e} W/m² (tolerance {tol:.2e}, E_max = {:.3})",
+        PI * le as f64 * rect_factor(0.2, 0.1, rect64, h as f64)
+    );
+    assert!(worst < tol);
+    // The reference at a few points off the vertices.
+    let r = Reference::new(&mesh, &caster, 3);
+    for (i, &(x, z)) in [(0.2f32, 0.1f32), (0.9, 0.5), (-0.55, -0.6), (1.3, 1.3)]
+        .iter()
+        .enumerate()
+    {
+        let exact = PI * le as f64 * rect_factor(x as f64, z as f64, rect64, h as f64);
+        let est = r.irradiance(Vec3::new(x, 0.0, z), Vec3::Y, Some(0), 8192, i as u64);
+        println!(
+            "  reference at ({x}, {z}): {:.4} ± {:.4}, exact {exact:.4}",
+            est.irradiance[0], est.std_error[0]
+        );
+        assert!((est.irradiance[0] - exact).abs() < 4.0 * est.std_error[0] + 1e-9);
+    }
+}
+
+/// The CIE 171 TC 5.8 room: 4 × 4 × 4 m, every surface (emitter included)
+/// reflectance ρ, a 0.5 × 0.5 m emitter in the ceiling of power Φ = 10 000 W.
+fn cie_room(rho: f32, element: f32) -> String {
+    let phi = 10_000.0f64;
+    let le = phi / (PI * 0.25);
+    let mut objects = String::new();
+    let w = "wall";
+    objects += &quad(
+        "floor",
+        w,
+        [
+            [0.0, 0.0, 0.0],
+            [0.0, 0.0, 4.0],
+            [4.0, 0.0, 4.0],
+            [4.0, 0.0, 0.0],
+        ],
+    );
+    objects += &quad(
+        "x0",
+        w,
+        [
+            [0.0, 0.0, 0.0],
+            [0.0, 4.0, 0.0],
+            [0.0, 4.0, 4.0],
+            [0.0, 0.0, 4.0],
+        ],
+    );
+    objects += &quad(
+        "x4",
+        w,
+        [
+            [4.0, 0.0, 0.0],
+            [4.0, 0.0, 4.0],
+            [4.0, 4.0, 4.0],
+            [4.0, 4.0, 0.0],
+        ],
+    );
+    objects += &quad(
+        "z0",
+        w,
+        [
+            [0.0, 0.0, 0.0],
+            [4.0, 0.0, 0.0],
+            [4.0, 4.0, 0.0],
+            [0.0, 4.0, 0.0],
+        ],
+    );
+    objects += &quad(
+        "z4",
+        w,
+        [
+            [0.0, 0.0, 4.0],
+            [0.0, 4.0, 4.0],
+            [4.0, 4.0, 4.0],
+            [4.0, 0.0, 4.0],
+        ],
+    );
+    // Ceiling (facing down) around the emitter, which fills [1.75, 2.25]².
+    let ceiling = |name: &str, m: &str, x0: f32, x1: f32, z0: f32, z1: f32| {
+        quad(
+            name,
+            m,
+            [[x0, 4.0, z0], [x1, 4.0, z0], [x1, 4.0, z1], [x0, 4.0, z1]],
+        )
+    };
+    objects += &ceiling("c1", w, 0.0, 4.0, 0.0, 1.75);
+    objects += &ceiling("c2", w, 0.0, 4.0, 2.25, 4.0);
+    objects += &ceiling("c3", w, 0.0, 1.75, 1.75, 2.25);
+    objects += &ceiling("c4", w, 2.25, 4.0, 1.75, 2.25);
+    objects += &ceiling("lamp", "lamp", 1.75, 2.25, 1.75, 2.25);
+    format!(
+        "(materials: {{ \"wall\": (reflectance: ({rho}, {rho}, {rho})),
+                        \"lamp\": (reflectance: ({rho}, {rho}, {rho}), emission: ({le}, {le}, {le})) }},
+          objects: [ {objects} ],
+          camera: (eye: (2, 2, 0.5), target: (2, 2, 4), fov_y_degrees: 90),
+          mesh: (element_size: {element}),
+          solver: (residual: 0.0005),
+        )"
+    )
+}
+
+#[test]
+fn cie_171_interreflection_room() {
+    let mut table = String::new();
+    // Element sizes from the measured O(h²) closure error of the vertex
+    // estimator (docs/accuracy.md): per-shot loss ≈ 0.054·h², Ē error ≤
+    // loss/(1 − ρ), so h = 0.25, 0.2, 0.125 m keep it below 0.45 %.
+    for &(rho, expected, h) in &[
+        (0.2f32, 130.21f64, 0.25f32),
+        (0.5, 208.33, 0.2),
+        (0.8, 520.83, 0.125),
+    ] {
+        let s = scene(&cie_room(rho, h));
+        let (mesh, _, sol) = solve(&s);
+        let centre = Vec3::splat(2.0);
+        for p in &mesh.pieces {
+            assert!(
+                p.normal.dot(centre - p.corners[0]) > 0.0,
+                "faces look inwards"
+            );
+        }
+        assert!((mesh.area() - 96.0).abs() < 1e-3);
+        let (mut sum, mut sum_raw, mut weight) = (0.0f64, 0.0f64, 0.0f64);
+        for (v, vert) in mesh.vertices.iter().enumerate() {
+            let w = vert.area_weight as f64;
+            sum += w * sol.shown_irradiance(v).x as f64;
+            sum_raw += w * sol.irradiance[v].x as f64;
+            weight += w;
+        }
+        let (mean, raw) = (sum / weight, sum_raw / weight);
+        let closed = 10_000.0 / (96.0 * (1.0 - rho as f64));
+        let st = &sol.stats;
+        let lost = st.lost_power[0] / st.emitted_power[0];
+        writeln!(
+            table,
+            "ρ = {rho}, h = {h} m: mean E with ambient {mean:.2} (without {raw:.2}), expected {expected} (closed form {closed:.3}); {} shots, unshot {:.4} %, lost {:.4} %",
+            st.shots,
+            100.0 * st.unshot_fraction,
+            100.0 * lost
+        )
+        .unwrap();
+        assert!((closed - expected).abs() < 0.01);
+        // With the ambient, Ē = (Φ − lost)/(S_T(1 − ρ)) exactly (see
+        // docs/accuracy.md), so this checks the estimator's power closure.
+        assert!((mean / closed - 1.0).abs() < 0.005, "{table}");
+        // Without it the deficit is the unshot fraction plus the loss: also small.
+        assert!(
+            (raw / closed - 1.0).abs() < 0.005 + st.unshot_fraction,
+            "{table}"
+        );
+    }
+    println!("{table}");
+}
+
+/// A UV sphere of radius `r` with `rings` × `segments` faces looking inwards;
+/// `pick` chooses a face's material.
+fn sphere(
+    r: f32,
+    rings: usize,
+    segments: usize,
+    pick: impl Fn(usize, usize) -> &'static str,
+) -> String {
+    let at = |i: usize, j: usize| {
+        let theta = std::f32::consts::PI * i as f32 / rings as f32;
+        let phi = 2.0 * std::f32::consts::PI * j as f32 / segments as f32;
+        Vec3::new(
+            r * theta.sin() * phi.cos(),
+            r * theta.cos(),
+            r * theta.sin() * phi.sin(),
+        )
+    };
+    let mut objects = String::new();
+    for i in 0..rings {
+        for j in 0..segments {
+            let mut vs = vec![at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
+            if i == 0 {
+                vs.remove(0); // apex
+                vs[2] = at(0, 0);
+                vs.rotate_left(2);
+            } else if i == rings - 1 {
+                vs.remove(1);
+            }
+            if i == 0 {
+                vs = vec![at(0, 0), at(1, j), at(1, j + 1)];
+            }
+            let c = vs.iter().sum::<Vec3>() / vs.len() as f32;
+            let n = (vs[1] - vs[0]).cross(vs[2] - vs[0]);
+            if n.dot(c) > 0.0 {
+                vs.reverse();
+            }
+            let pts: Vec<String> = vs
+                .iter()
+                .map(|p| format!("({}, {}, {})", p.x, p.y, p.z))
+                .collect();
+            let shape = if vs.len() == 4 { "Quad" } else { "Polygon" };
+            writeln!(
+                objects,
+                "(name: \"f{i}_{j}\", material: \"{}\", shape: {shape}([{}])),",
+                pick(i, j),
+                pts.join(", ")
+            )
+            .unwrap();
+        }
+    }
+    format!(
+        "(materials: {{ \"lamp\": (reflectance: (0, 0, 0), emission: (1, 1, 1)),
+                        \"black\": (reflectance: (0, 0, 0)) }},
+          objects: [ {objects} ],
+          camera: (eye: (0, 0, 0), target: (0, 0, 1), fov_y_degrees: 90),
+          mesh: (element_size: 10),
+          solver: (residual: 1e-9),
+        )"
+    )
+}
+
+#[test]
+fn sphere_interior_closure_and_uniform_form_factors() {
+    // 1. Every face emits: from any point inside a closed polyhedron the
+    //    hemisphere sees only its faces, so Σ_j F = 1 and E = π Le exactly.
+    let s = scene(&sphere(1.0, 12, 24, |_, _| "lamp"));
+    let (mesh, _, sol) = solve(&s);
+    let worst = (0..mesh.vertices.len())
+        .map(|v| (sol.irradiance[v].x as f64 / PI - 1.0).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "sphere closure: {} patches, worst |Σ_j F − 1| = {worst:.2e}",
+        mesh.patches.len()
+    );
+    assert!(worst < 1e-3);
+
+    // 2. One face j emits: F(x → j) = A_j / (4πR'²) at the centroid x of every
+    //    face far from j (central angle ≥ 90°), R' the centroids' radius.
+    let (rings, segments) = (24, 48);
+    let s = scene(&sphere(1.0, rings, segments, |i, j| {
+        if i == rings / 2 && j == 0 {
+            "lamp"
+        } else {
+            "black"
+        }
+    }));
+    let (mesh, _, sol) = solve(&s);
+    let j = mesh
+        .patches
+        .iter()
+        .position(|p| p.emission.x > 0.0)
+        .unwrap();
+    let pj = &mesh.pieces[mesh.patches[j].pieces.start as usize];
+    let cj = pj.corners.iter().sum::<Vec3>() / 4.0;
+    let aj = mesh.patches[j].area as f64;
+    let (mut worst, mut count) = (0.0f64, 0);
+    for (pi, piece) in mesh.pieces.iter().enumerate() {
+        let k = if piece.triangle { 3 } else { 4 };
+        let c = piece.corners[..k].iter().sum::<Vec3>() / k as f32;
+        if c.normalize().dot(cj.normalize()) > 0.0 || piece.triangle {
+            continue;
+        }
+        let f = irradiance_at(&mesh, &sol, pi as u32, c).x as f64 / PI;
+        let r2 = (0.5 * (c.length() + cj.length())) as f64;
+        let identity = aj / (4.0 * PI * r2 * r2);
+        // The exact factor of the flat face from the flat centroid, for reference.
+        let exact = point_to_polygon(c, piece.normal, &pj.corners) as f64;
+        worst = worst.max((f / identity - 1.0).abs());
+        assert!((exact / identity - 1.0).abs() < 0.01, "{exact} {identity}");
+        count += 1;
+    }
+    println!(
+        "sphere identity: {count} faces, worst relative deviation from A_j/(4πR'²) = {worst:.4}"
+    );
+    assert!(worst < 0.01);
+}
+
+#[test]
+fn reference_and_solver_agree_in_the_cornell_box() {
+    use diffusor::probe::{Status, probe_reference, probe_solution, read_points};
+    let s = Scene::load(Path::new("scenes/cornell-box.ron")).unwrap();
+    let points = read_points(Path::new("docs/cornell-probe-points.csv")).unwrap();
+    assert_eq!(points.len(), 20);
+    let (mesh, caster, sol) = solve(&s);
+    let tol = 1e-3 * mesh.scene_diagonal;
+    let solved = probe_solution(&mesh, &sol, &points, tol);
+    let reference = Reference::new(&mesh, &caster, 1);
+    let gathered = probe_reference(&reference, &points, tol, 16384);
+    let mut table = String::new();
+    let mut bad = 0;
+    for (a, b) in solved.iter().zip(&gathered) {
+        assert_eq!(a.located.status, Status::Ok, "{:?}", a.point);
+        let (es, er, se) = (
+            a.irradiance.unwrap(),
+            b.irradiance.unwrap(),
+            b.std_error.unwrap(),
+        );
+        for c in 0..3 {
+            let allowed = 4.0 * se[c] + ALLOWANCE * er[c];
+            let ok = (es[c] - er[c]).abs() <= allowed;
+            bad += !ok as usize;
+            if c == 0 || !ok {
+                writeln!(
+                    table,
+                    "{:?} ch{c}: solver {:.4} reference {:.4} ± {:.4} ({:+.2} σ, {:+.2} %){}",
+                    a.point.position.to_array(),
+                    es[c],
+                    er[c],
+                    se[c],
+                    (es[c] - er[c]) / se[c],
+                    100.0 * (es[c] / er[c] - 1.0),
+                    if ok { "" } else { "  FAIL" }
+                )
+                .unwrap();
+            }
+        }
+    }
+    println!("{table}");
+    assert_eq!(bad, 0, "{table}");
+}
+
+/// The solver's own error allowance at the Cornell probe points, as a fraction
+/// of E (derivation in docs/accuracy.md).
+const ALLOWANCE: f32 = 0.02;
