@@ -509,5 +509,147 @@ fn reference_and_solver_agree_in_the_cornell_box() {
 }
 
 /// The solver's own error allowance at the Cornell probe points, as a fraction
-/// of E (derivation in docs/accuracy.md).
-const ALLOWANCE: f32 = 0.02;
+/// of E (derivation in docs/accuracy.md): linear interpolation of the direct
+/// light, h²/(2d²) ≤ 0.65 % at the point nearest the light (h = 0.025 m,
+/// d = 0.22 m), plus the solver's indirect deficit, measured at 2–4 % of the
+/// indirect part, which is ≤ 40 % of E at these points (≤ 1.6 % of E).
+const ALLOWANCE: f32 = 0.025;
+
+/// Tessellation error of the sphere identity for 15° faces.
+const TESSELLATION: f64 = 0.03;
+
+#[test]
+fn sphere_interior_with_interreflection() {
+    // One emitting face (power Φ = π Le A_j) in a sphere of reflectance ρ: E =
+    // Φ/(4πR²(1 − ρ)) everywhere (direct Φ/(4πR²) plus uniform indirect). This
+    // checks the reference's bounces and the solver's interreflection.
+    let (rings, segments, rho) = (12usize, 24usize, 0.5f32);
+    let text = sphere(1.0, rings, segments, |i, j| {
+        if i == rings / 2 && j == 0 {
+            "lamp"
+        } else {
+            "black"
+        }
+    })
+    .replace(
+        "\"black\": (reflectance: (0, 0, 0))",
+        &format!("\"black\": (reflectance: ({rho}, {rho}, {rho}))"),
+    )
+    .replace(
+        "\"lamp\": (reflectance: (0, 0, 0)",
+        &format!("\"lamp\": (reflectance: ({rho}, {rho}, {rho})"),
+    )
+    .replace("residual: 1e-9", "residual: 1e-4");
+    let s = scene(&text);
+    let (mesh, caster, sol) = solve(&s);
+    let j = mesh
+        .patches
+        .iter()
+        .position(|p| p.emission.x > 0.0)
+        .unwrap();
+    let phi = PI * mesh.patches[j].area as f64;
+    let cj = mesh.pieces[mesh.patches[j].pieces.start as usize]
+        .corners
+        .iter()
+        .sum::<Vec3>()
+        / 4.0;
+    let reference = Reference::new(&mesh, &caster, 9);
+    let mut table = String::new();
+    for (k, (pi, piece)) in mesh
+        .pieces
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| !p.triangle)
+        .step_by(11)
+        .enumerate()
+    {
+        let c = piece.corners.iter().sum::<Vec3>() / 4.0;
+        if c.normalize().dot(cj.normalize()) > 0.0 {
+            continue;
+        }
+        let r = (0.5 * (c.length() + cj.length())) as f64;
+        let expected = phi / (4.0 * PI * r * r * (1.0 - rho as f64));
+        let solver = irradiance_at(&mesh, &sol, pi as u32, c).x as f64;
+        let est = reference.irradiance(c, piece.normal, Some(piece.patch), 8192, k as u64);
+        writeln!(table, "face {pi}: expected {expected:.5}, solver {solver:.5} ({:+.2} %), reference {:.5} ± {:.5} ({:+.2} %)",
+            100.0 * (solver / expected - 1.0), est.irradiance[0], est.std_error[0], 100.0 * (est.irradiance[0] / expected - 1.0)).unwrap();
+        // The identity holds for a true sphere; for 15° flat faces it is off by
+        // up to 0.65 % × (15/7.5)² ≈ 2.6 % (the 7.5° figure is measured by the
+        // exact flat-face factor in the test above; the error is O(Δ²)): 3 %.
+        assert!((solver / expected - 1.0).abs() < TESSELLATION, "{table}");
+        assert!(
+            (est.irradiance[0] - expected).abs() < 4.0 * est.std_error[0] + TESSELLATION * expected,
+            "{table}"
+        );
+    }
+    println!("{table}");
+}
+
+#[test]
+fn furnace_box() {
+    // Every surface of a closed box emits Le and reflects ρ: E = π Le/(1 − ρ)
+    // at every vertex. The field is uniform, so interpolation is exact and the
+    // error left is the estimator's power closure (O(h²), see the CIE test):
+    // held to the CIE criterion, 0.5 %. (The reference is not used here: with
+    // emitters touching the receiver, area-sampled next-event estimation has
+    // infinite variance; see docs/accuracy.md.)
+    let (le, rho) = (1.0f64, 0.5f32);
+    let text = format!(
+        "(materials: {{ \"m\": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
+          objects: [ (name: \"box\", material: \"m\", shape: Box(min: (0, 0, 0), max: (1, 0.8, 0.6), inward: true)) ],
+          camera: (eye: (0.5, 0.4, 0.05), target: (0.5, 0.4, 0.6), fov_y_degrees: 90),
+          mesh: (element_size: 0.1),
+          solver: (residual: 1e-5),
+        )"
+    );
+    let s = scene(&text);
+    let (mesh, _, sol) = solve(&s);
+    let exact = PI * le / (1.0 - rho as f64);
+    let worst = (0..mesh.vertices.len())
+        .map(|v| (sol.shown_irradiance(v).x as f64 / exact - 1.0).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "furnace: exact {exact:.5}; solver worst relative error over {} vertices {worst:.2e}",
+        mesh.vertices.len()
+    );
+    assert!(worst < 5e-3);
+}
+
+#[test]
+fn shooting_estimator_conserves_power_and_is_deterministic() {
+    use diffusor::scene::desc::EstimatorKind;
+    // The CIE room with ρ = 0.5 solved by Monte Carlo shooting: in a closed room
+    // every ray delivers its power, so the mean is Φ/(S_T(1 − ρ)) up to the noise
+    // of the rays' origin sampling (stratified, 16384 rays per shot: < 0.1 %).
+    let mut s = scene(&cie_room(0.5, 0.25));
+    s.solver.estimator = EstimatorKind::Shooting;
+    s.solver.shooting_rays = 16384;
+    let (mesh, caster, sol) = solve(&s);
+    let (mut sum, mut weight) = (0.0f64, 0.0f64);
+    for (v, vert) in mesh.vertices.iter().enumerate() {
+        sum += vert.area_weight as f64 * sol.shown_irradiance(v).x as f64;
+        weight += vert.area_weight as f64;
+    }
+    let closed = 10_000.0 / (96.0 * 0.5);
+    let st = &sol.stats;
+    println!(
+        "shooting, CIE room ρ = 0.5: mean {:.3} vs {closed:.3} ({:+.3} %), {} shots, {} rays, lost {:.4} %",
+        sum / weight,
+        100.0 * (sum / weight / closed - 1.0),
+        st.shots,
+        st.rays,
+        100.0 * st.lost_power[0] / st.emitted_power[0]
+    );
+    assert!((sum / weight / closed - 1.0).abs() < 0.005);
+    // Same result on one thread.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let again = pool.install(|| {
+        ProgressiveSolver::new(&mesh, &caster, &s.solver)
+            .unwrap()
+            .run(|_| true)
+    });
+    assert_eq!(sol.irradiance, again.irradiance);
+}
