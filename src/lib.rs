@@ -25,6 +25,7 @@
 #![warn(missing_docs)]
 
 pub mod camera;
+pub mod chart;
 pub mod color;
 pub mod error;
 pub mod error_metrics;

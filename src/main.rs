@@ -27,6 +27,10 @@ enum Command {
     ///
     /// Example: diffusor probe scenes/cornell-box.ron --points points.csv -o out.csv
     Probe(commands::probe::ProbeArgs),
+    /// Sweep estimator × element size × cost level and chart error against time.
+    ///
+    /// Example: diffusor chart scenes/cornell-box.ron -o docs/speed-vs-accuracy.png --csv chart.csv
+    Chart(commands::chart::ChartArgs),
 }
 
 fn main() -> ExitCode {
@@ -34,6 +38,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => commands::render::run(args),
         Command::Probe(args) => commands::probe::run(args),
+        Command::Chart(args) => commands::chart::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,5 +1,6 @@
 //! Arguments and loading shared by the subcommands.
 
+pub mod chart;
 pub mod probe;
 pub mod render;
 
