@@ -1,0 +1,116 @@
+//! `diffusor probe` end to end: statuses, reference columns, report, errors.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+const SCENE: &str = r#"(
+    materials: {
+        "lamp": (reflectance: (0, 0, 0), emission: (3, 3, 3)),
+        "black": (reflectance: (0, 0, 0)),
+    },
+    objects: [
+        (name: "floor", material: "black", shape: Quad([(-3, 0, -3), (-3, 0, 3), (3, 0, 3), (3, 0, -3)])),
+        (name: "lamp", material: "lamp", shape: Quad([(0, 1, 0), (1, 1, 0), (1, 1, 1), (0, 1, 1)])),
+    ],
+    camera: (eye: (0, 0.5, -3), target: (0, 0.5, 0), fov_y_degrees: 60),
+    mesh: (element_size: 0.25),
+)"#;
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("diffusor-probe-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn probe_writes_values_statuses_and_errors() {
+    let d = dir();
+    let scene = d.join("lamp.ron");
+    std::fs::write(&scene, SCENE).unwrap();
+    let points = d.join("points.csv");
+    // On the floor under the lamp's corner; in mid-air; under the floor (its back).
+    std::fs::write(
+        &points,
+        "x,y,z,nx,ny,nz\n0,0,0,0,2,0\n0,0.5,0,0,1,0\n0,0,0,0,-1,0\n",
+    )
+    .unwrap();
+    let out = d.join("out.csv");
+    let report = d.join("report.json");
+    let bin = env!("CARGO_BIN_EXE_diffusor");
+    let status = Command::new(bin)
+        .args([
+            "probe",
+            scene.to_str().unwrap(),
+            "--points",
+            points.to_str().unwrap(),
+        ])
+        .args([
+            "-o",
+            out.to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
+            "-q",
+        ])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows[0][6..9], ["E_r", "E_g", "E_b"]);
+    assert_eq!(rows[1][9], "ok");
+    // π · 3 · 0.138532 (point under the corner of a unit square at h = 1).
+    let e: f64 = rows[1][6].parse().unwrap();
+    assert!(
+        (e - std::f64::consts::PI * 3.0 * 0.138532).abs() < 1e-3,
+        "{e}"
+    );
+    assert_eq!((rows[2][6], rows[2][9]), ("", "off-surface"));
+    assert_eq!((rows[3][6], rows[3][9]), ("", "normal-mismatch"));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    assert_eq!(json["ok"], 1);
+    assert_eq!(json["off_surface"], 1);
+
+    // Reference mode adds standard errors; the mid-air point is gathered there.
+    let status = Command::new(bin)
+        .args([
+            "probe",
+            scene.to_str().unwrap(),
+            "--points",
+            points.to_str().unwrap(),
+        ])
+        .args(["-o", out.to_str().unwrap(), "--reference", "4096", "-q"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows[0][9..12], ["se_r", "se_g", "se_b"]);
+    let (e, se): (f64, f64) = (rows[1][6].parse().unwrap(), rows[1][9].parse().unwrap());
+    assert!(
+        (e - std::f64::consts::PI * 3.0 * 0.138532).abs() < 4.0 * se,
+        "{e} ± {se}"
+    );
+    assert_eq!(rows[2][12], "free-space");
+
+    // A bad line is an error naming file:line, and nothing is written.
+    std::fs::write(&points, "0,0,0,0,1,0\n0,0,oops,0,1,0\n").unwrap();
+    let bad_out = d.join("bad.csv");
+    let o = Command::new(bin)
+        .args([
+            "probe",
+            scene.to_str().unwrap(),
+            "--points",
+            points.to_str().unwrap(),
+        ])
+        .args(["-o", bad_out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("points.csv:2") && err.contains("'oops'"),
+        "{err}"
+    );
+    assert!(!bad_out.exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
