@@ -14,10 +14,14 @@
 //!   add β · Le(z) cosθ_y cosθ_z / (|z − y|² p_A(z));
 //! - then continue by a **cosine-distributed** direction (pdf cosθ/π), so the
 //!   throughput β is multiplied by exactly ρ of the surface hit (π·ρ/π);
-//! - emission met by these continuation rays is **never** added: every path
-//!   vertex's direct light was already taken by NEE, including at x (the
-//!   probe point plays the camera's role, so the gather's direct part is NEE
-//!   alone and nothing is counted twice);
+//! - when that continuation ray meets the front of an emitter, its π·Le is the
+//!   *other* estimate of the same vertex's direct light: the two are combined
+//!   by **multiple importance sampling** (power heuristic on the solid-angle
+//!   densities), so emission is never counted twice — each vertex's direct light
+//!   is w_NEE·(NEE) + w_cos·(π Le met), with w_NEE + w_cos = 1. The probe point
+//!   plays the camera's role: its own emission is not part of the irradiance it
+//!   receives. MIS keeps the variance finite where an emitter touches the
+//!   receiving surface (area sampling alone has a 1/r⁴ second moment there);
 //! - **Russian roulette** after every bounce: survive with q = min(1, max β),
 //!   then β /= q (unbiased). Paths stop on a miss, on the back of a surface
 //!   (surfaces are one-sided: their back is black), or after [`MAX_BOUNCES`]
@@ -88,6 +92,9 @@ pub struct Reference<'a> {
     emitters: Vec<EmitterTriangle>,
     /// Cumulative probabilities of `emitters`.
     cdf: Vec<f32>,
+    /// Σ A·(Le_r + Le_g + Le_b) over emitters: the area density of an emitter
+    /// sample on a patch of emission Le is (Le_r + Le_g + Le_b) / this.
+    power_weight: f64,
     seed: u64,
     lift: f32,
 }
@@ -149,6 +156,7 @@ impl<'a> Reference<'a> {
             caster,
             emitters,
             cdf,
+            power_weight: total,
             seed,
             lift: LIFT * mesh.scene_diagonal,
         }
@@ -221,14 +229,24 @@ impl<'a> Reference<'a> {
             if !hit.front {
                 break;
             }
-            let rho = self.mesh.patches[hit.patch as usize].reflectance;
+            let patch = &self.mesh.patches[hit.patch as usize];
+            let hit_normal = self.mesh.pieces[hit.piece as usize].normal;
+            if patch.emission.max_element() > 0.0 {
+                // The cosine-sampled estimate of y's direct light, π·Le, with its
+                // MIS weight against next-event estimation.
+                let cos_y = normal.dot(dir);
+                let cos_z = -hit_normal.dot(dir);
+                let w = self.bsdf_weight(patch.emission, cos_y, cos_z, hit.t);
+                total += beta * patch.emission * (PI * w);
+            }
+            let rho = patch.reflectance;
             beta *= rho;
             let q = beta.max_element().min(1.0);
             if q <= 0.0 || random::unit_f32(key(bounce, ROULETTE)) >= q {
                 break;
             }
             beta /= q;
-            normal = self.mesh.pieces[hit.piece as usize].normal;
+            normal = hit_normal;
             y = hit.point + normal * self.lift;
             on = hit.patch;
         }
@@ -266,7 +284,23 @@ impl<'a> Reference<'a> {
             return Vec3::ZERO;
         }
         let pdf_area = e.probability / e.area;
-        e.emission * (cos_y * cos_z / (r2 * pdf_area))
+        // Power-heuristic MIS weight against cosine sampling (solid-angle pdfs).
+        let p_light = pdf_area * r2 / cos_z;
+        let p_bsdf = cos_y / PI;
+        let w = p_light * p_light / (p_light * p_light + p_bsdf * p_bsdf);
+        e.emission * (w * cos_y * cos_z / (r2 * pdf_area))
+    }
+
+    /// MIS weight of a cosine-sampled direction that met an emitter of radiance
+    /// `le` at distance `t` (cosines at the receiver and at the emitter).
+    fn bsdf_weight(&self, le: Vec3, cos_y: f32, cos_z: f32, t: f32) -> f32 {
+        if cos_z <= 0.0 || cos_y <= 0.0 {
+            return 0.0;
+        }
+        let pdf_area = (le.element_sum() as f64 / self.power_weight) as f32;
+        let p_light = pdf_area * t * t / cos_z;
+        let p_bsdf = cos_y / PI;
+        p_bsdf * p_bsdf / (p_light * p_light + p_bsdf * p_bsdf)
     }
 
     /// The mesh it gathers over.

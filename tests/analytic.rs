@@ -590,9 +590,9 @@ fn furnace_box() {
     // Every surface of a closed box emits Le and reflects ρ: E = π Le/(1 − ρ)
     // at every vertex. The field is uniform, so interpolation is exact and the
     // error left is the estimator's power closure (O(h²), see the CIE test):
-    // held to the CIE criterion, 0.5 %. (The reference is not used here: with
-    // emitters touching the receiver, area-sampled next-event estimation has
-    // infinite variance; see docs/accuracy.md.)
+    // held to the CIE criterion, 0.5 %. The reference (MIS of next-event and
+    // cosine sampling, needed here: every emitter touches the receiver) must be
+    // within 4 σ at four points, one near a corner.
     let (le, rho) = (1.0f64, 0.5f32);
     let text = format!(
         "(materials: {{ \"m\": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
@@ -603,16 +603,41 @@ fn furnace_box() {
         )"
     );
     let s = scene(&text);
-    let (mesh, _, sol) = solve(&s);
+    let (mesh, caster, sol) = solve(&s);
     let exact = PI * le / (1.0 - rho as f64);
     let worst = (0..mesh.vertices.len())
         .map(|v| (sol.shown_irradiance(v).x as f64 / exact - 1.0).abs())
         .fold(0.0, f64::max);
-    println!(
-        "furnace: exact {exact:.5}; solver worst relative error over {} vertices {worst:.2e}",
+    let mut table = format!(
+        "furnace: exact {exact:.5}; solver worst relative error over {} vertices {worst:.2e}\n",
         mesh.vertices.len()
     );
-    assert!(worst < 5e-3);
+    let reference = Reference::new(&mesh, &caster, 2);
+    let mut bad = 0;
+    for (k, &(p, n)) in [
+        (Vec3::new(0.5, 0.0, 0.3), Vec3::Y),
+        (Vec3::new(0.02, 0.0, 0.02), Vec3::Y),
+        (Vec3::new(1.0, 0.4, 0.3), Vec3::NEG_X),
+        (Vec3::new(0.3, 0.8, 0.55), Vec3::NEG_Y),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let piece = diffusor::probe::locate(&mesh, p, n, 1e-4).piece.unwrap();
+        let patch = mesh.pieces[piece as usize].patch;
+        let est = reference.irradiance(p, n, Some(patch), 16384, k as u64);
+        let (e, se) = (est.irradiance[0], est.std_error[0]);
+        bad += ((e - exact).abs() > 4.0 * se) as usize;
+        writeln!(
+            table,
+            "  reference at {p}: {e:.5} ± {se:.5} ({:+.2} σ)",
+            (e - exact) / se
+        )
+        .unwrap();
+    }
+    println!("{table}");
+    assert!(worst < 5e-3, "{table}");
+    assert_eq!(bad, 0, "{table}");
 }
 
 #[test]
