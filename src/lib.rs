@@ -25,8 +25,10 @@
 #![warn(missing_docs)]
 
 pub mod camera;
+pub mod chart;
 pub mod color;
 pub mod error;
+pub mod error_metrics;
 pub mod export;
 pub mod final_gather;
 pub mod form_factor;
@@ -34,8 +36,10 @@ pub mod mesh;
 pub mod meter;
 pub mod output_file;
 pub mod pipeline;
+pub mod probe;
 pub mod random;
 pub mod ray_caster;
+pub mod reference;
 pub mod report;
 pub mod scene;
 pub mod solution_file;

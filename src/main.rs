@@ -57,6 +57,15 @@ enum Command {
         "Exit codes: 0 success, 1 bad input, 2 usage."
     ))]
     Info(commands::info::InfoArgs),
+    /// Irradiance at given points (like rtrace -I), from the solution or the
+    /// Monte Carlo reference.
+    ///
+    /// Example: diffusor probe scenes/cornell-box.ron --points points.csv -o out.csv
+    Probe(commands::probe::ProbeArgs),
+    /// Sweep estimator × element size × cost level and chart error against time.
+    ///
+    /// Example: diffusor chart scenes/cornell-box.ron -o docs/speed-vs-accuracy.png --csv chart.csv
+    Chart(commands::chart::ChartArgs),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +74,8 @@ fn main() -> ExitCode {
         Command::Render(args) => commands::render::run(args),
         Command::Solve(args) => commands::solve::run(args),
         Command::Info(args) => commands::info::run(args),
+        Command::Probe(args) => commands::probe::run(args),
+        Command::Chart(args) => commands::chart::run(args),
     };
     match result {
         Ok(()) if commands::interrupt::requested() => {

@@ -1,13 +1,17 @@
 //! Arguments and loading shared by the subcommands.
 
+pub mod chart;
 pub mod info;
 pub mod interrupt;
+pub mod probe;
 pub mod progress;
 pub mod render;
 pub mod solve;
 
 use clap::Args;
-use diffusor::{Error, mesh::Mesh, meter::Metering, scene::Scene, solve::SolveStats};
+use diffusor::{
+    Error, mesh::Mesh, meter::Metering, scene::Scene, scene::desc::EstimatorKind, solve::SolveStats,
+};
 use std::path::PathBuf;
 
 /// Settings shared by every command that solves; they override the scene file.
@@ -30,6 +34,13 @@ pub struct SolveArgs {
     /// Shot limit (overrides solver.max_shots).
     #[arg(long)]
     pub max_shots: Option<usize>,
+    /// Form-factor estimator: vertex (source-to-vertex) or shooting (Monte
+    /// Carlo; overrides solver.estimator).
+    #[arg(long, value_parser = ["vertex", "shooting"])]
+    pub estimator: Option<String>,
+    /// Rays per shot of the shooting estimator (overrides solver.shooting_rays).
+    #[arg(long)]
+    pub shooting_rays: Option<usize>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -76,6 +87,21 @@ pub fn load(args: &SolveArgs) -> Result<Scene, Error> {
     }
     if let Some(n) = args.max_shots {
         scene.solver.max_shots = n;
+    }
+    if let Some(e) = &args.estimator {
+        scene.solver.estimator = match e.as_str() {
+            "shooting" => EstimatorKind::Shooting,
+            _ => EstimatorKind::Vertex,
+        };
+    }
+    if let Some(n) = args.shooting_rays {
+        if n == 0 || n > 1 << 26 {
+            return Err(Error::invalid(
+                "--shooting-rays",
+                format!("{n} must be between 1 and 67108864"),
+            ));
+        }
+        scene.solver.shooting_rays = n;
     }
     Ok(scene)
 }
