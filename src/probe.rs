@@ -19,6 +19,7 @@
 //! at the same projected point and surface normal, with its standard error.
 
 use crate::error::{Error, Result};
+use crate::final_gather::FinalGather;
 use crate::mesh::{Mesh, Piece};
 use crate::meter::irradiance_at;
 use crate::reference::Reference;
@@ -293,6 +294,33 @@ pub fn probe_solution(
                 located,
                 irradiance,
                 std_error: None,
+            }
+        })
+        .collect()
+}
+
+/// A final gather from the solution at each point on a surface (two-pass
+/// radiosity: exact direct light, indirect light read from the solution).
+pub fn probe_gather(
+    gather: &FinalGather,
+    mesh: &Mesh,
+    points: &[ProbePoint],
+    tolerance: f32,
+) -> Vec<ProbeResult> {
+    points
+        .par_iter()
+        .enumerate()
+        .map(|(i, pt)| {
+            let located = locate(mesh, pt.position, pt.normal, tolerance);
+            let est = located.piece.map(|piece| {
+                let pc = &mesh.pieces[piece as usize];
+                gather.gather(located.surface_point, pc.normal, pc.patch, i as u64)
+            });
+            ProbeResult {
+                point: *pt,
+                located,
+                irradiance: est.map(|g| g.irradiance),
+                std_error: est.map(|g| g.standard_error),
             }
         })
         .collect()

@@ -218,3 +218,83 @@ fn gather_reproduces_the_cie_room_mean() {
     );
     assert!((mean - expected).abs() < 0.01 * expected);
 }
+
+/// In the Cornell box's penumbrae the gather agrees with the independent Monte
+/// Carlo reference within their combined standard errors plus an allowance for
+/// the indirect light it reads from a coarse 50 mm solution (5 % of the indirect
+/// part: the 50 mm solution's own error, docs/final-gather.md); the interpolated
+/// solution, whose 50 mm elements straddle the 20–40 mm penumbrae, errs more.
+#[test]
+fn gather_agrees_with_the_reference_in_penumbrae() {
+    use diffusor::color::luminance;
+    use diffusor::form_factor::lambert::point_to_polygon;
+    use diffusor::reference::Reference;
+    let mut scene = support::scene_file("scenes/cornell-box.ron");
+    scene.element_size = 0.05;
+    let (mesh, caster) = prepare(&scene);
+    let solution = ProgressiveSolver::new(&mesh, &caster, &scene.solver)
+        .unwrap()
+        .run(|_| true);
+    let g = FinalGather::new(
+        &mesh,
+        &caster,
+        &solution,
+        GatherSettings {
+            direct_samples: 64,
+            indirect_samples: 1024,
+        },
+        5,
+    );
+    let reference = Reference::new(&mesh, &caster, 9);
+    let light = mesh
+        .pieces
+        .iter()
+        .find(|p| mesh.patches[p.patch as usize].emission.x > 0.0)
+        .unwrap();
+    // Floor points along the short block's shadow edges (mm), kept where the
+    // light is between 15 % and 85 % visible: penumbra.
+    let candidates = (0..20).flat_map(|k| {
+        let t = k as f32 / 20.0;
+        [
+            Vec3::new(180.0, 0.0, 2.0 + 40.0 * t),
+            Vec3::new(70.0 * t, 0.0, 85.0),
+        ]
+    });
+    let (mut gather_err, mut interp_err, mut count) = (0.0f32, 0.0f32, 0);
+    for (k, p) in candidates.map(|p| p * 0.001).enumerate() {
+        let piece = piece_at(&mesh, p, Vec3::Y, 1e-5);
+        let patch = mesh.pieces[piece as usize].patch;
+        let r = g.gather(p, Vec3::Y, patch, k as u64);
+        let open = std::f32::consts::PI
+            * luminance(mesh.patches[light.patch as usize].emission)
+            * point_to_polygon(p, Vec3::Y, &light.corners);
+        let visible = luminance(r.direct) / open;
+        if !(0.15..0.85).contains(&visible) {
+            continue;
+        }
+        let want = reference.irradiance(p, Vec3::Y, Some(patch), 16384, k as u64);
+        let (gv, rv) = (luminance(r.irradiance), luminance(want.value()));
+        let allowed = 4.0
+            * (luminance(r.standard_error).powi(2) + luminance(want.error()).powi(2)).sqrt()
+            + 0.05 * luminance(r.indirect);
+        let interpolated = luminance(irradiance_at(&mesh, &solution, piece, p));
+        println!(
+            "{p}: visible {visible:.2}, gather {gv:.4}, reference {rv:.4} ± {:.4}, interpolated {interpolated:.4}",
+            luminance(want.error())
+        );
+        assert!(
+            (gv - rv).abs() < allowed,
+            "gather {gv} vs reference {rv} (allowed {allowed})"
+        );
+        gather_err += (gv - rv).abs() / rv;
+        interp_err += (interpolated - rv).abs() / rv;
+        count += 1;
+    }
+    println!(
+        "{count} penumbra points: mean |error| gather {:.2} %, interpolated {:.2} %",
+        100.0 * gather_err / count as f32,
+        100.0 * interp_err / count as f32
+    );
+    assert!(count >= 6, "found {count} penumbra points");
+    assert!(gather_err < interp_err);
+}

@@ -3,6 +3,7 @@
 
 use super::{SolveArgs, load};
 use clap::Args;
+use diffusor::final_gather::{FinalGather, GatherSettings};
 use diffusor::mesh::Mesh;
 use diffusor::probe::{self, Status};
 use diffusor::ray_caster::RayCaster;
@@ -29,8 +30,12 @@ pub struct ProbeArgs {
     pub report: Option<PathBuf>,
     /// Use the Monte Carlo reference gather with this many paths per point
     /// instead of solving; adds standard-error columns se_r,se_g,se_b.
-    #[arg(long, value_name = "SAMPLES")]
+    #[arg(long, value_name = "SAMPLES", conflicts_with = "gather")]
     pub reference: Option<u32>,
+    /// Read each point by a final gather from the solution with this many
+    /// indirect rays (direct light exact with shadow rays), with standard errors.
+    #[arg(long, value_name = "SAMPLES")]
+    pub gather: Option<u32>,
     /// Largest distance from a point to its surface, metres (default: 1e-3 of
     /// the scene's diagonal).
     #[arg(long)]
@@ -61,7 +66,7 @@ struct ProbeReport {
     element_size: f32,
     solve: Option<SolveStats>,
     ambient: Option<[f32; 3]>,
-    /// Rays cast by the reference gather.
+    /// Rays cast by the reference gather or the final gather (0 when reading the solution).
     reference_rays: u64,
     relative_rms_vs_compare: Option<f64>,
     seconds: Seconds,
@@ -127,15 +132,32 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
             let solution = solver.run(|_| true);
             secs.solve = t.elapsed().as_secs_f64();
             let t = Instant::now();
-            let r = probe::probe_solution(&mesh, &solution, &points, tolerance);
+            caster.take_ray_count();
+            let (r, name) = match args.gather {
+                Some(n) => {
+                    let settings = GatherSettings {
+                        direct_samples: (n / 16).max(16),
+                        indirect_samples: n,
+                    };
+                    let gather =
+                        FinalGather::new(&mesh, &caster, &solution, settings, scene.solver.seed);
+                    (
+                        probe::probe_gather(&gather, &mesh, &points, tolerance),
+                        format!("final gather ({n} rays) from the solution"),
+                    )
+                }
+                None => (
+                    probe::probe_solution(&mesh, &solution, &points, tolerance),
+                    format!("solution ({:?})", scene.solver.estimator).to_lowercase(),
+                ),
+            };
             secs.probe = t.elapsed().as_secs_f64();
-            let name = format!("solution ({:?})", scene.solver.estimator).to_lowercase();
             (
                 r,
                 Some(solution.stats.clone()),
                 Some(solution.ambient.to_array()),
                 name,
-                0,
+                caster.take_ray_count(),
             )
         }
     };
