@@ -2,9 +2,9 @@
 //! (a) interpolated from the solution, (b) by a final gather at several sample
 //! counts, on coarse and fine meshes.
 //!
-//! Reference: a 12.5 mm solution (residual 1e-4, 128 source cells) read by a
-//! gather with 256 direct and 16 384 indirect rays per point. Points: 100
-//! area-uniform random points on every surface but the light (fixed seed).
+//! Reference: the independent Monte Carlo gather (`reference`, 65 536 paths per
+//! point), which shares only geometry and ray casting with the solver. Points:
+//! 100 area-uniform random points on every surface but the light (fixed seed).
 //! Error: relative RMS of luminance irradiance over the points.
 //!
 //!     cargo run --release --example gather_sweep > docs/final-gather.csv
@@ -15,6 +15,7 @@ use diffusor::mesh::Mesh;
 use diffusor::meter::irradiance_at;
 use diffusor::random;
 use diffusor::ray_caster::RayCaster;
+use diffusor::reference::Reference;
 use diffusor::scene::Scene;
 use diffusor::solve::{Solution, solve};
 use glam::Vec3;
@@ -110,25 +111,30 @@ fn gather_all(
 fn main() {
     let scene =
         Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron")).unwrap();
-    let reference = solved(&scene, 0.0125, 128, 1e-4);
-    let points = probe_points(&reference.mesh, 100);
-    let (want, _) = gather_all(
-        &reference,
-        &points,
-        GatherSettings {
-            direct_samples: 256,
-            indirect_samples: 16384,
-        },
-    );
+    let geometry = Mesh::build(&scene, 0.05).unwrap();
+    let geometry_caster = RayCaster::new(&geometry);
+    let points = probe_points(&geometry, 100);
+    let t = Instant::now();
+    let mc = Reference::new(&geometry, &geometry_caster, 17);
+    let (want, want_se): (Vec<f32>, Vec<f32>) = points
+        .par_iter()
+        .enumerate()
+        .map(|(k, &(piece, p, n))| {
+            let patch = geometry.pieces[piece as usize].patch;
+            let e = mc.irradiance(p, n, Some(patch), 65_536, k as u64);
+            (luminance(e.value()), luminance(e.error()))
+        })
+        .unzip();
+    let shifted: Vec<f32> = want.iter().zip(&want_se).map(|(w, s)| w + s).collect();
     eprintln!(
-        "reference: {} elements, {:.1} s",
-        reference.mesh.elements.len(),
-        reference.seconds
+        "reference: {:.1} s, relative RMS of its standard errors {:.3} %",
+        t.elapsed().as_secs_f64(),
+        100.0 * rel_rms(&shifted, &want)
     );
     println!(
         "mesh_mm,elements,method,direct_samples,indirect_samples,solve_seconds,read_seconds,total_seconds,luminance_rel_rms"
     );
-    for size in [0.05f32, 0.025] {
+    for size in [0.05f32, 0.025, 0.0125] {
         let s = solved(&scene, size, 64, 1e-3);
         let t = Instant::now();
         let got: Vec<f32> = points

@@ -9,12 +9,14 @@
 
 use crate::camera::Camera;
 use crate::color::luminance;
+use crate::display_mapping::{Mapping, MeteringMode};
 use crate::error::{Error, Result};
 use crate::final_gather::FinalGather;
 use crate::mesh::Mesh;
 use crate::ray_caster::RayCaster;
 use crate::scene::desc::{MeterScalar, MeteringDesc};
 use crate::solve::Solution;
+use crate::view::RadianceImage;
 use glam::Vec3;
 use serde::Serialize;
 use std::f32::consts::PI;
@@ -48,13 +50,28 @@ pub struct Metering {
     pub scale: f32,
     /// Exposure bias c.
     pub exposure_bias: f32,
+    /// The mapping actually applied: clip(c·m·L) for incident metering, or the
+    /// reflected-light baseline set by [`Metering::use_baseline`].
+    pub mapping: Mapping,
+    /// Which mode chose `mapping`.
+    pub mode: MeteringMode,
 }
 
 impl Metering {
-    /// Display value of a raw radiance (W·sr⁻¹·m⁻²): clip(c·m·L, 0, 1).
+    /// Replaces incident metering by a reflected-light baseline computed from
+    /// the raw image (no change for `Incident`, or for an image with no light).
+    pub fn use_baseline(&mut self, mode: MeteringMode, image: &RadianceImage) {
+        if let Some(mapping) = Mapping::for_image(mode, image, self.exposure_bias) {
+            self.mapping = mapping;
+            self.mode = mode;
+        }
+    }
+
+    /// Display value in [0, 1] of a raw radiance (W·sr⁻¹·m⁻²): clip(c·m·L) for
+    /// incident metering.
     #[inline]
     pub fn display(&self, radiance: Vec3) -> Vec3 {
-        (self.exposure_bias * self.scale * radiance).clamp(Vec3::ZERO, Vec3::ONE)
+        self.mapping.display(radiance)
     }
 }
 
@@ -170,6 +187,10 @@ pub fn meter(
         median_irradiance: median,
         scale: PI / median,
         exposure_bias: settings.exposure_bias,
+        mapping: Mapping::Linear {
+            scale: settings.exposure_bias * PI / median,
+        },
+        mode: MeteringMode::Incident,
     })
 }
 

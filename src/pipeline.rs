@@ -135,7 +135,7 @@ impl Solved {
     pub fn render_with(self, scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         let mut times = self.times.clone();
         let t = Instant::now();
-        let metering = self.meter(scene)?;
+        let mut metering = self.meter(scene)?;
         times.meter = t.elapsed().as_secs_f64();
 
         let t = Instant::now();
@@ -152,6 +152,7 @@ impl Solved {
             ),
         };
         let image = rasterize(&scene.camera, &self.mesh, &radiance);
+        metering.use_baseline(scene.metering.mode, &image);
         times.raster = t.elapsed().as_secs_f64();
 
         Ok(Rendered {

@@ -30,12 +30,19 @@ pub struct RenderArgs {
     /// light exact with shadow rays) instead of the solution's own values.
     #[arg(long, value_name = "SAMPLES")]
     pub gather: Option<u32>,
+    /// Metering: incident (default), or a reflected-light baseline for
+    /// comparison: mean, log-average, ward, fixed:M (overrides metering.mode).
+    #[arg(long, value_name = "MODE")]
+    pub metering: Option<diffusor::display_mapping::MeteringMode>,
 }
 
 /// Runs `diffusor render`.
 pub fn run(args: RenderArgs) -> Result<(), Error> {
     let t = Instant::now();
-    let scene = load(&args.solve)?;
+    let mut scene = load(&args.solve)?;
+    if let Some(mode) = args.metering {
+        scene.metering.mode = mode;
+    }
     let load_time = t.elapsed().as_secs_f64();
     let solved = match &args.solution {
         Some(path) => {

@@ -304,6 +304,9 @@ pub struct MeteringDesc {
     /// instead of reading the interpolated solution.
     #[serde(default)]
     pub gather: Option<crate::final_gather::GatherSettings>,
+    /// Incident metering (default) or a reflected-light baseline to compare.
+    #[serde(default)]
+    pub mode: crate::display_mapping::MeteringMode,
 }
 
 fn default_grid() -> [u32; 2] {
@@ -318,6 +321,7 @@ impl Default for MeteringDesc {
             scalar: MeterScalar::default(),
             diffusors: None,
             gather: None,
+            mode: Default::default(),
         }
     }
 }

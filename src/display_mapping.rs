@@ -1,0 +1,196 @@
+//! How raw radiance becomes a display value: incident metering and the
+//! reflected-light baselines it is compared with.
+//!
+//! | mode | display value n (before sRGB) |
+//! |---|---|
+//! | `Incident` (default) | clip(c·m·L), m = π / median(E_diffusor) |
+//! | `Mean` | clip(c·L / (2·L̄)), L̄ the mean pixel luminance |
+//! | `LogAverage` (Reinhard et al. 2002, key 0.18) | L_s = c·0.18·Y/L̃, L_d = L_s(1 + L_s/L_w²)/(1 + L_s), n = clip(L·L_d/Y); L̃ = exp(mean ln(δ + Y)), L_w the largest L_s |
+//! | `Ward` (Ward 1994, contrast-based) | clip(c·s·L / L_dmax), s = [(1.219 + (L_dmax/2)^0.4)/(1.219 + L_wa^0.4)]^2.5 |
+//! | `Fixed(M)` | clip(c·M·L) |
+//!
+//! Ward's formula needs absolute luminance in cd/m²: the scene's radiance is
+//! taken as W·sr⁻¹·m⁻² of 555 nm light (683 lm/W, [`LUMENS_PER_WATT`]) and the
+//! display maximum is [`WARD_DISPLAY_MAX`] = 100 cd/m²; L_wa is the pixels'
+//! log-average luminance. The reflected-light modes use only covered pixels
+//! (the background is not part of the scene).
+
+use crate::color::luminance;
+use crate::view::RadianceImage;
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// Luminous efficacy assumed for Ward's absolute units, lm/W.
+pub const LUMENS_PER_WATT: f32 = 683.0;
+/// Display maximum luminance assumed by Ward's scale factor, cd/m².
+pub const WARD_DISPLAY_MAX: f32 = 100.0;
+/// Reinhard's key value.
+pub const REINHARD_KEY: f32 = 0.18;
+
+/// Which metering turns radiance into display values.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq)]
+pub enum MeteringMode {
+    /// Incident light metering with white diffusors.
+    #[default]
+    Incident,
+    /// Reflected light: the mean pixel luminance maps to 0.5.
+    Mean,
+    /// Reflected light: Reinhard et al.'s log-average with key 0.18.
+    LogAverage,
+    /// Reflected light: Ward's contrast-based scale factor.
+    Ward,
+    /// A fixed scale M (sr·m²·W⁻¹): display = clip(M·L).
+    Fixed(f32),
+}
+
+impl std::str::FromStr for MeteringMode {
+    type Err = String;
+
+    /// `incident`, `mean`, `log-average`, `ward` or `fixed:M`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "incident" => Ok(Self::Incident),
+            "mean" => Ok(Self::Mean),
+            "log-average" => Ok(Self::LogAverage),
+            "ward" => Ok(Self::Ward),
+            _ => match s.strip_prefix("fixed:").map(str::parse::<f32>) {
+                Some(Ok(m)) if m.is_finite() && m > 0.0 => Ok(Self::Fixed(m)),
+                _ => Err(format!(
+                    "'{s}': expected incident, mean, log-average, ward or fixed:M with M > 0"
+                )),
+            },
+        }
+    }
+}
+
+/// A display mapping fixed for one image.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub enum Mapping {
+    /// n = clip(scale·L).
+    Linear {
+        /// Radiance → display value, sr·m²·W⁻¹ (exposure bias included).
+        scale: f32,
+    },
+    /// Reinhard's photographic operator on luminance, colour kept.
+    Reinhard {
+        /// Y → L_s, sr·m²·W⁻¹ (exposure bias included).
+        scale: f32,
+        /// L_w, the scaled luminance that maps to white.
+        white: f32,
+    },
+}
+
+impl Mapping {
+    /// Display value in [0, 1] of a raw radiance.
+    #[inline]
+    pub fn display(&self, radiance: Vec3) -> Vec3 {
+        match *self {
+            Mapping::Linear { scale } => (scale * radiance).clamp(Vec3::ZERO, Vec3::ONE),
+            Mapping::Reinhard { scale, white } => {
+                let y = luminance(radiance);
+                if y <= 0.0 {
+                    return Vec3::ZERO;
+                }
+                let ls = scale * y;
+                let ld = ls * (1.0 + ls / (white * white)) / (1.0 + ls);
+                (radiance * (ld / y)).clamp(Vec3::ZERO, Vec3::ONE)
+            }
+        }
+    }
+
+    /// The mapping of a reflected-light `mode` for an image; `None` for
+    /// `Incident`, which needs the diffusors, or an image with no lit pixel.
+    pub fn for_image(mode: MeteringMode, image: &RadianceImage, bias: f32) -> Option<Mapping> {
+        let ys: Vec<f32> = image
+            .pixels
+            .iter()
+            .map(|&p| luminance(p))
+            .filter(|&y| y > 0.0)
+            .collect();
+        if let MeteringMode::Fixed(m) = mode {
+            return Some(Mapping::Linear { scale: bias * m });
+        }
+        if ys.is_empty() || mode == MeteringMode::Incident {
+            return None;
+        }
+        let n = ys.len() as f64;
+        let mean = (ys.iter().map(|&y| y as f64).sum::<f64>() / n) as f32;
+        let delta = 1e-6 * mean;
+        let log_average =
+            (ys.iter().map(|&y| ((delta + y) as f64).ln()).sum::<f64>() / n).exp() as f32;
+        Some(match mode {
+            MeteringMode::Mean => Mapping::Linear {
+                scale: bias / (2.0 * mean),
+            },
+            MeteringMode::LogAverage => {
+                let scale = bias * REINHARD_KEY / log_average;
+                let white = scale * ys.iter().copied().fold(0.0, f32::max);
+                Mapping::Reinhard {
+                    scale,
+                    white: white.max(f32::MIN_POSITIVE),
+                }
+            }
+            MeteringMode::Ward => {
+                let l_wa = LUMENS_PER_WATT * log_average;
+                let s = ((1.219 + (WARD_DISPLAY_MAX / 2.0).powf(0.4)) / (1.219 + l_wa.powf(0.4)))
+                    .powf(2.5);
+                Mapping::Linear {
+                    scale: bias * s * LUMENS_PER_WATT / WARD_DISPLAY_MAX,
+                }
+            }
+            MeteringMode::Incident | MeteringMode::Fixed(_) => unreachable!(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn image(values: &[f32]) -> RadianceImage {
+        RadianceImage {
+            width: values.len() as u32,
+            height: 1,
+            pixels: values.iter().map(|&v| Vec3::splat(v)).collect(),
+            covered: values.len(),
+        }
+    }
+
+    #[test]
+    fn modes_parse_and_refuse_nonsense() {
+        assert_eq!("ward".parse::<MeteringMode>(), Ok(MeteringMode::Ward));
+        assert_eq!(
+            "fixed:2.5".parse::<MeteringMode>(),
+            Ok(MeteringMode::Fixed(2.5))
+        );
+        assert!("fixed:-1".parse::<MeteringMode>().is_err());
+        assert!("median".parse::<MeteringMode>().is_err());
+    }
+
+    #[test]
+    fn mean_maps_the_mean_to_one_half_whatever_the_level() {
+        for level in [0.01f32, 1.0, 300.0] {
+            let img = image(&[level, 2.0 * level, 3.0 * level]);
+            let m = Mapping::for_image(MeteringMode::Mean, &img, 1.0).unwrap();
+            assert!((m.display(Vec3::splat(2.0 * level)).x - 0.5).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn reinhard_maps_the_log_average_near_the_key_and_the_brightest_to_white() {
+        let img = image(&[0.5, 1.0, 2.0]);
+        let m = Mapping::for_image(MeteringMode::LogAverage, &img, 1.0).unwrap();
+        // Log-average 1.0 → L_s = 0.18, L_w = 0.36 → L_d = 0.18(1 + 0.18/0.36²)/1.18
+        // = 0.3644.
+        assert!((m.display(Vec3::ONE).x - 0.3644).abs() < 1e-3);
+        assert!((m.display(Vec3::splat(2.0)).x - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn ward_scale_is_one_at_half_the_display_maximum() {
+        // World adaptation = L_dmax/2 gives s = 1: n = L / L_dmax in cd/m².
+        let l = WARD_DISPLAY_MAX / 2.0 / LUMENS_PER_WATT;
+        let m = Mapping::for_image(MeteringMode::Ward, &image(&[l]), 1.0).unwrap();
+        assert!((m.display(Vec3::splat(l)).x - 0.5).abs() < 1e-4);
+    }
+}
