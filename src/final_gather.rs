@@ -47,6 +47,17 @@ fn default_indirect() -> u32 {
     256
 }
 
+impl GatherSettings {
+    /// `indirect` cosine rays and a sixteenth as many shadow rays per emitter
+    /// (at least 16): the split the command line's `--gather N` uses.
+    pub fn with_indirect(indirect: u32) -> Self {
+        Self {
+            direct_samples: (indirect / 16).max(16),
+            indirect_samples: indirect,
+        }
+    }
+}
+
 impl Default for GatherSettings {
     fn default() -> Self {
         Self {

@@ -152,6 +152,28 @@ pub fn print_energy(e: &SolveStats) {
     }
 }
 
+/// Writes a JSON report atomically.
+pub fn write_json(path: &std::path::Path, value: &impl serde::Serialize) -> Result<(), Error> {
+    let json = serde_json::to_vec_pretty(value).map_err(|e| Error::Encode {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })?;
+    diffusor::output_file::write_atomically(path, &json)
+}
+
+/// Solves with the progress bar and Ctrl-C handling the verbosity asks for.
+pub fn solve_with_progress(
+    scene: &Scene,
+    args: &SolveArgs,
+) -> Result<diffusor::pipeline::Solved, Error> {
+    let mut progress = progress::SolveProgress::new(
+        args.verbosity(),
+        scene.solver.residual,
+        scene.solver.max_shots,
+    );
+    diffusor::pipeline::solve(scene, |p| progress.observe(p))
+}
+
 /// Checks an `--element-size` value.
 pub fn check_element_size(size: f32) -> Result<(), Error> {
     if size.is_finite() && size > 0.0 {

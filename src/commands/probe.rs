@@ -135,10 +135,7 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
             caster.take_ray_count();
             let (r, name) = match args.gather {
                 Some(n) => {
-                    let settings = GatherSettings {
-                        direct_samples: (n / 16).max(16),
-                        indirect_samples: n,
-                    };
+                    let settings = GatherSettings::with_indirect(n);
                     let gather =
                         FinalGather::new(&mesh, &caster, &solution, settings, scene.solver.seed);
                     (
@@ -207,11 +204,7 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
         warnings: mesh.warnings.clone(),
     };
     if let Some(path) = &args.report {
-        let json = serde_json::to_vec_pretty(&report).map_err(|e| Error::Encode {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
-        output_file::write_atomically(path, &json)?;
+        super::write_json(path, &report)?;
     }
     if !args.solve.quiet {
         for w in &report.warnings {

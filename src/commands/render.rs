@@ -1,9 +1,9 @@
 //! `diffusor render`: solve (or load a saved solution), meter, rasterize, write.
 
-use super::progress::{SolveProgress, Verbosity};
+use super::progress::Verbosity;
 use super::{SolveArgs, load};
 use clap::Args;
-use diffusor::{Error, final_gather::GatherSettings, output_file, pipeline, solution_file, view};
+use diffusor::{Error, final_gather::GatherSettings, pipeline, solution_file, view};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -50,22 +50,10 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             let solution = solution_file::load(path, &prepared.mesh)?;
             prepared.with_solution(solution)
         }
-        None => {
-            let mut progress = SolveProgress::new(
-                args.solve.verbosity(),
-                scene.solver.residual,
-                scene.solver.max_shots,
-            );
-            let solved = pipeline::solve(&scene, |p| progress.observe(p))?;
-            drop(progress);
-            solved
-        }
+        None => super::solve_with_progress(&scene, &args.solve)?,
     };
     let options = pipeline::RenderOptions {
-        view_gather: args.gather.map(|n| GatherSettings {
-            direct_samples: (n / 16).max(16),
-            indirect_samples: n,
-        }),
+        view_gather: args.gather.map(GatherSettings::with_indirect),
     };
     let mut rendered = solved.render_with(&scene, &options)?;
     rendered.times.load = load_time;
@@ -78,11 +66,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     rendered.times.write = t.elapsed().as_secs_f64();
     let report = rendered.report(&scene);
     if let Some(path) = &args.report {
-        let json = serde_json::to_vec_pretty(&report).map_err(|e| Error::Encode {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
-        output_file::write_atomically(path, &json)?;
+        super::write_json(path, &report)?;
     }
     if args.solve.verbosity() >= Verbosity::Normal {
         if let Some(path) = &args.solution {

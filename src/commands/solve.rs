@@ -1,11 +1,11 @@
 //! `diffusor solve`: solve once, then export the lit mesh and/or save the
 //! solution for `render --solution`.
 
-use super::progress::{SolveProgress, Verbosity};
+use super::progress::Verbosity;
 use super::{SolveArgs, load, print_energy, print_metering, print_solve};
 use clap::{Args, ValueEnum};
 use diffusor::export::{ColorMode, ExportMesh, Format};
-use diffusor::{Error, pipeline, solution_file};
+use diffusor::{Error, solution_file};
 use std::path::PathBuf;
 
 /// What exported vertex colours carry (see `diffusor::export::ColorMode`).
@@ -52,13 +52,7 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
         Colors::Irradiance => ColorMode::Irradiance,
     };
     let scene = load(&args.solve)?;
-    let mut progress = SolveProgress::new(
-        args.solve.verbosity(),
-        scene.solver.residual,
-        scene.solver.max_shots,
-    );
-    let solved = pipeline::solve(&scene, |p| progress.observe(p))?;
-    drop(progress);
+    let solved = super::solve_with_progress(&scene, &args.solve)?;
     let quiet = args.solve.verbosity() == Verbosity::Quiet;
     if !quiet {
         print_solve(&solved.mesh, &solved.solution.stats);
