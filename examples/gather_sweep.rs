@@ -7,8 +7,12 @@
 //! 100 area-uniform random points on every surface but the light (fixed seed).
 //! Error: relative RMS of luminance irradiance over the points.
 //!
-//!     cargo run --release --example gather_sweep > docs/final-gather.csv
+//!     cargo run --release --example gather_sweep -- docs/final-gather.png > docs/final-gather.csv
+//!
+//! The optional argument also draws error against time, one curve per method
+//! and mesh.
 
+use diffusor::chart;
 use diffusor::color::luminance;
 use diffusor::final_gather::{FinalGather, GatherSettings};
 use diffusor::mesh::Mesh;
@@ -134,6 +138,7 @@ fn main() {
     println!(
         "mesh_mm,elements,method,direct_samples,indirect_samples,solve_seconds,read_seconds,total_seconds,luminance_rel_rms"
     );
+    let mut runs = Vec::new();
     for size in [0.05f32, 0.025, 0.0125] {
         let s = solved(&scene, size, 64, 1e-3);
         let t = Instant::now();
@@ -142,7 +147,17 @@ fn main() {
             .map(|&(piece, p, _)| luminance(irradiance_at(&s.mesh, &s.solution, piece, p)))
             .collect();
         let read = t.elapsed().as_secs_f64();
-        let row = |method: &str, d: u32, i: u32, read: f64, err: f64| {
+        let mut row = |method: &str, d: u32, i: u32, read: f64, err: f64| {
+            runs.push(chart::Run {
+                estimator: method.to_string(),
+                element_size: size,
+                residual: 1e-3,
+                shooting_rays: i as usize,
+                seconds: s.seconds + read,
+                rays: 0,
+                shots: s.solution.stats.shots,
+                error: err,
+            });
             println!(
                 "{:.0},{},{method},{d},{i},{:.3},{read:.4},{:.3},{err:.5}",
                 size * 1000.0,
@@ -163,5 +178,16 @@ fn main() {
             );
             row("gather", d, i, read, rel_rms(&got, &want));
         }
+    }
+    if let Some(path) = std::env::args().nth(1) {
+        chart::draw(
+            Path::new(&path),
+            &runs,
+            "Cornell box probes: interpolated solution vs final gather",
+            900,
+            600,
+        )
+        .unwrap();
+        eprintln!("wrote {path}");
     }
 }
