@@ -17,6 +17,11 @@ use diffusor::solve::ProgressiveSolver;
 use support::{patch_mean, prepare, scene};
 
 fn patch_to_patch(source: &str, receiver: &str) -> f32 {
+    patch_to_patch_with(source, receiver, "Exact")
+}
+
+/// F(receiver → source) with the given far-field rule (`Exact` or `Disk`).
+fn patch_to_patch_with(source: &str, receiver: &str, rule: &str) -> f32 {
     let text = format!(
         r#"(
         materials: {{
@@ -28,7 +33,7 @@ fn patch_to_patch(source: &str, receiver: &str) -> f32 {
             (name: "receiver", shape: Quad([{receiver}]), material: "black"),
         ],
         mesh: (element_size: 0.0625),
-        solver: (max_shots: 1),
+        solver: (max_shots: 1, far_field: {rule}),
     )"#
     );
     let scene = scene(&text);
@@ -81,30 +86,10 @@ fn perpendicular_unit_squares_sharing_an_edge() {
 
 #[test]
 fn disk_rule_is_also_within_one_percent_at_distance_one() {
-    let text_rule = |rule: &str| {
-        format!(
-            r#"(
-            materials: {{
-                "source": (reflectance: (0, 0, 0), emission: (0.3183098862, 0.3183098862, 0.3183098862)),
-                "black": (reflectance: (0, 0, 0)),
-            }},
-            objects: [
-                (name: "source", shape: Quad([(0,0,1), (0,1,1), (1,1,1), (1,0,1)]), material: "source"),
-                (name: "receiver", shape: Quad([(0,0,0), (1,0,0), (1,1,0), (0,1,0)]), material: "black"),
-            ],
-            mesh: (element_size: 0.0625),
-            solver: (max_shots: 1, far_field: {rule}),
-        )"#
-        )
-    };
-    let scene = scene(&text_rule("Disk"));
-    let (mesh, caster) = prepare(&scene);
-    let solution = ProgressiveSolver::new(&mesh, &caster, &scene.solver)
-        .unwrap()
-        .run(|_| true);
-    check(
-        "1×1 at 1, disk rule",
-        patch_mean(&mesh, &solution.irradiance, &[1]).x,
-        0.199825,
+    let f = patch_to_patch_with(
+        "(0,0,1), (0,1,1), (1,1,1), (1,0,1)",
+        "(0,0,0), (1,0,0), (1,1,0), (0,1,0)",
+        "Disk",
     );
+    check("1×1 at 1, disk rule", f, 0.199825);
 }
