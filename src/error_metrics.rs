@@ -13,6 +13,7 @@
 //! `.hdr`/`.exr` radiance image (what `diffusor render --hdr` writes).
 
 use crate::color::luminance;
+use crate::csv_columns;
 use crate::error::{Error, Result};
 use glam::Vec3;
 use std::path::Path;
@@ -79,15 +80,9 @@ pub fn parse_reference_csv(text: &str, path: &Path) -> Result<Vec<ReferencePoint
         }
         let fields: Vec<&str> = t.split(',').map(str::trim).collect();
         let Some(cols) = idx else {
-            let mut c = [0usize; 6];
-            for (k, name) in NAMES.iter().enumerate() {
-                c[k] = fields
-                    .iter()
-                    .position(|f| f.eq_ignore_ascii_case(name))
-                    .ok_or_else(|| {
-                        Error::invalid(at(line), format!("header lacks column '{name}'"))
-                    })?;
-            }
+            let c = csv_columns::header_indices(&fields, NAMES).map_err(|name| {
+                Error::invalid(at(line), format!("header lacks column '{name}'"))
+            })?;
             idx = Some(c);
             continue;
         };
@@ -96,16 +91,12 @@ pub fn parse_reference_csv(text: &str, path: &Path) -> Result<Vec<ReferencePoint
             if f.is_empty() {
                 return Ok(None);
             }
-            f.parse::<f32>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .map(Some)
-                .ok_or_else(|| {
-                    Error::invalid(
-                        at(line),
-                        format!("column '{}': '{f}' is not a finite number", NAMES[k]),
-                    )
-                })
+            csv_columns::finite(f).map(Some).ok_or_else(|| {
+                Error::invalid(
+                    at(line),
+                    format!("column '{}': '{f}' is not a finite number", NAMES[k]),
+                )
+            })
         };
         let mut v = [None; 6];
         for (k, slot) in v.iter_mut().enumerate() {

@@ -27,6 +27,7 @@
 pub mod camera;
 pub mod chart;
 pub mod color;
+pub mod csv_columns;
 pub mod display_mapping;
 pub mod error;
 pub mod error_metrics;

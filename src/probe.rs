@@ -18,6 +18,7 @@
 //! With a [`Reference`] instead of a solution the value is the Monte Carlo gather
 //! at the same projected point and surface normal, with its standard error.
 
+use crate::csv_columns;
 use crate::error::{Error, Result};
 use crate::final_gather::FinalGather;
 use crate::mesh::{Mesh, Piece};
@@ -128,20 +129,12 @@ pub fn parse_points(text: &str, path: &Path) -> Result<Vec<ProbePoint>> {
         if columns.is_none() {
             let numeric = fields.iter().all(|f| f.parse::<f64>().is_ok());
             if !numeric {
-                let mut idx = [0usize; 6];
-                for (k, name) in NAMES.iter().enumerate() {
-                    idx[k] = fields
-                        .iter()
-                        .position(|f| f.eq_ignore_ascii_case(name))
-                        .ok_or_else(|| {
-                            Error::invalid(
-                                at(line),
-                                format!(
-                                    "header '{trimmed}' lacks column '{name}' (need x,y,z,nx,ny,nz)"
-                                ),
-                            )
-                        })?;
-                }
+                let idx = csv_columns::header_indices(&fields, NAMES).map_err(|name| {
+                    Error::invalid(
+                        at(line),
+                        format!("header '{trimmed}' lacks column '{name}' (need x,y,z,nx,ny,nz)"),
+                    )
+                })?;
                 columns = Some(idx);
                 width = fields.len();
                 continue;
@@ -159,16 +152,12 @@ pub fn parse_points(text: &str, path: &Path) -> Result<Vec<ProbePoint>> {
         let mut v = [0f32; 6];
         for (k, &c) in idx.iter().enumerate() {
             let f = fields[c];
-            v[k] = f
-                .parse::<f32>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| {
-                    Error::invalid(
-                        at(line),
-                        format!("column '{}': '{f}' is not a finite number", NAMES[k]),
-                    )
-                })?;
+            v[k] = csv_columns::finite(f).ok_or_else(|| {
+                Error::invalid(
+                    at(line),
+                    format!("column '{}': '{f}' is not a finite number", NAMES[k]),
+                )
+            })?;
         }
         let n = Vec3::new(v[3], v[4], v[5]);
         if !(n.length_squared() > 0.0 && n.length_squared().is_finite()) {
