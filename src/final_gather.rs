@@ -155,8 +155,10 @@ impl<'a> FinalGather<'a> {
             let factor = (1.0 + solid_angle / (0.1 * PI)).min(16.0);
             let count = (self.settings.direct_samples.max(1) as f32 * factor).ceil() as u32;
             let side = (count as f32).sqrt().ceil() as u32;
-            let (mut wsum, mut wv, mut w2) =
-                (0.0f32, 0.0f32, Vec::with_capacity((side * side) as usize));
+            // Σw, Σw over visible samples, Σw² over visible and hidden samples:
+            // all the visible fraction and its spread need, without a buffer.
+            let (mut wsum, mut wv) = (0.0f32, 0.0f32);
+            let (mut w2_visible, mut w2_hidden) = (0.0f32, 0.0f32);
             for j in 0..side {
                 for i in 0..side {
                     let (a, b) =
@@ -180,18 +182,18 @@ impl<'a> FinalGather<'a> {
                     wsum += w;
                     if visible {
                         wv += w;
+                        w2_visible += w * w;
+                    } else {
+                        w2_hidden += w * w;
                     }
-                    w2.push((w, visible));
                 }
             }
             if wsum <= 0.0 {
                 continue;
             }
             let v_hat = wv / wsum;
-            let spread: f32 = w2
-                .iter()
-                .map(|&(w, vis)| (w * (vis as u8 as f32 - v_hat)).powi(2))
-                .sum();
+            // Σ w²(V − v̂)² with V = 1 for visible samples and 0 for hidden ones.
+            let spread = w2_visible * (1.0 - v_hat).powi(2) + w2_hidden * v_hat * v_hat;
             let se_v = spread.sqrt() / wsum;
             let full = PI * patch.emission * f;
             sum += full * v_hat;
