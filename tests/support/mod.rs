@@ -25,21 +25,11 @@ pub fn scene_file(rel: &str) -> Scene {
     Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)).expect("scene loads")
 }
 
-/// The piece whose surface holds `p` (within `tol` metres of its plane and inside
-/// its outline) and whose normal agrees with `n`.
+/// The piece whose surface holds `p` (within `tol` metres) and whose normal
+/// agrees with `n`, found as `diffusor probe` finds it.
 pub fn piece_at(mesh: &Mesh, p: Vec3, n: Vec3, tol: f32) -> u32 {
-    let n = n.normalize();
-    mesh.pieces
-        .iter()
-        .enumerate()
-        .find(|(_, pc)| {
-            if pc.normal.dot(n) < 0.99 || pc.normal.dot(p - pc.corners[0]).abs() > tol {
-                return false;
-            }
-            let uv = pc.parameters(p);
-            pc.point(uv.x, uv.y).distance(p) < tol
-        })
-        .map(|(i, _)| i as u32)
+    diffusor::probe::locate(mesh, p, n, tol)
+        .piece
         .unwrap_or_else(|| panic!("no surface at {p} facing {n}"))
 }
 
