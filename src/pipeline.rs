@@ -64,6 +64,12 @@ pub fn prepare(scene: &Scene) -> Result<Prepared> {
 }
 
 fn prepare_unnamed(scene: &Scene) -> Result<Prepared> {
+    if scene.meshing.mode == crate::scene::desc::MeshingMode::Adaptive {
+        return Err(crate::error::Error::invalid(
+            "mesh.meshing",
+            "Adaptive is not available in this build yet",
+        ));
+    }
     let mut times = PhaseTimes::default();
     let t = Instant::now();
     let mesh = Mesh::build(scene, scene.element_size)?;

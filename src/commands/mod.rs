@@ -10,7 +10,12 @@ pub mod solve;
 
 use clap::Args;
 use diffusor::{
-    Error, mesh::Mesh, meter::Metering, scene::Scene, scene::desc::EstimatorKind, solve::SolveStats,
+    Error,
+    mesh::Mesh,
+    meter::Metering,
+    scene::Scene,
+    scene::desc::{EstimatorKind, MeshingMode},
+    solve::SolveStats,
 };
 use std::path::PathBuf;
 
@@ -25,9 +30,24 @@ pub struct SolveArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Target element edge length, metres (overrides mesh.element_size).
-    #[arg(long)]
+    /// Target element edge length, metres: the uniform size, or the adaptive
+    /// starting size (overrides mesh.element_size).
+    #[arg(long, value_name = "METRES")]
     pub element_size: Option<f32>,
+    /// Uniform elements, or elements refined where the light changes (overrides
+    /// mesh.meshing).
+    #[arg(long, value_parser = ["uniform", "adaptive"])]
+    pub meshing: Option<String>,
+    /// Adaptive split tolerance: largest variation of reflected radiosity across
+    /// an element, as a fraction of the scene's mean (overrides mesh.tolerance).
+    #[arg(long, value_name = "FRACTION")]
+    pub mesh_tolerance: Option<f32>,
+    /// Adaptive: smallest element edge, metres (overrides mesh.min_element_size).
+    #[arg(long, value_name = "METRES")]
+    pub min_element_size: Option<f32>,
+    /// Adaptive: element count refinement stays under (overrides mesh.max_elements).
+    #[arg(long)]
+    pub max_elements: Option<usize>,
     /// Stop when unshot power / emitted power is below this (overrides solver.residual).
     #[arg(long)]
     pub residual: Option<f64>,
@@ -75,6 +95,36 @@ pub fn load(args: &SolveArgs) -> Result<Scene, Error> {
     if let Some(size) = args.element_size {
         check_element_size(size)?;
         scene.element_size = size;
+    }
+    if let Some(m) = &args.meshing {
+        scene.meshing.mode = match m.as_str() {
+            "adaptive" => MeshingMode::Adaptive,
+            _ => MeshingMode::Uniform,
+        };
+    }
+    if let Some(t) = args.mesh_tolerance {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::invalid(
+                "--mesh-tolerance",
+                format!("{t} must be a positive fraction"),
+            ));
+        }
+        scene.meshing.tolerance = t;
+    }
+    if let Some(size) = args.min_element_size {
+        if !(size.is_finite() && size > 0.0) {
+            return Err(Error::invalid(
+                "--min-element-size",
+                format!("{size} must be a positive length in metres"),
+            ));
+        }
+        scene.meshing.min_element_size = size;
+    }
+    if let Some(n) = args.max_elements {
+        if n == 0 {
+            return Err(Error::invalid("--max-elements", "0 must be at least 1"));
+        }
+        scene.meshing.max_elements = Some(n);
     }
     if let Some(r) = args.residual {
         if !(r > 0.0 && r < 1.0) {

@@ -149,10 +149,36 @@ fn default_size() -> u32 {
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshDesc {
-    /// Target element edge length, metres. Default: the scene's bounding-box
-    /// diagonal / 40.
+    /// Target element edge length, metres: the uniform size, or the adaptive
+    /// starting size. Default: the scene's bounding-box diagonal / 40.
     #[serde(default)]
     pub element_size: Option<f32>,
+    /// Uniform elements, or elements refined where the light changes.
+    #[serde(default)]
+    pub meshing: MeshingMode,
+    /// Adaptive: an element is split when its reflected radiosity ρE varies
+    /// across it by more than this fraction of the scene's mean (luminance).
+    #[serde(default)]
+    pub tolerance: Option<f32>,
+    /// Adaptive: no element edge is split below this length, metres. Default:
+    /// the scene's diagonal / 400.
+    #[serde(default)]
+    pub min_element_size: Option<f32>,
+    /// Adaptive: refinement stops before the mesh has more elements than this.
+    /// Default: 16 × the starting element count, at least 20 000.
+    #[serde(default)]
+    pub max_elements: Option<usize>,
+}
+
+/// How surfaces are cut into elements.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
+pub enum MeshingMode {
+    /// A regular grid of `element_size` on every piece.
+    #[default]
+    Uniform,
+    /// Start at `element_size`; split elements where the solution varies or a
+    /// dominant shooter's shadow boundary crosses them (see `src/mesh/refine.rs`).
+    Adaptive,
 }
 
 /// Form-factor rule for source cells far from the receiver.

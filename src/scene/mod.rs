@@ -12,7 +12,7 @@ mod shapes;
 
 use crate::camera::Camera;
 use crate::error::{Error, Result};
-use desc::{MeteringDesc, SceneDesc, ShapeDesc, SolverDesc, TransformDesc};
+use desc::{MeshDesc, MeshingMode, MeteringDesc, SceneDesc, ShapeDesc, SolverDesc, TransformDesc};
 use glam::{Mat4, Vec3};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -92,12 +92,75 @@ pub struct Scene {
     pub objects: Vec<SceneObject>,
     /// The view.
     pub camera: Camera,
-    /// Target element edge length, metres (> 0).
+    /// Target element edge length, metres (> 0): the uniform size, or the
+    /// adaptive starting size.
     pub element_size: f32,
+    /// Uniform or adaptive meshing, and the adaptive limits.
+    pub meshing: Meshing,
     /// Solver settings.
     pub solver: SolverDesc,
     /// Metering settings.
     pub metering: MeteringDesc,
+}
+
+/// Meshing settings with their defaults resolved (`mesh` in the scene file).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Meshing {
+    /// Uniform or adaptive.
+    pub mode: MeshingMode,
+    /// Adaptive split tolerance: the largest variation of reflected radiosity
+    /// across an element, as a fraction of the scene's mean (> 0).
+    pub tolerance: f32,
+    /// No element edge is split below this length, metres (> 0).
+    pub min_element_size: f32,
+    /// Element count refinement stops before; `None`: 16 × the starting count,
+    /// at least [`Meshing::MIN_DEFAULT_MAX_ELEMENTS`].
+    pub max_elements: Option<usize>,
+}
+
+impl Meshing {
+    /// Default split tolerance.
+    pub const DEFAULT_TOLERANCE: f32 = 0.05;
+    /// Default minimum element size as a fraction of the scene's diagonal.
+    pub const DEFAULT_MIN_SIZE_FRACTION: f32 = 1.0 / 400.0;
+    /// The default element limit is never below this.
+    pub const MIN_DEFAULT_MAX_ELEMENTS: usize = 20_000;
+
+    /// Resolves and checks a scene file's `mesh` settings.
+    pub fn checked(desc: &MeshDesc, diagonal: f32) -> Result<Self> {
+        let tolerance = desc.tolerance.unwrap_or(Self::DEFAULT_TOLERANCE);
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            return Err(Error::invalid(
+                "mesh.tolerance",
+                format!("{tolerance} must be a positive fraction"),
+            ));
+        }
+        let min_element_size = desc
+            .min_element_size
+            .unwrap_or(diagonal * Self::DEFAULT_MIN_SIZE_FRACTION);
+        if !(min_element_size.is_finite() && min_element_size > 0.0) {
+            return Err(Error::invalid(
+                "mesh.min_element_size",
+                format!("{min_element_size} m must be a positive length"),
+            ));
+        }
+        if desc.max_elements == Some(0) {
+            return Err(Error::invalid("mesh.max_elements", "0 must be at least 1"));
+        }
+        Ok(Self {
+            mode: desc.meshing,
+            tolerance,
+            min_element_size,
+            max_elements: desc.max_elements,
+        })
+    }
+
+    /// The element limit for a mesh that starts with `initial` elements.
+    pub fn element_limit(&self, initial: usize) -> usize {
+        self.max_elements
+            .unwrap_or((16 * initial).max(Self::MIN_DEFAULT_MAX_ELEMENTS))
+            .min(crate::mesh::MAX_ELEMENTS)
+    }
 }
 
 impl Scene {
@@ -257,6 +320,7 @@ impl Scene {
                 format!("{element_size} m must be a positive length"),
             ));
         }
+        let meshing = Meshing::checked(&desc.mesh, diagonal)?;
         check_solver(&desc.solver)?;
         check_metering(&desc.metering)?;
         Ok(Self {
@@ -265,6 +329,7 @@ impl Scene {
             objects,
             camera,
             element_size,
+            meshing,
             solver: desc.solver,
             metering: desc.metering,
         })
