@@ -157,6 +157,8 @@ pub fn big_room(wall_cuts: u32, objects: u32) -> Scene {
         camera: Camera::framing(lo, hi, 256, 256).expect("a valid camera"),
         // One element per quad: the walls' quads are 7.8 cm, the boxes' faces ≤ 20 cm.
         element_size: 1.0,
+        meshing: diffusor::scene::Meshing::checked(&Default::default(), (hi - lo).length())
+            .expect("default meshing settings are valid"),
         solver: SolverDesc::default(),
         metering: MeteringDesc::default(),
     }
