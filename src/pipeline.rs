@@ -10,7 +10,8 @@ use crate::meter::{Metering, meter};
 use crate::ray_caster::RayCaster;
 use crate::report::{PhaseTimes, Report};
 use crate::scene::Scene;
-use crate::solve::{Progress, ProgressiveSolver, Solution, StopReason};
+use crate::scene::desc::MeshingMode;
+use crate::solve::{Progress, ProgressiveSolver, Solution, StopReason, adaptive};
 use crate::view::{RadianceImage, rasterize};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -64,12 +65,6 @@ pub fn prepare(scene: &Scene) -> Result<Prepared> {
 }
 
 fn prepare_unnamed(scene: &Scene) -> Result<Prepared> {
-    if scene.meshing.mode == crate::scene::desc::MeshingMode::Adaptive {
-        return Err(crate::error::Error::invalid(
-            "mesh.meshing",
-            "Adaptive is not available in this build yet",
-        ));
-    }
     let mut times = PhaseTimes::default();
     let t = Instant::now();
     let mesh = Mesh::build(scene, scene.element_size)?;
@@ -90,27 +85,52 @@ impl Prepared {
     pub fn solve(self, scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Solved> {
         let mut times = self.times;
         let t = Instant::now();
-        let solution = ProgressiveSolver::new(&self.mesh, &self.caster, &scene.solver)
-            .map_err(|e| e.in_file(&scene.source))?
-            .run(observer);
+        let (mesh, solution) = match scene.meshing.mode {
+            MeshingMode::Uniform => {
+                let solution = ProgressiveSolver::new(&self.mesh, &self.caster, &scene.solver)
+                    .map_err(|e| e.in_file(&scene.source))?
+                    .run(observer);
+                (self.mesh, solution)
+            }
+            MeshingMode::Adaptive => adaptive::solve(
+                self.mesh,
+                &self.caster,
+                &scene.solver,
+                &scene.meshing,
+                observer,
+            )
+            .map_err(|e| e.in_file(&scene.source))?,
+        };
         times.solve = t.elapsed().as_secs_f64();
         Ok(Solved {
-            mesh: self.mesh,
+            mesh,
             caster: self.caster,
             solution,
             times,
         })
     }
 
-    /// Takes a solution made earlier on this same mesh (e.g. loaded by
-    /// [`crate::solution_file::load`], which checks that it fits).
-    pub fn with_solution(self, solution: Solution) -> Solved {
+    /// Takes a solution made earlier on this same (unrefined) mesh, with the
+    /// mesh refined as it was for it.
+    pub fn with_solution(self, mesh: Mesh, solution: Solution) -> Solved {
         Solved {
-            mesh: self.mesh,
+            mesh,
             caster: self.caster,
             solution,
             times: self.times,
         }
+    }
+
+    /// Loads a solution saved by `solve --save` ([`crate::solution_file`]),
+    /// which checks that it belongs to this scene's mesh.
+    pub fn load_solution(self, path: &std::path::Path) -> Result<Solved> {
+        let (mesh, solution) = crate::solution_file::load(path, self.mesh)?;
+        Ok(Solved {
+            mesh,
+            caster: self.caster,
+            solution,
+            times: self.times,
+        })
     }
 }
 

@@ -4,10 +4,12 @@
 //! A radiosity solution is view-independent, so it can be kept and re-rendered
 //! with another camera, resolution or metering. The file stores exactly what a
 //! [`Solution`] holds, bit for bit, so a re-render is identical to the direct one.
-//! It does not store the mesh: the scene is meshed again (deterministically) and
-//! the file's fingerprint of the mesh it was solved on — vertex, element and patch
+//! It does not store the mesh, only how adaptive meshing split it: the scene is
+//! meshed again (deterministically), the recorded splits are applied, and the
+//! file's fingerprint of the mesh it was solved on — vertex, element and patch
 //! counts, a hash of the vertex positions and one of the patches' materials —
-//! must match, or the values would land on the wrong vertices.
+//! must match, or the values would land on the wrong vertices. Refinement
+//! statistics (`SolveStats::refinement`) are not kept.
 //!
 //! Layout, all little-endian:
 //!
@@ -17,6 +19,8 @@
 //! | 4 | format version (u32, [`VERSION`]) |
 //! | 4 | reserved, 0 |
 //! | 8 × 5 | fingerprint: vertices, elements, patches, position hash, material hash (u64) |
+//! | 8 | S: number of split flags (u64; 0 for a uniform mesh) |
+//! | S | split flags (u8, 0 or 1): every quadtree cell in pre-order, piece by piece and base cell by base cell in row order, 1 if it is split |
 //! | 12 | ambient irradiance, W·m⁻² (3 × f32) |
 //! | 8 + 8 + 8 + 1 | shots (u64), rays (u64), unshot fraction (f64), stop reason (u8) |
 //! | 8 × 12 + 8 | emitted, absorbed, unshot and lost power, W (4 × 3 × f64); solve seconds (f64) |
@@ -31,6 +35,7 @@
 
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
+use crate::mesh::quadtree::NO_CHILDREN;
 use crate::output_file;
 use crate::solve::{Solution, SolveStats, StopReason};
 use glam::Vec3;
@@ -39,9 +44,9 @@ use std::path::Path;
 /// The first eight bytes of every solution file.
 pub const MAGIC: [u8; 8] = *b"DIFFUSOL";
 /// The layout version this build writes and reads.
-pub const VERSION: u32 = 1;
-/// Magic, version, reserved word and fingerprint.
-const HEADER: usize = 8 + 4 + 4 + 8 * 5;
+pub const VERSION: u32 = 2;
+/// Magic, version, reserved word, fingerprint and split flag count.
+const HEADER: usize = 8 + 4 + 4 + 8 * 5 + 8;
 /// Ambient and stats: the fixed-size part of the payload.
 const FIXED: usize = 12 + 8 + 8 + 8 + 1 + 8 * 12 + 8;
 const CHECKSUM: usize = 8;
@@ -122,6 +127,9 @@ pub fn encode(mesh: &Mesh, solution: &Solution) -> Vec<u8> {
     for x in [f.vertices, f.elements, f.patches, f.positions, f.materials] {
         out.extend_from_slice(&x.to_le_bytes());
     }
+    let flags = split_flags(mesh);
+    out.extend_from_slice(&(flags.len() as u64).to_le_bytes());
+    out.extend_from_slice(&flags);
     let put_vec3 = |out: &mut Vec<u8>, v: Vec3| {
         for c in v.to_array() {
             out.extend_from_slice(&c.to_le_bytes());
@@ -157,9 +165,87 @@ pub fn encode(mesh: &Mesh, solution: &Solution) -> Vec<u8> {
     out
 }
 
-/// Reads a solution from the file's bytes, checking it against `mesh`. `path`
-/// only names the file in errors.
-pub fn decode(bytes: &[u8], mesh: &Mesh, path: &Path) -> Result<Solution> {
+/// The quadtree cells in pre-order, 1 where split; empty when nothing is.
+fn split_flags(mesh: &Mesh) -> Vec<u8> {
+    fn walk(mesh: &Mesh, c: u32, out: &mut Vec<u8>) {
+        let children = mesh.cells[c as usize].children;
+        out.push((children != NO_CHILDREN) as u8);
+        if children != NO_CHILDREN {
+            for k in 0..4 {
+                walk(mesh, children + k, out);
+            }
+        }
+    }
+    if mesh.cells.iter().all(|c| c.children == NO_CHILDREN) {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for piece in &mesh.pieces {
+        for c in piece.first_cell..piece.first_cell + piece.nu * piece.nv {
+            walk(mesh, c, &mut out);
+        }
+    }
+    out
+}
+
+/// Splits a freshly built mesh as `flags` ([`split_flags`]) record.
+fn apply_split_flags(mesh: &mut Mesh, flags: &[u8]) -> std::result::Result<(), String> {
+    fn walk(
+        mesh: &mut Mesh,
+        piece: u32,
+        level: u8,
+        (i, j): (u32, u32),
+        flags: &[u8],
+        at: &mut usize,
+    ) -> std::result::Result<(), String> {
+        let Some(&flag) = flags.get(*at) else {
+            return Err("its split flags end early".into());
+        };
+        *at += 1;
+        let c = mesh
+            .cell_at(piece, level, i as i64, j as i64)
+            .ok_or("its split flags describe an unbalanced tree")?;
+        match flag {
+            0 if mesh.cells[c as usize].children == NO_CHILDREN => Ok(()),
+            0 => Err("its split flags describe an unbalanced tree".into()),
+            1 => {
+                if mesh.cells[c as usize].children == NO_CHILDREN
+                    && mesh.split_cell(piece, level, i, j) == 0
+                {
+                    return Err("its split flags split a cell past the deepest level".into());
+                }
+                for k in 0..4 {
+                    let (dx, dy) = (k & 1, k >> 1);
+                    walk(mesh, piece, level + 1, (2 * i + dx, 2 * j + dy), flags, at)?;
+                }
+                Ok(())
+            }
+            other => Err(format!("a split flag is {other}, not 0 or 1")),
+        }
+    }
+    if flags.is_empty() {
+        return Ok(());
+    }
+    let mut at = 0;
+    for p in 0..mesh.pieces.len() {
+        let (nu, nv) = (mesh.pieces[p].nu, mesh.pieces[p].nv);
+        for j in 0..nv {
+            for i in 0..nu {
+                walk(mesh, p as u32, 0, (i, j), flags, &mut at)?;
+            }
+        }
+    }
+    if at != flags.len() {
+        return Err(format!("{} split flags are left over", flags.len() - at));
+    }
+    mesh.assemble();
+    Ok(())
+}
+
+/// Reads a solution from the file's bytes, checking it against `mesh` (the
+/// scene's mesh before refinement), and returns it with the mesh refined as it
+/// was when solved. `path` only names the file in errors.
+pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)> {
     let bad = |message: String| Error::SolutionFile {
         path: path.to_owned(),
         message,
@@ -197,10 +283,13 @@ pub fn decode(bytes: &[u8], mesh: &Mesh, path: &Path) -> Result<Solution> {
         positions: r.u64(),
         materials: r.u64(),
     };
+    let flag_count = r.u64();
     // The length the header promises, in u128 so that no corrupted count can
     // overflow it.
-    let expected =
-        (HEADER + FIXED + CHECKSUM) as u128 + 24 * file.vertices as u128 + file.patches as u128;
+    let expected = (HEADER + FIXED + CHECKSUM) as u128
+        + flag_count as u128
+        + 24 * file.vertices as u128
+        + file.patches as u128;
     let stored = u64::from_le_bytes(bytes[len - CHECKSUM..].try_into().expect("8 bytes"));
     let checksum_ok = Fnv1a::hash(&bytes[..len - CHECKSUM]) == stored;
     if (len as u128) < expected && !checksum_ok {
@@ -218,7 +307,10 @@ pub fn decode(bytes: &[u8], mesh: &Mesh, path: &Path) -> Result<Solution> {
             "malformed: {len} bytes where its header promises {expected}"
         )));
     }
-    if let Some(why) = file.mismatch(&Fingerprint::of(mesh)) {
+    let flags = r.slice(flag_count as usize);
+    let mut mesh = mesh;
+    apply_split_flags(&mut mesh, flags).map_err(|why| bad(format!("malformed: {why}")))?;
+    if let Some(why) = file.mismatch(&Fingerprint::of(&mesh)) {
         return Err(bad(format!(
             "does not belong to this scene's mesh: {why}. The scene (or --element-size) changed since it was saved; solve again"
         )));
@@ -260,7 +352,7 @@ pub fn decode(bytes: &[u8], mesh: &Mesh, path: &Path) -> Result<Solution> {
     if !finite {
         return Err(bad("malformed: it holds non-finite irradiance".into()));
     }
-    Ok(Solution {
+    let solution = Solution {
         irradiance,
         unshot,
         emission_pending,
@@ -275,8 +367,10 @@ pub fn decode(bytes: &[u8], mesh: &Mesh, path: &Path) -> Result<Solution> {
             unshot_power: power[2],
             lost_power: power[3],
             seconds,
+            refinement: None,
         },
-    })
+    };
+    Ok((mesh, solution))
 }
 
 /// Saves `solution` (solved on `mesh`) to `path`, atomically.
@@ -284,8 +378,9 @@ pub fn save(path: &Path, mesh: &Mesh, solution: &Solution) -> Result<()> {
     output_file::write_atomically(path, &encode(mesh, solution))
 }
 
-/// Loads the solution saved at `path`, checking that it belongs to `mesh`.
-pub fn load(path: &Path, mesh: &Mesh) -> Result<Solution> {
+/// Loads the solution saved at `path`, checking that it belongs to `mesh` (the
+/// scene's unrefined mesh); returns the mesh as refined for it, and it.
+pub fn load(path: &Path, mesh: Mesh) -> Result<(Mesh, Solution)> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_owned(),
         source,
@@ -299,7 +394,12 @@ struct Reader<'a> {
     at: usize,
 }
 
-impl Reader<'_> {
+impl<'a> Reader<'a> {
+    fn slice(&mut self, n: usize) -> &'a [u8] {
+        let out = &self.bytes[self.at..self.at + n];
+        self.at += n;
+        out
+    }
     fn take<const N: usize>(&mut self) -> [u8; N] {
         let out = self.bytes[self.at..self.at + N]
             .try_into()
@@ -377,6 +477,7 @@ mod tests {
                 unshot_power: [0.1, 0.2, 0.3],
                 lost_power: [0.0, -1e-6, 1e-6],
                 seconds: 0.5,
+                refinement: None,
             },
         }
     }
@@ -392,7 +493,7 @@ mod tests {
     fn round_trips_bit_for_bit() {
         let mesh = two_quads();
         let s = solution(&mesh);
-        let back = decode(&encode(&mesh, &s), &mesh, Path::new("s.bin")).unwrap();
+        let (_, back) = decode(&encode(&mesh, &s), mesh.clone(), Path::new("s.bin")).unwrap();
         assert_eq!(back.irradiance, s.irradiance);
         assert_eq!(back.unshot, s.unshot);
         assert_eq!(back.emission_pending, s.emission_pending);
@@ -408,7 +509,9 @@ mod tests {
         let bytes = encode(&mesh, &solution(&mesh));
         let path = Path::new("dir/s.bin");
         for len in 0..bytes.len() {
-            let err = decode(&bytes[..len], &mesh, path).unwrap_err().to_string();
+            let err = decode(&bytes[..len], mesh.clone(), path)
+                .unwrap_err()
+                .to_string();
             assert!(err.starts_with("dir/s.bin: "), "{err}");
             if len >= MAGIC.len() {
                 assert!(err.contains("truncated"), "{len}: {err}");
@@ -417,7 +520,10 @@ mod tests {
         for at in 0..bytes.len() {
             let mut b = bytes.clone();
             b[at] ^= 0x10;
-            assert!(decode(&b, &mesh, path).is_err(), "flip at {at} passed");
+            assert!(
+                decode(&b, mesh.clone(), path).is_err(),
+                "flip at {at} passed"
+            );
         }
     }
 
@@ -426,28 +532,48 @@ mod tests {
         let mesh = two_quads();
         let bytes = encode(&mesh, &solution(&mesh));
         let p = Path::new("s.bin");
-        let err = decode(b"\x89PNG\r\n\x1a\n and more", &mesh, p).unwrap_err();
+        let err = decode(b"\x89PNG\r\n\x1a\n and more", mesh.clone(), p).unwrap_err();
         assert!(err.to_string().contains("not a diffusor solution"), "{err}");
 
         let mut newer = bytes.clone();
-        newer[8] = 2;
-        let err = decode(&newer, &mesh, p).unwrap_err();
-        assert!(err.to_string().contains("version 2"), "{err}");
+        newer[8] = 3;
+        let err = decode(&newer, mesh.clone(), p).unwrap_err();
+        assert!(err.to_string().contains("version 3"), "{err}");
 
         // The same counts but a moved vertex: the position hash catches it.
         let mut moved = mesh.clone();
         moved.vertices[3].position.x += 1e-3;
-        let err = decode(&bytes, &moved, p).unwrap_err();
+        let err = decode(&bytes, moved, p).unwrap_err();
         assert!(err.to_string().contains("vertex positions"), "{err}");
 
         let mut recoloured = mesh.clone();
         recoloured.patches[1].reflectance.x = 0.25;
-        let err = decode(&bytes, &recoloured, p).unwrap_err();
+        let err = decode(&bytes, recoloured, p).unwrap_err();
         assert!(err.to_string().contains("materials"), "{err}");
 
         let mut fewer = mesh.clone();
         fewer.vertices.pop();
-        let err = decode(&bytes, &fewer, p).unwrap_err();
+        let err = decode(&bytes, fewer, p).unwrap_err();
         assert!(err.to_string().contains("vertices"), "{err}");
+    }
+
+    #[test]
+    fn a_refined_mesh_comes_back_refined() {
+        let base = two_quads();
+        let (mesh, _) = base.refined(&[5]);
+        let (mesh, _) = mesh.refined(&[0, 1]);
+        assert!(mesh.elements.len() > base.elements.len());
+        let s = solution(&mesh);
+        let bytes = encode(&mesh, &s);
+        let (back_mesh, back) = decode(&bytes, base.clone(), Path::new("s.bin")).unwrap();
+        assert_eq!(back_mesh.elements.len(), mesh.elements.len());
+        assert_eq!(Fingerprint::of(&back_mesh), Fingerprint::of(&mesh));
+        assert_eq!(back.irradiance, s.irradiance);
+        // The unrefined mesh's solution does not fit the refined file's flags
+        // any more than the other way round.
+        let plain = encode(&base, &solution(&base));
+        assert!(decode(&plain, base.clone(), Path::new("s.bin")).is_ok());
+        let err = decode(&bytes[..bytes.len() - 9], base, Path::new("s.bin")).unwrap_err();
+        assert!(err.to_string().contains("truncated"), "{err}");
     }
 }

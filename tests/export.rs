@@ -7,7 +7,7 @@
 //! a value fails.
 
 use diffusor::color::srgb_encode;
-use diffusor::export::{ColorMode, ExportMesh, element_triangles};
+use diffusor::export::{ColorMode, ExportMesh};
 use diffusor::mesh::Mesh;
 use diffusor::pipeline::{self, Solved};
 use diffusor::scene::Scene;
@@ -73,7 +73,7 @@ fn expected_triangles(scene: &Scene, mesh: &Mesh) -> HashMap<String, usize> {
     for e in &mesh.elements {
         let patch = &mesh.patches[mesh.pieces[e.piece as usize].patch as usize];
         *out.entry(scene.objects[patch.object as usize].name.clone())
-            .or_insert(0) += element_triangles(e.vertices).count();
+            .or_insert(0) += e.triangles().as_slice().len();
     }
     out
 }
@@ -475,8 +475,11 @@ fn a_saved_solution_renders_the_same_images_new_views_included() {
         .unwrap();
         let expected = pipeline::render(&scene, |_| true).unwrap();
         let prepared = pipeline::prepare(&scene).unwrap();
-        let solution = solution_file::load(&saved, &prepared.mesh).unwrap();
-        let again = prepared.with_solution(solution).render(&scene).unwrap();
+        let again = prepared
+            .load_solution(&saved)
+            .unwrap()
+            .render(&scene)
+            .unwrap();
         let (a, b) = (
             dir.join(format!("{name}-a.png")),
             dir.join(format!("{name}-b.png")),
@@ -503,7 +506,9 @@ fn damaged_foreign_and_stale_solution_files_are_clear_errors() {
     let name = path.display().to_string();
     let error_for = |bytes: &[u8], mesh: &Mesh| {
         std::fs::write(&path, bytes).unwrap();
-        let e = solution_file::load(&path, mesh).unwrap_err().to_string();
+        let e = solution_file::load(&path, mesh.clone())
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with(&name), "{e}");
         e
     };
@@ -534,7 +539,7 @@ fn damaged_foreign_and_stale_solution_files_are_clear_errors() {
         let e = error_for(&good, &mesh);
         assert!(e.contains("does not belong to this scene"), "{e}");
     }
-    let missing = solution_file::load(&dir.join("none.bin"), &solved.mesh).unwrap_err();
+    let missing = solution_file::load(&dir.join("none.bin"), solved.mesh.clone()).unwrap_err();
     assert!(missing.to_string().contains("none.bin"), "{missing}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

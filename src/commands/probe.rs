@@ -8,7 +8,8 @@ use diffusor::mesh::Mesh;
 use diffusor::probe::{self, Status};
 use diffusor::ray_caster::RayCaster;
 use diffusor::reference::Reference;
-use diffusor::solve::{ProgressiveSolver, SolveStats};
+use diffusor::scene::desc::MeshingMode;
+use diffusor::solve::{ProgressiveSolver, SolveStats, adaptive};
 use diffusor::{Error, error_metrics, output_file};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -92,7 +93,7 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
     secs.load = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let mesh = Mesh::build(&scene, scene.element_size)?;
+    let mut mesh = Mesh::build(&scene, scene.element_size)?;
     secs.mesh = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let caster = RayCaster::new(&mesh);
@@ -128,8 +129,22 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
         }
         None => {
             let t = Instant::now();
-            let solver = ProgressiveSolver::new(&mesh, &caster, &scene.solver)?;
-            let solution = solver.run(|_| true);
+            let solution = match scene.meshing.mode {
+                MeshingMode::Uniform => {
+                    ProgressiveSolver::new(&mesh, &caster, &scene.solver)?.run(|_| true)
+                }
+                MeshingMode::Adaptive => {
+                    let (refined, solution) = adaptive::solve(
+                        mesh.clone(),
+                        &caster,
+                        &scene.solver,
+                        &scene.meshing,
+                        |_| true,
+                    )?;
+                    mesh = refined;
+                    solution
+                }
+            };
             secs.solve = t.elapsed().as_secs_f64();
             let t = Instant::now();
             caster.take_ray_count();

@@ -3,7 +3,7 @@
 use super::progress::Verbosity;
 use super::{SolveArgs, load};
 use clap::Args;
-use diffusor::{Error, final_gather::GatherSettings, pipeline, solution_file, view};
+use diffusor::{Error, final_gather::GatherSettings, pipeline, view};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -47,8 +47,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     let solved = match &args.solution {
         Some(path) => {
             let prepared = pipeline::prepare(&scene)?;
-            let solution = solution_file::load(path, &prepared.mesh)?;
-            prepared.with_solution(solution)
+            prepared.load_solution(path)?
         }
         None => super::solve_with_progress(&scene, &args.solve)?,
     };

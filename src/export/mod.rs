@@ -174,13 +174,6 @@ pub struct ExportMesh {
     pub metadata: ExportMetadata,
 }
 
-/// The two triangles of an element as the view draws them, the collapsed one of a
-/// triangle piece's apex row left out.
-pub fn element_triangles(vertices: [u32; 4]) -> impl Iterator<Item = [u32; 3]> {
-    let [a, b, c, d] = vertices;
-    [[a, b, c], [a, c, d]].into_iter().filter(|t| t[1] != t[2])
-}
-
 impl ExportMesh {
     /// Collects the lit mesh. `metering` is needed for [`ColorMode::Display`] and
     /// gives [`ExportMesh::display`] whenever it is present.
@@ -232,7 +225,8 @@ impl ExportMesh {
             let end = (piece.first_vertex + piece.vertex_count()) as usize;
             part.vertices.end = part.vertices.end.max(end);
             let base = part.vertices.start as u32;
-            for t in element_triangles(element.vertices) {
+            // The triangles the view draws and values are interpolated on.
+            for t in element.triangles().as_slice() {
                 part.triangles.push(t.map(|k| k - base));
                 part.triangle_materials.push(patch.material);
             }
@@ -318,14 +312,6 @@ pub(crate) fn one_line(name: &str, fallback: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn collapsed_triangle_is_dropped() {
-        let quad: Vec<_> = element_triangles([0, 1, 2, 3]).collect();
-        assert_eq!(quad, vec![[0, 1, 2], [0, 2, 3]]);
-        let apex: Vec<_> = element_triangles([0, 1, 2, 2]).collect();
-        assert_eq!(apex, vec![[0, 1, 2]]);
-    }
 
     #[test]
     fn formats_by_extension() {

@@ -11,9 +11,9 @@ mod shooting;
 mod vertex;
 
 pub use shooting::Shooting;
-pub use vertex::{SourceToVertex, receiver_point};
+pub use vertex::{EdgeCache, SourceToVertex, receiver_point};
 
-use crate::mesh::{Mesh, Piece};
+use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
 use crate::scene::desc::SourceRadiosity;
@@ -184,24 +184,37 @@ impl Shot {
             corners,
             area,
             sample: pc.point(uv.x, uv.y),
-            radiosity: self.radiosity_at(pc, uv),
+            radiosity: self.radiosity_at(mesh, piece, uv),
             key,
         }
     }
 
     /// The shot's unshot radiosity at parameters `uv` of `piece`, interpolated on
     /// the element's triangles as everywhere else.
-    pub fn radiosity_at(&self, piece: &Piece, uv: Vec2) -> Vec3 {
-        let (e, s, t) = piece.element_at(uv.x, uv.y);
-        let local = (e - piece.first_element) as usize;
-        let (i, j) = (local as u32 % piece.nu, local as u32 / piece.nu);
-        let value = |di: u32, dj: u32| {
-            self.vertex_radiosity[(piece.vertex(i + di, j + dj) - self.first_vertex) as usize]
-        };
-        if s >= t {
-            (1.0 - s) * value(0, 0) + (s - t) * value(1, 0) + t * value(1, 1)
+    pub fn radiosity_at(&self, mesh: &Mesh, piece: u32, uv: Vec2) -> Vec3 {
+        let (e, s, t) = mesh.leaf_at(piece, uv);
+        let element = &mesh.elements[e as usize];
+        let value = |k: u32| self.vertex_radiosity[(k - self.first_vertex) as usize];
+        let [v00, v10, v11, v01] = element.vertices.map(value);
+        if !element.is_plain() {
+            let p = mesh.pieces[piece as usize].point(uv.x, uv.y);
+            return mesh
+                .interpolation(e, p)
+                .iter()
+                .map(|&(k, w)| w * value(k))
+                .sum();
+        }
+        // Plain elements are parallelograms in (s, t): interpolate there directly.
+        if element.anti_diagonal {
+            if s + t <= 1.0 {
+                (1.0 - s - t) * v00 + s * v10 + t * v01
+            } else {
+                (1.0 - t) * v10 + (s + t - 1.0) * v11 + (1.0 - s) * v01
+            }
+        } else if s >= t {
+            (1.0 - s) * v00 + (s - t) * v10 + t * v11
         } else {
-            (1.0 - t) * value(0, 0) + s * value(1, 1) + (t - s) * value(0, 1)
+            (1.0 - t) * v00 + s * v11 + (t - s) * v01
         }
     }
 

@@ -84,7 +84,8 @@ impl FormFactorEstimator for Shooting {
                 let (a, b) = random::unit_pair(h, &[1]);
                 let (c, d) = random::unit_pair(h, &[2]);
                 let uv = cell.uv_min + (cell.uv_max - cell.uv_min) * Vec2::new(a, b);
-                let power = shot.radiosity_at(piece, uv) * (cell.area / counts[ci as usize] as f32);
+                let power = shot.radiosity_at(mesh, cell.piece, uv)
+                    * (cell.area / counts[ci as usize] as f32);
                 if power.max_element() <= 0.0 {
                     return None;
                 }

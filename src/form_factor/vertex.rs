@@ -156,7 +156,7 @@ impl SourceToVertex {
 /// edge (with the sign flipped): about half the `atan2`s and a quarter of the
 /// normalisations, with bit-identical sums. Entries are NaN until computed.
 #[derive(Default)]
-struct EdgeCache {
+pub struct EdgeCache {
     cu: usize,
     /// Unit direction to node (i, j) at `j·(cu + 1) + i`.
     dirs: Vec<Vec3>,
@@ -232,19 +232,14 @@ pub fn receiver_point(mesh: &Mesh, v: usize) -> (Vec3, Vec3) {
     (mesh.evaluation_point(vertex.piece, vertex.position), n)
 }
 
-impl FormFactorEstimator for SourceToVertex {
-    fn name(&self) -> &'static str {
-        "vertex"
-    }
-
-    fn distribute(&self, shot: &Shot, mesh: &Mesh, caster: &RayCaster, out: &mut [Vec3]) {
+impl SourceToVertex {
+    /// Per receiver piece: whether `shot` can reach it at all — some of it lies in
+    /// front of some source piece and some source piece lies above its plane.
+    pub fn reachable(shot: &Shot, mesh: &Mesh) -> Vec<bool> {
         let shooter = &mesh.patches[shot.patch as usize];
         let source_pieces =
             &mesh.pieces[shooter.pieces.start as usize..shooter.pieces.end as usize];
-        // A receiver piece can be reached only if some of it lies in front of some
-        // source piece and some source piece lies above its plane.
-        let reachable: Vec<bool> = mesh
-            .pieces
+        mesh.pieces
             .iter()
             .map(|rp| {
                 rp.patch != shot.patch
@@ -258,46 +253,96 @@ impl FormFactorEstimator for SourceToVertex {
                                 .any(|c| rp.normal.dot(*c - rp.corners[0]) > 0.0)
                     })
             })
-            .collect();
+            .collect()
+    }
+
+    /// The irradiance (W·m⁻², RGB) `shot` delivers to vertex `v`, and the shadow
+    /// rays it took; `reachable` from [`SourceToVertex::reachable`].
+    pub fn vertex_irradiance(
+        &self,
+        shot: &Shot,
+        mesh: &Mesh,
+        caster: &RayCaster,
+        reachable: &[bool],
+        v: usize,
+        cache: &mut EdgeCache,
+    ) -> (Vec3, u64) {
+        let vertex = &mesh.vertices[v];
+        self.point_irradiance(
+            shot,
+            mesh,
+            caster,
+            reachable,
+            vertex.piece,
+            vertex.position,
+            cache,
+        )
+    }
+
+    /// [`SourceToVertex::vertex_irradiance`] at surface point `p` of `piece`,
+    /// received where a vertex there would receive ([`Mesh::evaluation_point`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn point_irradiance(
+        &self,
+        shot: &Shot,
+        mesh: &Mesh,
+        caster: &RayCaster,
+        reachable: &[bool],
+        piece_index: u32,
+        p: Vec3,
+        cache: &mut EdgeCache,
+    ) -> (Vec3, u64) {
+        if !reachable[piece_index as usize] {
+            return (Vec3::ZERO, 0);
+        }
+        let piece = &mesh.pieces[piece_index as usize];
+        let (x, n) = (mesh.evaluation_point(piece_index, p), piece.normal);
+        let mut rays = 0;
+        // Cells in `shot.cells` order, so the sum is the same.
+        let mut total = Vec3::ZERO;
+        for g in &shot.grids {
+            let (cu, cv) = (g.cu as usize, g.cv as usize);
+            cache.reset(cu, cv);
+            for j in 0..cv {
+                for i in 0..cu {
+                    let cell = &shot.cells[g.first_cell as usize + j * cu + i];
+                    total += self.cell_irradiance(
+                        x,
+                        n,
+                        piece.patch,
+                        cell,
+                        0,
+                        shot,
+                        mesh,
+                        caster,
+                        &mut rays,
+                        Some((cache, i, j)),
+                    );
+                }
+            }
+        }
+        (total, rays)
+    }
+}
+
+impl FormFactorEstimator for SourceToVertex {
+    fn name(&self) -> &'static str {
+        "vertex"
+    }
+
+    fn distribute(&self, shot: &Shot, mesh: &Mesh, caster: &RayCaster, out: &mut [Vec3]) {
+        let reachable = Self::reachable(shot, mesh);
         out.par_iter_mut()
             .enumerate()
             .for_each_init(EdgeCache::default, |cache, (vi, o)| {
-                let vertex = &mesh.vertices[vi];
-                *o = Vec3::ZERO;
-                if !reachable[vertex.piece as usize] {
-                    return;
-                }
-                let piece = &mesh.pieces[vertex.piece as usize];
-                let (x, n) = receiver_point(mesh, vi);
+                let (e, rays) = self.vertex_irradiance(shot, mesh, caster, &reachable, vi, cache);
+                *o = e;
                 // Rays are counted per vertex, not per ray: one shared atomic
                 // counter per shadow ray is a contended cache line once several
                 // threads shoot.
-                let mut rays = 0;
-                // Cells in `shot.cells` order, so the sum is the same.
-                let mut total = Vec3::ZERO;
-                for g in &shot.grids {
-                    let (cu, cv) = (g.cu as usize, g.cv as usize);
-                    cache.reset(cu, cv);
-                    for j in 0..cv {
-                        for i in 0..cu {
-                            let cell = &shot.cells[g.first_cell as usize + j * cu + i];
-                            total += self.cell_irradiance(
-                                x,
-                                n,
-                                piece.patch,
-                                cell,
-                                0,
-                                shot,
-                                mesh,
-                                caster,
-                                &mut rays,
-                                Some((cache, i, j)),
-                            );
-                        }
-                    }
+                if rays > 0 {
+                    caster.count_rays(rays);
                 }
-                *o = total;
-                caster.count_rays(rays);
             });
     }
 }

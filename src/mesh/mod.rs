@@ -2,25 +2,34 @@
 //!
 //! Each input face becomes one [`Patch`]. A patch is one or more planar
 //! [`Piece`]s (a bilinear quad, or a triangle stored as a quad with a collapsed
-//! edge), and each piece is cut into a regular grid of [`Element`]s no longer
-//! than the target edge length. Elements of one piece share their vertices, so
-//! radiance interpolated across a surface is continuous.
+//! edge). Each piece is cut into a regular `nu × nv` grid of base cells no longer
+//! than the starting element size, and each base cell is the root of a quadtree
+//! ([`quadtree`]): its leaves are the [`Element`]s. A uniform mesh is all roots;
+//! adaptive meshing splits leaves where the light changes.
 //!
 //! Invariants:
-//! - every vertex belongs to exactly one piece (and so one patch);
-//! - an element's four vertex indices are `[v00, v10, v11, v01]`; for the apex row
-//!   of a triangle piece `v11 == v01`;
-//! - values are interpolated linearly on the two triangles (v00, v10, v11) and
-//!   (v00, v11, v01) of each element, by the view, the probes, the diffusors and the
-//!   energy sums alike ([`Vertex::area_weight`] is the exact integral of that
+//! - every vertex belongs to exactly one piece (and so one patch); a piece's
+//!   vertices are contiguous, its base grid nodes first in row order, and a patch's
+//!   pieces are contiguous, so a patch's vertices are one index range;
+//! - an element's corner indices are `[v00, v10, v11, v01]`; for the apex row of a
+//!   triangle piece `v11 == v01`;
+//! - neighbouring leaves of one piece differ by at most one level (2:1 balance), so
+//!   an element edge carries at most one T-vertex, at its midpoint; an element
+//!   with T-vertices is triangulated as a fan from its centre, so the interpolant
+//!   is continuous (no cracks, no T-vertex artefacts);
+//! - values are interpolated linearly on each element's triangles
+//!   ([`Element::triangles`]) by the view, the probes, the diffusors and the energy
+//!   sums alike ([`Vertex::area_weight`] is the exact integral of that
 //!   interpolant's basis function).
 
 pub mod polygon;
+pub mod quadtree;
 
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
 use polygon::PieceShape;
+use quadtree::{Cell, NO_VERTEX};
 use std::collections::HashMap;
 
 /// Hard limit on the number of elements, to turn an absurd `element_size` into a
@@ -62,14 +71,24 @@ pub struct Piece {
     pub triangle: bool,
     /// Unit front normal.
     pub normal: Vec3,
-    /// Elements along u (p00 → p10).
+    /// Base cells along u (p00 → p10).
     pub nu: u32,
-    /// Elements along v (p00 → p01).
+    /// Base cells along v (p00 → p01).
     pub nv: u32,
-    /// First element index; the piece's elements are contiguous, row-major in v.
+    /// First element index; the piece's elements are contiguous, base cell by
+    /// base cell in row order, each cell's leaves in depth-first order.
     pub first_element: u32,
+    /// Number of elements (quadtree leaves).
+    pub element_count: u32,
     /// First vertex index; the piece's vertices are contiguous.
     pub first_vertex: u32,
+    /// Number of vertices (base grid nodes first).
+    pub vertex_total: u32,
+    /// Index in [`Mesh::cells`] of base cell (0, 0); base cell (i, j) is at
+    /// `first_cell + j·nu + i`.
+    pub first_cell: u32,
+    /// Deepest quadtree level allowed on this piece (node keys must fit in u32).
+    pub max_level: u8,
     /// Area, m².
     pub area: f32,
 }
@@ -82,7 +101,7 @@ impl Piece {
         (1.0 - v) * ((1.0 - u) * p00 + u * p10) + v * ((1.0 - u) * p01 + u * p11)
     }
 
-    /// Vertex index of grid node (i, j), 0 ≤ i ≤ nu, 0 ≤ j ≤ nv.
+    /// Vertex index of base grid node (i, j), 0 ≤ i ≤ nu, 0 ≤ j ≤ nv.
     #[inline]
     pub fn vertex(&self, i: u32, j: u32) -> u32 {
         if self.triangle && j == self.nv {
@@ -92,8 +111,8 @@ impl Piece {
         }
     }
 
-    /// Number of distinct vertices.
-    pub fn vertex_count(&self) -> u32 {
+    /// Number of base grid nodes (the first vertices of the piece).
+    pub fn base_vertex_count(&self) -> u32 {
         if self.triangle {
             self.nv * (self.nu + 1) + 1
         } else {
@@ -101,17 +120,10 @@ impl Piece {
         }
     }
 
-    /// Element index and local coordinates (s, t) ∈ [0, 1]² of parameters (u, v).
+    /// Number of distinct vertices, base grid and refinement.
     #[inline]
-    pub fn element_at(&self, u: f32, v: f32) -> (u32, f32, f32) {
-        let x = (u.clamp(0.0, 1.0) * self.nu as f32).min(self.nu as f32 - 1e-4);
-        let y = (v.clamp(0.0, 1.0) * self.nv as f32).min(self.nv as f32 - 1e-4);
-        let (i, j) = (x as u32, y as u32);
-        (
-            self.first_element + j * self.nu + i,
-            x - i as f32,
-            y - j as f32,
-        )
+    pub fn vertex_count(&self) -> u32 {
+        self.vertex_total
     }
 
     /// Parameters (u, v) of a point on (or near) the piece: exact for triangles,
@@ -162,15 +174,96 @@ impl Piece {
     }
 }
 
-/// A receiver: one cell of a piece's grid.
+/// A receiver: one leaf of a piece's quadtree.
 #[derive(Clone, Copy, Debug)]
 pub struct Element {
     /// Owning piece.
     pub piece: u32,
-    /// Vertex indices `[v00, v10, v11, v01]`.
+    /// Corner vertex indices `[v00, v10, v11, v01]`.
     pub vertices: [u32; 4],
     /// Area, m².
     pub area: f32,
+    /// Quadtree level: 0 for a base cell, each level halves both sides.
+    pub level: u8,
+    /// Cell (i, j) on the piece's level-`level` grid of `nu·2^level × nv·2^level`.
+    pub cell: [u32; 2],
+    /// Whether the triangles split along v10–v01 instead of v00–v11: children
+    /// (1, 0) and (0, 1) of a split cell do, so that all four children's
+    /// diagonals meet at the parent's centre and every new triangle lies inside
+    /// one of the parent's (refinement keeps the interpolant, and so the energy).
+    pub anti_diagonal: bool,
+    /// T-vertex on edge k (corner k → corner k + 1), or [`NO_VERTEX`].
+    pub midpoints: [u32; 4],
+    /// Centre vertex when the element has T-vertices (then it is a fan of
+    /// triangles around it), else [`NO_VERTEX`].
+    pub centre: u32,
+}
+
+/// An element's triangles: up to eight vertex triples, counter-clockwise seen
+/// from the front.
+#[derive(Clone, Copy, Debug)]
+pub struct Triangles {
+    triangles: [[u32; 3]; 8],
+    len: usize,
+}
+
+impl Triangles {
+    /// The triangles as a slice.
+    pub fn as_slice(&self) -> &[[u32; 3]] {
+        &self.triangles[..self.len]
+    }
+}
+
+impl Element {
+    /// Whether the element is two triangles (no T-vertices).
+    #[inline]
+    pub fn is_plain(&self) -> bool {
+        self.centre == NO_VERTEX
+    }
+
+    /// The triangles values are interpolated on: two along the diagonal, or a fan
+    /// around the centre through every corner and T-vertex. Triangles with a
+    /// repeated vertex (the collapsed apex edge of a triangle piece) are left out.
+    pub fn triangles(&self) -> Triangles {
+        let [a, b, c, d] = self.vertices;
+        let mut out = Triangles {
+            triangles: [[0; 3]; 8],
+            len: 0,
+        };
+        let mut push = |t: [u32; 3]| {
+            if t[0] != t[1] && t[1] != t[2] && t[2] != t[0] {
+                out.triangles[out.len] = t;
+                out.len += 1;
+            }
+        };
+        if self.is_plain() {
+            if self.anti_diagonal {
+                push([a, b, d]);
+                push([b, c, d]);
+            } else {
+                push([a, b, c]);
+                push([a, c, d]);
+            }
+            return out;
+        }
+        let mut ring = [0u32; 8];
+        let mut n = 0;
+        for k in 0..4 {
+            for v in [self.vertices[k], self.midpoints[k]] {
+                if v != NO_VERTEX && (n == 0 || ring[n - 1] != v) {
+                    ring[n] = v;
+                    n += 1;
+                }
+            }
+        }
+        if n > 1 && ring[n - 1] == ring[0] {
+            n -= 1;
+        }
+        for k in 0..n {
+            push([self.centre, ring[k], ring[(k + 1) % n]]);
+        }
+        out
+    }
 }
 
 /// A mesh vertex: where irradiance is computed.
@@ -183,6 +276,9 @@ pub struct Vertex {
     /// ∫ of this vertex's interpolation basis over the surface, m²: a value v
     /// per vertex integrates to Σ v·area_weight over the mesh.
     pub area_weight: f32,
+    /// Its node on the piece's finest grid ([`quadtree::node_key`]): the same
+    /// point keeps the same key through refinement.
+    pub node: u64,
 }
 
 /// The element mesh of a whole scene.
@@ -196,6 +292,9 @@ pub struct Mesh {
     pub elements: Vec<Element>,
     /// Where values live.
     pub vertices: Vec<Vertex>,
+    /// Quadtree cells of every piece (roots first, piece by piece; children
+    /// appended as cells are split).
+    pub cells: Vec<Cell>,
     /// Repairs and skipped faces, each naming its object and face.
     pub warnings: Vec<String>,
     /// Faces skipped (degenerate or duplicate).
@@ -218,6 +317,7 @@ impl Mesh {
             pieces: Vec::new(),
             elements: Vec::new(),
             vertices: Vec::new(),
+            cells: Vec::new(),
             warnings: Vec::new(),
             skipped_faces: 0,
             scene_diagonal: diagonal,
@@ -330,7 +430,8 @@ impl Mesh {
             ));
         }
         let normal = polygon::newell(&shape.corners).normalize();
-        let mut piece = Piece {
+        let piece_index = self.pieces.len() as u32;
+        self.pieces.push(Piece {
             patch,
             corners: shape.corners,
             triangle: shape.triangle,
@@ -338,81 +439,56 @@ impl Mesh {
             nu,
             nv,
             first_element: self.elements.len() as u32,
+            element_count: 0,
             first_vertex: self.vertices.len() as u32,
+            vertex_total: 0,
+            first_cell: self.cells.len() as u32,
+            max_level: quadtree::max_level(nu, nv),
             area: 0.0,
-        };
-        let piece_index = self.pieces.len() as u32;
-        for j in 0..=nv {
-            let row = if shape.triangle && j == nv { 1 } else { nu + 1 };
-            for i in 0..row {
-                let (u, v) = (i as f32 / nu as f32, j as f32 / nv as f32);
-                self.vertices.push(Vertex {
-                    position: piece.point(if row == 1 { 0.5 } else { u }, v),
-                    piece: piece_index,
-                    area_weight: 0.0,
-                });
-            }
-        }
-        debug_assert_eq!(
-            self.vertices.len() as u32 - piece.first_vertex,
-            piece.vertex_count()
-        );
-        for j in 0..nv {
-            for i in 0..nu {
-                let vs = [
-                    piece.vertex(i, j),
-                    piece.vertex(i + 1, j),
-                    piece.vertex(i + 1, j + 1),
-                    piece.vertex(i, j + 1),
-                ];
-                let p = vs.map(|k| self.vertices[k as usize].position);
-                let a1 = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
-                let a2 = 0.5 * (p[2] - p[0]).cross(p[3] - p[0]).length();
-                for (k, w) in [(0, a1 + a2), (1, a1), (2, a1 + a2), (3, a2)] {
-                    self.vertices[vs[k] as usize].area_weight += w / 3.0;
-                }
-                piece.area += a1 + a2;
-                self.elements.push(Element {
-                    piece: piece_index,
-                    vertices: vs,
-                    area: a1 + a2,
-                });
-            }
-        }
-        let area = piece.area;
-        self.pieces.push(piece);
-        Ok(area)
+        });
+        self.cells
+            .extend(std::iter::repeat_n(Cell::LEAF, (nu * nv) as usize));
+        self.assemble_piece(piece_index);
+        Ok(self.pieces[piece_index as usize].area)
     }
 
     /// Interpolation weights of the (up to) three vertices whose values give the
     /// value at a point of `element`, on the element's triangle that holds it.
     pub fn interpolation(&self, element: u32, p: Vec3) -> [(u32, f32); 3] {
         let e = &self.elements[element as usize];
+        let n = self.pieces[e.piece as usize].normal;
+        if !e.is_plain() || e.anti_diagonal {
+            return self.interpolation_on_triangles(e, n, p);
+        }
         let pos = |k: usize| self.vertices[e.vertices[k] as usize].position;
         let (v0, v2) = (pos(0), pos(2));
-        let n = self.pieces[e.piece as usize].normal;
         // Which side of the diagonal v00–v11: triangle (0,1,2) or (0,2,3).
         let side = (v2 - v0).cross(p - v0).dot(n);
         let tri = if side <= 0.0 { [0, 1, 2] } else { [0, 2, 3] };
-        let (a, b, c) = (pos(tri[0]), pos(tri[1]), pos(tri[2]));
-        let area2 = (b - a).cross(c - a).dot(n);
-        if area2.abs() < 1e-30 {
-            return tri.map(|k| (e.vertices[k], 1.0 / 3.0));
+        barycentric(tri.map(|k| (e.vertices[k], pos(k))), n, p)
+    }
+
+    /// [`Mesh::interpolation`] on any element: the triangle in which `p` is least
+    /// outside (every weight ≥ 0 when `p` lies in the element).
+    fn interpolation_on_triangles(&self, e: &Element, n: Vec3, p: Vec3) -> [(u32, f32); 3] {
+        let pos = |k: u32| self.vertices[k as usize].position;
+        let triangles = e.triangles();
+        let mut best: Option<([u32; 3], f32)> = None;
+        for t in triangles.as_slice() {
+            let (a, b, c) = (pos(t[0]), pos(t[1]), pos(t[2]));
+            let area2 = (b - a).cross(c - a).dot(n);
+            if area2.abs() < 1e-30 {
+                continue;
+            }
+            let wa = (b - p).cross(c - p).dot(n) / area2;
+            let wb = (c - p).cross(a - p).dot(n) / area2;
+            let inside = wa.min(wb).min(1.0 - wa - wb);
+            if best.is_none_or(|(_, s)| inside > s) {
+                best = Some((*t, inside));
+            }
         }
-        let wa = (b - p).cross(c - p).dot(n) / area2;
-        let wb = (c - p).cross(a - p).dot(n) / area2;
-        let mut w = [wa.max(0.0), wb.max(0.0), (1.0 - wa - wb).max(0.0)];
-        let sum = w[0] + w[1] + w[2];
-        if sum > 0.0 {
-            w = w.map(|x| x / sum);
-        } else {
-            w = [1.0 / 3.0; 3];
-        }
-        [
-            (e.vertices[tri[0]], w[0]),
-            (e.vertices[tri[1]], w[1]),
-            (e.vertices[tri[2]], w[2]),
-        ]
+        let t = best.map_or(triangles.as_slice()[0], |(t, _)| t);
+        barycentric(t.map(|k| (k, pos(k))), n, p)
     }
 
     /// Where a receiver at surface point `p` of `piece` is evaluated: lifted off
@@ -443,15 +519,34 @@ impl Mesh {
 
     /// The element of `piece` that holds point `p` (on or near the piece).
     pub fn element_containing(&self, piece: u32, p: Vec3) -> u32 {
-        let pc = &self.pieces[piece as usize];
-        let uv = pc.parameters(p);
-        pc.element_at(uv.x, uv.y).0
+        let uv = self.pieces[piece as usize].parameters(p);
+        self.leaf_at(piece, uv).0
     }
 
     /// Total area, m².
     pub fn area(&self) -> f32 {
         self.patches.iter().map(|p| p.area).sum()
     }
+}
+
+/// Weights of triangle (a, b, c) (vertex index, position) at `p`, clamped to the
+/// triangle and summing to 1; a degenerate triangle gives ⅓ each.
+fn barycentric(t: [(u32, Vec3); 3], n: Vec3, p: Vec3) -> [(u32, f32); 3] {
+    let [(ia, a), (ib, b), (ic, c)] = t;
+    let area2 = (b - a).cross(c - a).dot(n);
+    if area2.abs() < 1e-30 {
+        return [(ia, 1.0 / 3.0), (ib, 1.0 / 3.0), (ic, 1.0 / 3.0)];
+    }
+    let wa = (b - p).cross(c - p).dot(n) / area2;
+    let wb = (c - p).cross(a - p).dot(n) / area2;
+    let mut w = [wa.max(0.0), wb.max(0.0), (1.0 - wa - wb).max(0.0)];
+    let sum = w[0] + w[1] + w[2];
+    if sum > 0.0 {
+        w = w.map(|x| x / sum);
+    } else {
+        w = [1.0 / 3.0; 3];
+    }
+    [(ia, w[0]), (ib, w[1]), (ic, w[2])]
 }
 
 #[cfg(test)]
@@ -502,6 +597,136 @@ mod tests {
                 assert!((value - f(p)).abs() < 1e-4, "{value} vs {}", f(p));
             }
         }
+    }
+
+    /// A mesh refined in a few places, with balance splits and T-vertices.
+    fn refined() -> Mesh {
+        let mesh = Mesh::build(&scene(SCENE), 0.5).unwrap();
+        let (mesh, _) = mesh.refined(&[0]);
+        let (mesh, _) = mesh.refined(&[0, 1]);
+        let (mesh, _) = mesh.refined(&[0]);
+        mesh
+    }
+
+    #[test]
+    fn refinement_keeps_areas_positions_and_linear_interpolation() {
+        let base = Mesh::build(&scene(SCENE), 0.5).unwrap();
+        let mesh = refined();
+        assert!(mesh.elements.len() > base.elements.len() + 6);
+        let weights: f32 = mesh.vertices.iter().map(|v| v.area_weight).sum();
+        assert!((weights - 2.5).abs() < 1e-4, "{weights}");
+        let areas: f32 = mesh.elements.iter().map(|e| e.area).sum();
+        assert!((areas - 2.5).abs() < 1e-4, "{areas}");
+        assert!(
+            mesh.elements.iter().any(|e| !e.is_plain()),
+            "no T-vertices made"
+        );
+        for v in &mesh.vertices {
+            let piece = &mesh.pieces[v.piece as usize];
+            let uv = piece.node_parameters(v.node);
+            assert!(piece.point(uv.x, uv.y).distance(v.position) < 1e-6);
+        }
+        let f = |p: Vec3| 2.0 * p.x - p.y + 0.5;
+        for (piece_index, piece) in mesh.pieces.iter().enumerate() {
+            for k in 0..200 {
+                let (u, v) = ((k % 20) as f32 / 19.0, (k / 20) as f32 / 9.0);
+                let p = piece.point(u, v);
+                let e = mesh.element_containing(piece_index as u32, p);
+                let value: f32 = mesh
+                    .interpolation(e, p)
+                    .iter()
+                    .map(|&(k, w)| w * f(mesh.vertices[k as usize].position))
+                    .sum();
+                assert!(
+                    (value - f(p)).abs() < 1e-4,
+                    "{value} vs {} at {u},{v}",
+                    f(p)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn neighbouring_leaves_stay_within_one_level() {
+        let mesh = refined();
+        for e in &mesh.elements {
+            for (di, dj) in [(1i64, 0i64), (0, 1)] {
+                let (i, j) = (e.cell[0] as i64 + di, e.cell[1] as i64 + dj);
+                // The neighbour's region at this level is either one leaf at this
+                // level or one level finer, or covered by a leaf one level up.
+                let here = mesh.cell_at(e.piece, e.level, i, j);
+                match here {
+                    Some(c) => {
+                        let children = mesh.cells[c as usize].children;
+                        if children != quadtree::NO_CHILDREN {
+                            for k in 0..4 {
+                                let child = mesh.cells[(children + k) as usize];
+                                assert_eq!(child.children, quadtree::NO_CHILDREN);
+                            }
+                        }
+                    }
+                    None if e.level > 0 => {
+                        let up = mesh.cell_at(e.piece, e.level - 1, i / 2, j / 2);
+                        let inside = mesh.pieces[e.piece as usize].nu << e.level > i as u32
+                            && mesh.pieces[e.piece as usize].nv << e.level > j as u32;
+                        assert!(!inside || up.is_some(), "two levels apart at {:?}", e.cell);
+                    }
+                    None => {}
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn refining_interpolated_values_keeps_their_integral() {
+        // Children triangulate inside their parent's triangles, so values
+        // interpolated onto new vertices integrate to what they did.
+        let base = Mesh::build(&scene(SCENE), 0.5).unwrap();
+        let value = |p: Vec3| (3.0 * p.x).sin() + p.y * p.y + p.z;
+        let values: Vec<f32> = base.vertices.iter().map(|v| value(v.position)).collect();
+        let integral = |mesh: &Mesh, values: &[f32]| -> f64 {
+            mesh.vertices
+                .iter()
+                .zip(values)
+                .map(|(v, x)| (v.area_weight * x) as f64)
+                .sum()
+        };
+        let mut mesh = base.clone();
+        let mut current = values.clone();
+        for split in [vec![0u32, 3], vec![1, 2, 5], vec![0, 7, 9]] {
+            let (next, old_to_new) = mesh.refined(&split);
+            let mut moved = vec![f32::NAN; next.vertices.len()];
+            for (v, &w) in old_to_new.iter().enumerate() {
+                moved[w as usize] = current[v];
+            }
+            for (k, vertex) in next.vertices.iter().enumerate() {
+                if moved[k].is_nan() {
+                    let uv = next.pieces[vertex.piece as usize].node_parameters(vertex.node);
+                    let (e, _, _) = mesh.leaf_at(vertex.piece, uv);
+                    moved[k] = mesh
+                        .interpolation(e, vertex.position)
+                        .iter()
+                        .map(|&(i, w)| w * current[i as usize])
+                        .sum();
+                }
+            }
+            let (a, b) = (integral(&mesh, &current), integral(&next, &moved));
+            assert!((a - b).abs() < 1e-5 * a.abs(), "{a} vs {b}");
+            mesh = next;
+            current = moved;
+        }
+    }
+
+    #[test]
+    fn element_triangles_leave_out_the_collapsed_apex() {
+        let mesh = Mesh::build(&scene(SCENE), 0.25).unwrap();
+        let apex = mesh
+            .elements
+            .iter()
+            .find(|e| e.vertices[2] == e.vertices[3])
+            .expect("the triangle has an apex row");
+        assert_eq!(apex.triangles().as_slice().len(), 1);
+        assert_eq!(mesh.elements[0].triangles().as_slice().len(), 2);
     }
 
     #[test]

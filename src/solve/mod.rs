@@ -12,6 +12,8 @@
 //! through openings, plus the form factors' quadrature error (in a closed scene
 //! it is that error alone, and may have either sign).
 
+pub mod adaptive;
+
 use crate::error::{Error, Result};
 use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex};
 use crate::mesh::Mesh;
@@ -54,8 +56,11 @@ pub struct SolveStats {
     pub unshot_power: [f64; 3],
     /// Power shot but received by no vertex, W per channel (see module docs).
     pub lost_power: [f64; 3],
-    /// Wall time of the shooting loop, seconds.
+    /// Wall time of the shooting loop, seconds (with adaptive meshing: of the
+    /// whole refinement, re-gathers included).
     pub seconds: f64,
+    /// What adaptive meshing did (`None` for a uniform mesh).
+    pub refinement: Option<adaptive::RefinementStats>,
 }
 
 /// A (possibly unconverged) radiosity solution on a mesh's vertices.
@@ -101,6 +106,26 @@ pub struct Progress {
     pub residual: f64,
 }
 
+/// What a solve carries over when its mesh is refined: everything per vertex
+/// and per patch that the solver cannot recompute from the mesh.
+#[derive(Clone, Debug)]
+pub struct SolverState {
+    /// Irradiance E per vertex, W·m⁻².
+    pub irradiance: Vec<Vec3>,
+    /// Unshot irradiance ΔE per vertex, W·m⁻².
+    pub unshot: Vec<Vec3>,
+    /// Per patch: whether its emission is still unshot.
+    pub emission_pending: Vec<bool>,
+    /// Emitted power, W per channel.
+    pub emitted: DVec3,
+    /// Power shot but received by no vertex, W per channel.
+    pub lost: DVec3,
+    /// Shots taken.
+    pub shots: usize,
+    /// Per patch: the jitter seed of its first shot, if it has shot.
+    pub first_shot_seeds: Vec<Option<u64>>,
+}
+
 /// The progressive refinement solver.
 pub struct ProgressiveSolver<'a> {
     mesh: &'a Mesh,
@@ -118,6 +143,10 @@ pub struct ProgressiveSolver<'a> {
     /// With overshooting: per patch, [πLe·A if pending] + ρ·∫|ΔE| dA. Signed
     /// unshot can cancel within a patch, so selection and stopping use this.
     patch_magnitude: Vec<DVec3>,
+    /// Per patch: the jitter seed of its first shot (a re-gather of new vertices
+    /// samples an emitter as its emission shot did, so that new and old
+    /// vertices see the same shadow samples and agree).
+    first_shot_seeds: Vec<Option<u64>>,
 }
 
 impl<'a> ProgressiveSolver<'a> {
@@ -173,7 +202,87 @@ impl<'a> ProgressiveSolver<'a> {
             total_area: mesh.patches.iter().map(|p| p.area as f64).sum(),
             patch_magnitude: patch_power.clone(),
             patch_power,
+            first_shot_seeds: vec![None; mesh.patches.len()],
         })
+    }
+
+    /// Continues a solve on `mesh` from `state` (whose per-vertex arrays must
+    /// match `mesh`, e.g. carried over a refinement): patch powers are
+    /// recomputed from the vertices with `mesh`'s area weights.
+    pub fn resume(
+        mesh: &'a Mesh,
+        caster: &'a RayCaster,
+        settings: &SolverDesc,
+        state: SolverState,
+    ) -> Result<Self> {
+        let mut solver = Self::new(mesh, caster, settings)?;
+        if state.irradiance.len() != mesh.vertices.len()
+            || state.unshot.len() != mesh.vertices.len()
+            || state.emission_pending.len() != mesh.patches.len()
+        {
+            return Err(Error::invalid(
+                "solver state",
+                "does not fit the mesh it is resumed on",
+            ));
+        }
+        for (j, patch) in mesh.patches.iter().enumerate() {
+            let pending = state.emission_pending[j];
+            let emission = if pending {
+                PI * patch.emission.as_dvec3() * patch.area as f64
+            } else {
+                DVec3::ZERO
+            };
+            let (mut power, mut magnitude) = (emission, emission);
+            let rho = patch.reflectance.as_dvec3();
+            for pc in &mesh.pieces[patch.pieces.start as usize..patch.pieces.end as usize] {
+                for v in pc.first_vertex..pc.first_vertex + pc.vertex_count() {
+                    let (de, w) = (
+                        state.unshot[v as usize],
+                        mesh.vertices[v as usize].area_weight,
+                    );
+                    power += rho * de.as_dvec3() * w as f64;
+                    magnitude += rho * de.abs().as_dvec3() * w as f64;
+                }
+            }
+            solver.patch_power[j] = power;
+            solver.patch_magnitude[j] = magnitude;
+        }
+        solver.irradiance = state.irradiance;
+        solver.unshot = state.unshot;
+        solver.emission_pending = state.emission_pending;
+        solver.emitted = state.emitted;
+        solver.lost = state.lost;
+        solver.shots = state.shots;
+        solver.first_shot_seeds = state.first_shot_seeds;
+        Ok(solver)
+    }
+
+    /// The state to carry over a refinement of the mesh.
+    pub fn into_state(self) -> SolverState {
+        SolverState {
+            irradiance: self.irradiance,
+            unshot: self.unshot,
+            emission_pending: self.emission_pending,
+            emitted: self.emitted,
+            lost: self.lost,
+            shots: self.shots,
+            first_shot_seeds: self.first_shot_seeds,
+        }
+    }
+
+    /// Irradiance E per vertex so far, W·m⁻² (no ambient).
+    pub fn irradiance(&self) -> &[Vec3] {
+        &self.irradiance
+    }
+
+    /// The ambient irradiance the current unshot power gives (zero when the
+    /// ambient term is off), W·m⁻².
+    pub fn ambient(&self) -> Vec3 {
+        if self.settings.ambient {
+            ambient_irradiance(self.mesh, self.patch_power.iter().sum())
+        } else {
+            Vec3::ZERO
+        }
     }
 
     /// Unshot power / emitted power, channels summed. With overshooting, unshot
@@ -227,6 +336,7 @@ impl<'a> ProgressiveSolver<'a> {
             }
         }
         let seed = random::hash(self.settings.seed, &[self.shots as u64]);
+        self.first_shot_seeds[j].get_or_insert(seed);
         let shot = Shot::new(
             mesh,
             j as u32,
@@ -269,16 +379,24 @@ impl<'a> ProgressiveSolver<'a> {
 
     /// Shoots until the residual, the shot limit, or until `observer` returns
     /// false after a shot; returns the solution.
-    pub fn run(mut self, mut observer: impl FnMut(&Progress) -> bool) -> Solution {
+    pub fn run(mut self, observer: impl FnMut(&Progress) -> bool) -> Solution {
         let start = Instant::now();
-        let mut delta = vec![Vec3::ZERO; self.mesh.vertices.len()];
         self.caster.take_ray_count();
-        let stop_reason = loop {
+        let stop_reason = self.run_until(observer);
+        let rays = self.caster.take_ray_count();
+        self.finish(stop_reason, rays, start.elapsed().as_secs_f64())
+    }
+
+    /// Shoots until the residual, the shot limit (counting every shot since the
+    /// solve began), or until `observer` returns false; says which.
+    pub fn run_until(&mut self, mut observer: impl FnMut(&Progress) -> bool) -> StopReason {
+        let mut delta = vec![Vec3::ZERO; self.mesh.vertices.len()];
+        loop {
             if self.unshot_fraction() < self.settings.residual {
-                break StopReason::Converged;
+                return StopReason::Converged;
             }
             if self.shots >= self.settings.max_shots {
-                break StopReason::ShotLimit;
+                return StopReason::ShotLimit;
             }
             self.shoot_once(&mut delta);
             let progress = Progress {
@@ -287,14 +405,13 @@ impl<'a> ProgressiveSolver<'a> {
                 residual: self.settings.residual,
             };
             if !observer(&progress) {
-                break StopReason::Interrupted;
+                return StopReason::Interrupted;
             }
-        };
-        let rays = self.caster.take_ray_count();
-        self.finish(stop_reason, rays, start.elapsed().as_secs_f64())
+        }
     }
 
-    fn finish(self, stop_reason: StopReason, rays: u64, seconds: f64) -> Solution {
+    /// The solution as it stands, with the given stop reason, ray count and time.
+    pub fn finish(self, stop_reason: StopReason, rays: u64, seconds: f64) -> Solution {
         let mesh = self.mesh;
         let mut absorbed = DVec3::ZERO;
         for (v, e) in self.irradiance.iter().enumerate() {
@@ -324,6 +441,7 @@ impl<'a> ProgressiveSolver<'a> {
                 unshot_power: unshot.to_array(),
                 lost_power: self.lost.to_array(),
                 seconds,
+                refinement: None,
             },
         }
     }

@@ -49,15 +49,12 @@ pub fn rasterize(camera: &Camera, mesh: &Mesh, vertex_radiance: &[Vec3]) -> Radi
         .collect();
     let mut triangles = Vec::new();
     for e in &mesh.elements {
-        let [a, b, c, d] = e.vertices;
         let front = mesh.pieces[e.piece as usize]
             .normal
-            .dot(camera.eye - mesh.vertices[a as usize].position)
+            .dot(camera.eye - mesh.vertices[e.vertices[0] as usize].position)
             > 0.0;
-        for tri in [[a, b, c], [a, c, d]] {
-            if tri[1] == tri[2] {
-                continue; // the apex row of a triangle piece has one triangle
-            }
+        // The element's own triangles, T-vertices included: no cracks.
+        for tri in e.triangles().as_slice() {
             let corners = tri.map(|k| (cam[k as usize], vertex_radiance[k as usize]));
             clip_and_project(camera, near, corners, front, &mut triangles);
         }

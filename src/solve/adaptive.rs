@@ -1,0 +1,538 @@
+//! Adaptive meshing: solve, split the elements where the light changes, carry
+//! the solution over, re-gather the new vertices, and solve on (Cohen, Greenberg,
+//! Immel & Brock 1986: patches shoot, elements receive and are subdivided).
+//!
+//! A round: progressive refinement to the residual on the current mesh; then
+//! the centre of every leaf not yet assessed is probed by a gather, and the
+//! leaves where the solution there differs from what the leaf interpolates
+//! (the mean of its diagonal's ends) by more than `tolerance` × the scene's
+//! mean irradiance, in reflected luminance Y(ρ·ΔE), are split, largest error
+//! first, while the element limit allows and their halves stay at least
+//! `min_element_size` long. The probe measures the interpolation error itself:
+//! a linear gradient, however steep, is not refined, while a shadow edge or a
+//! contact line crossing a leaf is, and so is a small shadow that falls
+//! between its vertices but over its centre. A probed centre becomes the
+//! children's shared corner, so the probe is not wasted when the leaf splits.
+//!
+//! Carrying over: old vertices keep their values; a new vertex first takes the
+//! old mesh's interpolant at its place. Children triangulate inside their parent's
+//! triangles (see [`crate::mesh::Element::anti_diagonal`]), so that step changes no
+//! integral: energy stays booked. Then each new vertex is re-gathered from every
+//! patch's already-shot radiosity Le·[shot] + ρ(E − ΔE): the light all past shots
+//! would have brought it had it existed. The difference to the interpolant is the
+//! coarse mesh's quadrature error: it is added to E and to ΔE (so the patch
+//! re-shoots what it now knows it received, or takes back what it did not), and
+//! taken from `lost` (the power past shots sent that no receiver took). Hence
+//! emitted = absorbed + unshot + lost still holds after every round.
+//!
+//! Why re-gather rather than replay a shot history: a replay evaluates every
+//! shot for each new vertex, a re-gather every patch once; a solve takes several
+//! shots per patch (docs/meshing.md gives the measured ratio), and a history would
+//! also have to keep each shot's frozen radiosity field.
+
+use super::{Progress, ProgressiveSolver, Solution, SolverState, StopReason};
+use crate::color::luminance;
+use crate::error::{Error, Result};
+use crate::form_factor::{EdgeCache, Shot, SourceToVertex};
+use crate::mesh::Mesh;
+use crate::random;
+use crate::ray_caster::RayCaster;
+use crate::scene::Meshing;
+use crate::scene::desc::{EstimatorKind, SolverDesc};
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::{HashMap, HashSet};
+use std::time::Instant;
+
+/// A gather samples each reflector with this many times its shooter cells.
+pub const GATHER_CELLS_FACTOR: usize = 4;
+
+/// Refinement rounds at most (each at least halves the smallest elements).
+pub const MAX_ROUNDS: usize = 12;
+
+/// Why refinement stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RefinementStop {
+    /// No element varies by more than the tolerance (or they are at the
+    /// minimum size).
+    WithinTolerance,
+    /// The element limit was reached.
+    ElementLimit,
+    /// [`MAX_ROUNDS`] rounds were taken.
+    RoundLimit,
+    /// The solve stopped early (interrupt or shot limit) and refinement with it.
+    SolveStopped,
+}
+
+/// What adaptive meshing did.
+#[derive(Clone, Debug, Serialize)]
+pub struct RefinementStats {
+    /// Refinement rounds (solves) taken.
+    pub rounds: usize,
+    /// Elements of the starting (uniform) mesh.
+    pub initial_elements: usize,
+    /// Elements after refinement.
+    pub elements: usize,
+    /// Leaves split, balance splits included.
+    pub splits: usize,
+    /// Element centres probed (gathered) to decide on splits.
+    pub probes: usize,
+    /// New vertices given gathered values (probed centres reused).
+    pub regathered_vertices: usize,
+    /// Shadow rays of the re-gathers.
+    pub regather_rays: u64,
+    /// Wall time of probing, splitting and re-gathering, seconds.
+    pub regather_seconds: f64,
+    /// Source cells the gathers (probes and new vertices) evaluated: per point,
+    /// Σ over gathered patches of their cells.
+    pub regather_cells: u64,
+    /// What replaying the shot history would have evaluated at the same points:
+    /// per point, Σ over past shots of their cells.
+    pub replay_cells: u64,
+    /// The split tolerance.
+    pub tolerance: f32,
+    /// The smallest element edge allowed, metres.
+    pub min_element_size: f32,
+    /// The element limit.
+    pub max_elements: usize,
+    /// Why refinement stopped.
+    pub stop: RefinementStop,
+}
+
+/// Solves `mesh` with adaptive refinement; returns the refined mesh and its
+/// solution (whose `stats.refinement` says what refinement did).
+pub fn solve(
+    mesh: Mesh,
+    caster: &RayCaster,
+    settings: &SolverDesc,
+    meshing: &Meshing,
+    mut observer: impl FnMut(&Progress) -> bool,
+) -> Result<(Mesh, Solution)> {
+    if settings.estimator != EstimatorKind::Vertex {
+        return Err(Error::invalid(
+            "mesh.meshing",
+            "Adaptive meshing re-gathers new vertices with the source-to-vertex estimator: use solver.estimator Vertex (--estimator vertex)",
+        ));
+    }
+    let start = Instant::now();
+    caster.take_ray_count();
+    let limit = meshing.element_limit(mesh.elements.len());
+    let mut stats = RefinementStats {
+        rounds: 0,
+        initial_elements: mesh.elements.len(),
+        elements: mesh.elements.len(),
+        splits: 0,
+        probes: 0,
+        regathered_vertices: 0,
+        regather_rays: 0,
+        regather_seconds: 0.0,
+        regather_cells: 0,
+        replay_cells: 0,
+        tolerance: meshing.tolerance,
+        min_element_size: meshing.min_element_size,
+        max_elements: limit,
+        stop: RefinementStop::WithinTolerance,
+    };
+    // Cells per shot, summed over the solve so far (for the replay comparison).
+    let mut shot_cells = 0u64;
+    // Leaves whose centre was probed and found within tolerance.
+    let mut assessed: HashSet<(u32, u8, [u32; 2])> = HashSet::new();
+    let mut mesh = mesh;
+    let mut state: Option<SolverState> = None;
+    // Set when the element limit cut the last refinement short.
+    let mut full = false;
+    loop {
+        let mut solver = match state.take() {
+            None => ProgressiveSolver::new(&mesh, caster, settings)?,
+            Some(s) => ProgressiveSolver::resume(&mesh, caster, settings, s)?,
+        };
+        let shots_before = solver.shots;
+        let stop = solver.run_until(&mut observer);
+        stats.rounds += 1;
+        shot_cells += (solver.shots - shots_before) as u64 * settings.shooter_cells as u64;
+        let why = if stop != StopReason::Converged {
+            Some(RefinementStop::SolveStopped)
+        } else if full || mesh.elements.len() + 3 > limit {
+            Some(RefinementStop::ElementLimit)
+        } else if stats.rounds > MAX_ROUNDS {
+            Some(RefinementStop::RoundLimit)
+        } else {
+            None
+        };
+        let t = Instant::now();
+        let plan = match why {
+            Some(_) => None,
+            None => {
+                let gatherer = Gatherer::new(&mesh, caster, settings, &solver, stats.rounds as u64);
+                let ambient = solver.ambient();
+                let probed = probe_centres(
+                    &mesh,
+                    &gatherer,
+                    &solver.irradiance,
+                    ambient,
+                    meshing,
+                    &assessed,
+                );
+                stats.probes += probed.probes;
+                stats.regather_rays += probed.rays;
+                for &e in &probed.within {
+                    let el = &mesh.elements[e as usize];
+                    assessed.insert((el.piece, el.level, el.cell));
+                }
+                let (refined, old_to_new, splits, hit_limit) =
+                    mesh.refined_within(&probed.split, limit);
+                if splits == 0 {
+                    None
+                } else {
+                    // New vertices: the probe where it was one, else a gather.
+                    let is_old = {
+                        let mut v = vec![false; refined.vertices.len()];
+                        for &w in &old_to_new {
+                            v[w as usize] = true;
+                        }
+                        v
+                    };
+                    let fresh: Vec<u32> = (0..refined.vertices.len() as u32)
+                        .filter(|&v| !is_old[v as usize])
+                        .collect();
+                    let gathered: Vec<(Vec3, u64)> = fresh
+                        .par_iter()
+                        .map_init(EdgeCache::default, |cache, &v| {
+                            let vertex = &refined.vertices[v as usize];
+                            match probed.values.get(&(vertex.piece, vertex.node)) {
+                                Some(&e) => (e, 0),
+                                None => gatherer.at(vertex.piece, vertex.position, cache),
+                            }
+                        })
+                        .collect();
+                    let rays: u64 = gathered.iter().map(|g| g.1).sum();
+                    stats.regather_rays += rays;
+                    stats.regathered_vertices += fresh.len();
+                    stats.regather_cells +=
+                        gatherer.cells_per_point() * (fresh.len() + probed.probes) as u64;
+                    stats.replay_cells += shot_cells * (fresh.len() + probed.probes) as u64;
+                    stats.splits += splits;
+                    caster.count_rays(rays + probed.rays);
+                    Some((refined, old_to_new, fresh, gathered, hit_limit))
+                }
+            }
+        };
+        stats.regather_seconds += t.elapsed().as_secs_f64();
+        let Some((refined, old_to_new, fresh, gathered, hit_limit)) = plan else {
+            stats.stop = why.unwrap_or(if mesh.elements.len() + 3 > limit {
+                RefinementStop::ElementLimit
+            } else {
+                RefinementStop::WithinTolerance
+            });
+            stats.elements = mesh.elements.len();
+            let mut solution =
+                solver.finish(stop, caster.take_ray_count(), start.elapsed().as_secs_f64());
+            solution.stats.refinement = Some(stats);
+            return Ok((mesh, solution));
+        };
+        let mut carried = carry_over(&mesh, &refined, &old_to_new, &fresh, solver.into_state());
+        book_regathered(&refined, &mut carried, &fresh, &gathered);
+        mesh = refined;
+        state = Some(carried);
+        // With the limit reached, the next solve is the last.
+        full = hit_limit;
+    }
+}
+
+/// One leaf's probe: its interpolation error at the centre (reflected
+/// luminance, W·m⁻²), the gathered centre (node key, irradiance) when it was
+/// gathered, and the rays taken.
+type CentreProbe = (f32, Option<(u64, Vec3)>, u64);
+
+/// What probing the centres of the leaves found.
+struct Probed {
+    /// Leaves to split, largest interpolation error first.
+    split: Vec<u32>,
+    /// Leaves probed and found within tolerance.
+    within: Vec<u32>,
+    /// Irradiance gathered at probed centres, by (piece, node).
+    values: HashMap<(u32, u64), Vec3>,
+    /// Centres gathered.
+    probes: usize,
+    /// Shadow rays the probes took.
+    rays: u64,
+}
+
+/// Probes the centre of every splittable leaf not yet assessed, and marks for
+/// splitting those where the solution differs from what the leaf interpolates
+/// there by more than `tolerance` × the scene's mean irradiance, in reflected
+/// luminance Y(ρ·ΔE). A leaf without T-vertices interpolates its centre from
+/// its diagonal's two ends, so the probe measures exactly the error the
+/// element makes; a leaf with T-vertices already has a centre vertex, whose
+/// value is compared with the diagonal's mean in the same way.
+fn probe_centres(
+    mesh: &Mesh,
+    gatherer: &Gatherer,
+    irradiance: &[Vec3],
+    ambient: Vec3,
+    meshing: &Meshing,
+    assessed: &HashSet<(u32, u8, [u32; 2])>,
+) -> Probed {
+    let (mut sum, mut area) = (0.0f64, 0.0f64);
+    for (v, vertex) in mesh.vertices.iter().enumerate() {
+        sum += luminance(irradiance[v] + ambient) as f64 * vertex.area_weight as f64;
+        area += vertex.area_weight as f64;
+    }
+    let threshold = meshing.tolerance * (sum / area.max(f64::MIN_POSITIVE)) as f32;
+    let candidates: Vec<u32> = (0..mesh.elements.len() as u32)
+        .filter(|&e| {
+            let el = &mesh.elements[e as usize];
+            el.level < mesh.pieces[el.piece as usize].max_level
+                && mesh.element_extent(e) >= 2.0 * meshing.min_element_size
+                && !assessed.contains(&(el.piece, el.level, el.cell))
+        })
+        .collect();
+    let results: Vec<CentreProbe> = candidates
+        .par_iter()
+        .map_init(EdgeCache::default, |cache, &e| {
+            let el = &mesh.elements[e as usize];
+            let value = |k: u32| irradiance[k as usize];
+            let diagonal = if el.anti_diagonal {
+                0.5 * (value(el.vertices[1]) + value(el.vertices[3]))
+            } else {
+                0.5 * (value(el.vertices[0]) + value(el.vertices[2]))
+            };
+            let (centre, gathered, rays) = if el.is_plain() {
+                let (key, p) = mesh.element_centre(e);
+                let (g, rays) = gatherer.at(el.piece, p, cache);
+                (g, Some((key, g)), rays)
+            } else {
+                (value(el.centre), None, 0)
+            };
+            let rho = mesh.patches[mesh.pieces[el.piece as usize].patch as usize].reflectance;
+            let error = luminance(rho * (centre - diagonal)).abs();
+            (error, gathered, rays)
+        })
+        .collect();
+    let mut probed = Probed {
+        split: Vec::new(),
+        within: Vec::new(),
+        values: HashMap::new(),
+        probes: 0,
+        rays: 0,
+    };
+    let mut ranked = Vec::new();
+    for (&e, (error, gathered, rays)) in candidates.iter().zip(results) {
+        probed.rays += rays;
+        if let Some((key, g)) = gathered {
+            probed.probes += 1;
+            probed
+                .values
+                .insert((mesh.elements[e as usize].piece, key), g);
+        }
+        if error > threshold {
+            ranked.push((error, e));
+        } else {
+            probed.within.push(e);
+        }
+    }
+    ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    probed.split = ranked.into_iter().map(|(_, e)| e).collect();
+    probed
+}
+
+/// The state on the refined mesh: old vertices keep their values, the `fresh`
+/// ones take the old interpolant at their place.
+fn carry_over(
+    old: &Mesh,
+    new: &Mesh,
+    old_to_new: &[u32],
+    fresh: &[u32],
+    state: SolverState,
+) -> SolverState {
+    let n = new.vertices.len();
+    let mut irradiance = vec![Vec3::ZERO; n];
+    let mut unshot = vec![Vec3::ZERO; n];
+    for (v, &w) in old_to_new.iter().enumerate() {
+        irradiance[w as usize] = state.irradiance[v];
+        unshot[w as usize] = state.unshot[v];
+    }
+    let values: Vec<(Vec3, Vec3)> = fresh
+        .par_iter()
+        .map(|&v| {
+            let vertex = &new.vertices[v as usize];
+            let piece = &new.pieces[vertex.piece as usize];
+            let uv = piece.node_parameters(vertex.node);
+            let (e, _, _) = old.leaf_at(vertex.piece, uv);
+            old.interpolation(e, vertex.position).iter().fold(
+                (Vec3::ZERO, Vec3::ZERO),
+                |(a, b), &(k, w)| {
+                    (
+                        a + w * state.irradiance[k as usize],
+                        b + w * state.unshot[k as usize],
+                    )
+                },
+            )
+        })
+        .collect();
+    for (&v, (e, de)) in fresh.iter().zip(values) {
+        irradiance[v as usize] = e;
+        unshot[v as usize] = de;
+    }
+    SolverState {
+        irradiance,
+        unshot,
+        ..state
+    }
+}
+
+/// Gathers irradiance at any surface point from every patch's already-shot
+/// radiosity Le·[shot] + ρ(E − ΔE), with the source-to-vertex estimator.
+struct Gatherer<'a> {
+    mesh: &'a Mesh,
+    caster: &'a RayCaster,
+    estimator: SourceToVertex,
+    shots: Vec<Shot>,
+    reachable: Vec<Vec<bool>>,
+}
+
+impl<'a> Gatherer<'a> {
+    fn new(
+        mesh: &'a Mesh,
+        caster: &'a RayCaster,
+        settings: &SolverDesc,
+        solver: &ProgressiveSolver,
+        round: u64,
+    ) -> Self {
+        // Already-shot irradiance E − ΔE: with ρ (and Le where the emission was
+        // shot) it is the radiosity every past shot together has sent.
+        let shot_irradiance: Vec<Vec3> = solver
+            .irradiance
+            .iter()
+            .zip(&solver.unshot)
+            .map(|(e, de)| *e - *de)
+            .collect();
+        let shots: Vec<Shot> = (0..mesh.patches.len() as u32)
+            .filter_map(|j| {
+                // An emitter is sampled as its emission shot was, so new
+                // vertices see the same shadow samples as their neighbours.
+                let seed = solver.first_shot_seeds[j as usize].unwrap_or_else(|| {
+                    random::hash(settings.seed, &[0x4e47_4154, round, j as u64])
+                });
+                // A reflector shot several times, each with its own jitter, so
+                // the vertices it lit average several sample patterns: one
+                // gather of it takes GATHER_CELLS_FACTOR times the cells to be
+                // as smooth. An emitter shot its emission once, with this seed.
+                let emitter = mesh.patches[j as usize].emission.max_element() > 0.0;
+                let cells = if emitter {
+                    settings.shooter_cells
+                } else {
+                    settings.shooter_cells * GATHER_CELLS_FACTOR
+                };
+                let shot = Shot::new(
+                    mesh,
+                    j,
+                    &shot_irradiance,
+                    !solver.emission_pending[j as usize],
+                    cells,
+                    settings.source_radiosity,
+                    seed,
+                );
+                shot.vertex_radiosity
+                    .iter()
+                    .any(|b| *b != Vec3::ZERO)
+                    .then_some(shot)
+            })
+            .collect();
+        let reachable = shots
+            .iter()
+            .map(|s| SourceToVertex::reachable(s, mesh))
+            .collect();
+        Self {
+            mesh,
+            caster,
+            estimator: SourceToVertex {
+                far_field: settings.far_field,
+            },
+            shots,
+            reachable,
+        }
+    }
+
+    /// Irradiance at surface point `p` of `piece`, W·m⁻², and the rays taken.
+    fn at(&self, piece: u32, p: Vec3, cache: &mut EdgeCache) -> (Vec3, u64) {
+        self.shots
+            .iter()
+            .zip(&self.reachable)
+            .fold((Vec3::ZERO, 0), |(e, r), (shot, reach)| {
+                let (de, rays) = self.estimator.point_irradiance(
+                    shot,
+                    self.mesh,
+                    self.caster,
+                    reach,
+                    piece,
+                    p,
+                    cache,
+                );
+                (e + de, r + rays)
+            })
+    }
+
+    /// Source cells one gather evaluates (before near-field subdivision).
+    fn cells_per_point(&self) -> u64 {
+        self.shots.iter().map(|s| s.cells.len() as u64).sum()
+    }
+}
+
+/// Sets the fresh vertices' gathered irradiance and books the difference to
+/// their interpolated values (see the module docs).
+fn book_regathered(mesh: &Mesh, state: &mut SolverState, fresh: &[u32], gathered: &[(Vec3, u64)]) {
+    let mut found = DVec3::ZERO;
+    for (&v, &(e, _)) in fresh.iter().zip(gathered) {
+        let v = v as usize;
+        let correction = e - state.irradiance[v];
+        state.irradiance[v] = e;
+        state.unshot[v] += correction;
+        found += correction.as_dvec3() * mesh.vertices[v].area_weight as f64;
+    }
+    state.lost -= found;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tests_support::scene;
+
+    const ROOM: &str = r#"(
+        materials: {
+            "wall": (reflectance: (0.5, 0.5, 0.5)),
+            "lamp": (reflectance: (0, 0, 0), emission: (1, 1, 1)),
+            "block": (reflectance: (0.3, 0.3, 0.3)),
+        },
+        objects: [
+            (name: "room", shape: Box(min: (0, 0, 0), max: (1, 1, 1), inward: true), material: "wall"),
+            (name: "lamp", shape: Quad([(0.4, 0.99, 0.4), (0.6, 0.99, 0.4), (0.6, 0.99, 0.6), (0.4, 0.99, 0.6)]), material: "lamp"),
+            (name: "block", shape: Box(min: (0.3, 0, 0.3), max: (0.5, 0.3, 0.5)), material: "block"),
+        ],
+        mesh: (element_size: 0.125),
+    )"#;
+
+    #[test]
+    fn a_gather_at_existing_vertices_reproduces_their_irradiance() {
+        let s = scene(ROOM);
+        let mesh = Mesh::build(&s, s.element_size).unwrap();
+        let caster = RayCaster::new(&mesh);
+        let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
+        solver.run_until(|_| true);
+        let gatherer = Gatherer::new(&mesh, &caster, &s.solver, &solver, 1);
+        let mut cache = EdgeCache::default();
+        let (mut solved, mut gathered) = (0.0f64, 0.0f64);
+        for (v, vertex) in mesh.vertices.iter().enumerate() {
+            let (e, _) = gatherer.at(vertex.piece, vertex.position, &mut cache);
+            gathered += (e.x * vertex.area_weight) as f64;
+            solved += (solver.irradiance[v].x * vertex.area_weight) as f64;
+        }
+        // The solve stopped at 0.1 % unshot, and the gather samples each
+        // reflector once where the solve sampled it in every shot it took: the
+        // two integrals agree to well under 1 %.
+        let error = (gathered - solved) / solved;
+        assert!(error.abs() < 0.01, "{error}");
+    }
+}
