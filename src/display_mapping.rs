@@ -153,6 +153,7 @@ mod tests {
             height: 1,
             pixels: values.iter().map(|&v| Vec3::splat(v)).collect(),
             covered: values.len(),
+            depth: vec![0.0; values.len()],
         }
     }
 

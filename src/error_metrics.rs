@@ -230,6 +230,7 @@ mod tests {
             height: 2,
             pixels: vec![Vec3::splat(v); 8],
             covered: 8,
+            depth: vec![0.0; 8],
         };
         for ext in ["hdr", "exr"] {
             let a = dir.join(format!("a.{ext}"));

@@ -103,6 +103,7 @@ mod tests {
             height: 3,
             pixels,
             covered: 12,
+            depth: vec![0.0; 12],
         }
     }
 

@@ -21,6 +21,12 @@ pub struct RadianceImage {
     pub pixels: Vec<Vec3>,
     /// Pixels covered by some front-facing surface.
     pub covered: usize,
+    /// Row-major z-buffer, one per pixel: 1/z of the nearest surface drawn there
+    /// (front or back face), z being camera-space depth along the view direction
+    /// in metres, so m⁻¹. Larger is nearer; 0 (1/z of a point at infinity) where
+    /// nothing was drawn. Surfaces are clipped at a near plane z > 0, so every
+    /// value is finite and ≥ 0.
+    pub depth: Vec<f32>,
 }
 
 /// A projected, clipped triangle ready for scan conversion.
@@ -64,19 +70,22 @@ pub fn rasterize(camera: &Camera, mesh: &Mesh, vertex_radiance: &[Vec3]) -> Radi
     }
     let (w, h) = (camera.width as usize, camera.height as usize);
     let mut pixels = vec![Vec3::ZERO; w * h];
+    // The z-buffer is kept for depth-tested overlays: each band scans into its own
+    // rows of it, as of the pixels.
+    let mut depth = vec![0.0f32; w * h];
     let covered: usize = pixels
         .par_chunks_mut(BAND_ROWS * w)
+        .zip(depth.par_chunks_mut(BAND_ROWS * w))
         .enumerate()
-        .map(|(band, chunk)| {
+        .map(|(band, (chunk, depth))| {
             let y0 = band * BAND_ROWS;
             let rows = chunk.len() / w;
-            let mut depth = vec![0.0f32; chunk.len()];
             let mut front_px = vec![false; chunk.len()];
             for t in &triangles {
                 if t.max.y < y0 as f32 || t.min.y > (y0 + rows) as f32 {
                     continue;
                 }
-                scan(t, y0, rows, w, chunk, &mut depth, &mut front_px);
+                scan(t, y0, rows, w, chunk, depth, &mut front_px);
             }
             front_px.iter().filter(|&&f| f).count()
         })
@@ -86,6 +95,7 @@ pub fn rasterize(camera: &Camera, mesh: &Mesh, vertex_radiance: &[Vec3]) -> Radi
         height: camera.height,
         pixels,
         covered,
+        depth,
     }
 }
 
@@ -239,5 +249,44 @@ mod tests {
         let img = rasterize(&below, &mesh, &radiance);
         assert_eq!(img.covered, 0);
         assert!(img.pixels.iter().all(|p| *p == Vec3::ZERO));
+    }
+
+    #[test]
+    fn keeps_the_depth_of_the_nearest_surface_front_or_back() {
+        let mesh = two_quads();
+        let radiance = vec![Vec3::ONE; mesh.vertices.len()];
+        // Looking straight up from z = 0.5: the ceiling (z = 1) is 0.5 m away
+        // where it is seen, and nothing is drawn outside it.
+        let up = Camera::look_at(
+            Vec3::new(0.5, 0.5, 0.5),
+            Vec3::new(0.5, 0.5, 2.0),
+            Vec3::Y,
+            120.0,
+            32,
+            32,
+        )
+        .unwrap();
+        let img = rasterize(&up, &mesh, &radiance);
+        assert_eq!(img.depth.len(), img.pixels.len());
+        for (d, p) in img.depth.iter().zip(&img.pixels) {
+            if *p == Vec3::ZERO {
+                assert_eq!(*d, 0.0);
+            } else {
+                assert!((d - 2.0).abs() < 1e-4, "{d}");
+            }
+        }
+        // From below the floor, its back face is drawn black but still has a
+        // depth: 1 m away, 1/z = 1.
+        let below = Camera::look_at(
+            Vec3::new(0.5, 0.5, -1.0),
+            Vec3::new(0.5, 0.5, 1.0),
+            Vec3::Y,
+            20.0,
+            16,
+            16,
+        )
+        .unwrap();
+        let img = rasterize(&below, &mesh, &radiance);
+        assert!(img.depth.iter().all(|d| (d - 1.0).abs() < 1e-4));
     }
 }
