@@ -4,6 +4,7 @@
 //! The raw image is the linear radiance itself, unscaled, for HDR files.
 
 pub mod raster;
+pub mod wireframe;
 
 use crate::color::srgb_u8;
 use crate::error::{Error, Result};
@@ -25,12 +26,18 @@ pub fn display_pixels(image: &RadianceImage, metering: &Metering) -> Vec<u8> {
 /// Writes the metered image as an 8-bit sRGB PNG (atomically).
 pub fn write_png(path: &Path, image: &RadianceImage, metering: &Metering) -> Result<()> {
     let pixels = display_pixels(image, metering);
+    write_png_pixels(path, image.width, image.height, &pixels)
+}
+
+/// Writes 8-bit sRGB pixels (RGB, row-major, `3 · width · height` bytes) as a
+/// PNG (atomically): for display pixels drawn over, as by a wireframe.
+pub fn write_png_pixels(path: &Path, width: u32, height: u32, pixels: &[u8]) -> Result<()> {
     let mut bytes = Vec::new();
     image::ImageEncoder::write_image(
         image::codecs::png::PngEncoder::new(&mut bytes),
-        &pixels,
-        image.width,
-        image.height,
+        pixels,
+        width,
+        height,
         image::ExtendedColorType::Rgb8,
     )
     .map_err(|e| encode_error(path, e))?;
