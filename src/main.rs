@@ -33,6 +33,7 @@ enum Command {
         "  diffusor render scenes/cornell-box.ron -o cornell.png\n",
         "  diffusor render scenes/cornell-box.ron -o cornell.png --hdr cornell.exr --report report.json\n",
         "  diffusor render model.obj -o quick.png --element-size 0.1 --residual 0.01 -q\n",
+        "  diffusor render scenes/cornell-box.ron -o mesh.png --wireframe\n",
         "\n",
         "Flags override the scene file's settings of the same name \
          (--element-size is mesh.element_size, --residual solver.residual, ...).\n",

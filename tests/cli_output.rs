@@ -1,6 +1,8 @@
 //! What the binary prints: timings and no progress bar when stderr is not a
-//! terminal, nothing with -q, the exit codes in --help, and `info`.
+//! terminal, nothing with -q, the exit codes in --help, `info`, and what
+//! `render --wireframe` writes.
 
+use diffusor::view::wireframe::{LINE_ALPHA, LINE_RGB};
 use std::process::{Command, Output};
 
 fn diffusor(args: &[&str]) -> Output {
@@ -129,5 +131,61 @@ fn flags_override_the_scene_file() {
     assert_eq!(r["element_size"].as_f64().unwrap() as f32, 0.2);
     assert_eq!(r["shots"], 3);
     assert_eq!(r["solve"]["stop_reason"], "shot_limit");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn wireframe_draws_over_the_png_only() {
+    let dir = std::env::temp_dir().join(format!("diffusor-wireframe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = |name: &str| dir.join(name).to_str().unwrap().to_owned();
+    let render = |png: &str, hdr: &str, wireframe: bool| {
+        let mut args = vec![
+            "render",
+            "scenes/cornell-box.ron",
+            "-o",
+            png,
+            "--hdr",
+            hdr,
+            "--element-size",
+            "0.1",
+            "-q",
+        ];
+        if wireframe {
+            args.push("--wireframe");
+        }
+        let run = diffusor(&args);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    };
+    render(&out("plain.png"), &out("plain.hdr"), false);
+    render(&out("wire.png"), &out("wire.hdr"), true);
+    let plain = image::open(out("plain.png")).unwrap().to_rgb8();
+    let wire = image::open(out("wire.png")).unwrap().to_rgb8();
+    assert_eq!(plain.dimensions(), wire.dimensions());
+    let mut differing = 0;
+    for (a, b) in plain.pixels().zip(wire.pixels()).filter(|(a, b)| a != b) {
+        differing += 1;
+        // Each line pixel is the plain one blended with the line colour.
+        for ((&s, &w), &l) in a.0.iter().zip(&b.0).zip(&LINE_RGB) {
+            let (s, l) = (s as u16, l as u16);
+            let blend = (s * (256 - LINE_ALPHA) + l * LINE_ALPHA + 128) >> 8;
+            assert_eq!(w as u16, blend);
+        }
+    }
+    // Lines over the image: some pixels, far from all of them.
+    let total = (plain.width() * plain.height()) as usize;
+    assert!(
+        differing > 0 && differing < total / 2,
+        "{differing} of {total}"
+    );
+    // The raw radiance is not drawn on.
+    assert_eq!(
+        std::fs::read(out("plain.hdr")).unwrap(),
+        std::fs::read(out("wire.hdr")).unwrap()
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -34,6 +34,9 @@ pub struct RenderArgs {
     /// comparison: mean, log-average, ward, fixed:M (overrides metering.mode).
     #[arg(long, value_name = "MODE")]
     pub metering: Option<diffusor::display_mapping::MeteringMode>,
+    /// Draw the element mesh's visible edges over the PNG (not over --hdr).
+    #[arg(long)]
+    pub wireframe: bool,
 }
 
 /// Runs `diffusor render`.
@@ -59,7 +62,18 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     rendered.times.load = load_time;
 
     let t = Instant::now();
-    view::write_png(&args.output, &rendered.image, &rendered.metering)?;
+    let mut pixels = view::display_pixels(&rendered.image, &rendered.metering);
+    if args.wireframe {
+        // The raster used the scene's camera; the overlay must project the same.
+        view::wireframe::draw_wireframe(
+            &mut pixels,
+            &rendered.image,
+            &scene.camera,
+            &rendered.mesh,
+        );
+    }
+    let image = &rendered.image;
+    view::write_png_pixels(&args.output, image.width, image.height, &pixels)?;
     if let Some(hdr) = &args.hdr {
         view::write_raw(hdr, &rendered.image)?;
     }
