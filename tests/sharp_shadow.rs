@@ -1,0 +1,174 @@
+//! `scenes/sharp-shadow.ron` against its closed-form floor irradiance
+//! ([`diffusor::analytic`]): a lamp, a black plate and a grey floor, nothing
+//! else reflecting, so the floor sees direct light only.
+//!
+//! Inside the lit region and inside the umbra the uniform solution must match
+//! the closed form to a derived tolerance; across the floor its relative RMS
+//! must fall as the element size halves.
+
+mod support;
+
+use diffusor::analytic::LampAndOccluder;
+use diffusor::color::luminance;
+use diffusor::mesh::{Mesh, RECEIVER_INSET};
+use diffusor::meter::irradiance_at;
+use diffusor::pipeline::{self, Solved};
+use diffusor::probe;
+use diffusor::random;
+use glam::Vec3;
+use support::scene_file;
+
+/// Lamp height above the floor, metres (the scene's y = 1).
+const LAMP_HEIGHT: f32 = 1.0;
+
+fn solved(size: f32) -> Solved {
+    let mut scene = scene_file("scenes/sharp-shadow.ron");
+    scene.element_size = size;
+    pipeline::solve(&scene, |_| true).expect("solves")
+}
+
+fn shadow() -> LampAndOccluder {
+    LampAndOccluder::from_scene(&scene_file("scenes/sharp-shadow.ron"), "lamp", "plate").unwrap()
+}
+
+/// Floor points, one jittered point per cell of an n × n grid over the floor.
+fn floor_points(n: usize, seed: u64) -> Vec<Vec3> {
+    let cell = 2.0 / n as f32;
+    (0..n * n)
+        .map(|k| {
+            let (a, b) = random::unit_pair(seed, &[k as u64]);
+            Vec3::new(
+                -1.0 + ((k % n) as f32 + a) * cell,
+                0.0,
+                -1.0 + ((k / n) as f32 + b) * cell,
+            )
+        })
+        .collect()
+}
+
+/// The solution's shown irradiance at a floor point and the vertices it is
+/// interpolated from.
+fn read(s: &Solved, p: Vec3) -> (f32, Vec<Vec3>) {
+    let piece = probe::locate(&s.mesh, p, Vec3::Y, 1e-4).piece.unwrap();
+    let e = luminance(irradiance_at(&s.mesh, &s.solution, piece, p));
+    let element = s.mesh.element_containing(piece, p);
+    let vertices = s
+        .mesh
+        .interpolation(element, p)
+        .iter()
+        .map(|&(v, _)| s.mesh.vertices[v as usize].position)
+        .collect();
+    (e, vertices)
+}
+
+/// Whether the closed form gives the whole lamp (lit) or none of it (umbra)
+/// at `q` and 2 mm around it, so the receiver's small offsets cannot change
+/// the class.
+fn class(shadow: &LampAndOccluder, q: Vec3) -> Option<bool> {
+    let mut lit = true;
+    let mut dark = true;
+    for d in [Vec3::ZERO, Vec3::X, Vec3::NEG_X, Vec3::Z, Vec3::NEG_Z] {
+        let x = q + 0.002 * d;
+        let e = shadow.irradiance(x, Vec3::Y).unwrap().x;
+        let full = shadow.unoccluded_irradiance(x, Vec3::Y).x;
+        lit &= e >= full * (1.0 - 1e-6);
+        dark &= e == 0.0;
+    }
+    match (lit, dark) {
+        (true, _) => Some(true),
+        (_, true) => Some(false),
+        _ => None,
+    }
+}
+
+/// Inside the lit region (the point and the three vertices it is interpolated
+/// from see all of the lamp) the solver's vertex values are exact: each of the
+/// 64 source cells contributes its exact Lambert factor and every shadow ray
+/// is free. What remains:
+/// - linear interpolation of the smooth unoccluded field on the element's
+///   right triangles of legs h: |E − I E| ≤ (R²/2)·M with R = h/√2 the
+///   radius of the smallest circle holding the triangle, i.e. ≤ M·h²/4, where
+///   M bounds E's second directional derivatives. For a small lamp at height H,
+///   E = E₀ (1 + r²/H²)⁻², whose second derivative along any direction is at
+///   most 4E₀/H² (radially, under the lamp; the 0.1 m lamp changes it by
+///   O((0.05/H)²) ≈ 0.25 %), so the bound is E₀·h²/H²;
+/// - the receiver's evaluation point, moved RECEIVER_INSET of the way to the
+///   floor's centre (≤ 1e-4 × 1.42 m), times |∇E| ≤ 1.04·E₀/H: < 1.5e-4·E₀;
+/// - f32 rounding, ~1e-6·E₀.
+///
+/// So the tolerance is E₀·(h²/H² + 2e-4). Inside the umbra every shadow ray of
+/// every vertex involved is blocked and the ambient term is off, so the value
+/// is exactly 0.
+#[test]
+fn lit_and_umbra_points_match_the_closed_form() {
+    let shadow = shadow();
+    let e0 = shadow.irradiance(Vec3::ZERO, Vec3::Y).unwrap().x;
+    for size in [0.1f32, 0.05] {
+        let s = solved(size);
+        let tolerance = e0 * (size * size / (LAMP_HEIGHT * LAMP_HEIGHT) + 2.0 * RECEIVER_INSET);
+        let (mut lit, mut umbra, mut worst) = (0, 0, 0.0f32);
+        for p in floor_points(40, 3) {
+            let (e, vertices) = read(&s, p);
+            let classes: Vec<Option<bool>> = std::iter::once(p)
+                .chain(vertices)
+                .map(|q| class(&shadow, q))
+                .collect();
+            let exact = shadow.irradiance(p, Vec3::Y).unwrap().x;
+            if classes.iter().all(|c| *c == Some(true)) {
+                lit += 1;
+                worst = worst.max((e - exact).abs());
+                assert!(
+                    (e - exact).abs() <= tolerance,
+                    "h = {size}: lit {p}: solution {e}, closed form {exact}, tolerance {tolerance}"
+                );
+            } else if classes.iter().all(|c| *c == Some(false)) {
+                umbra += 1;
+                assert_eq!(e, 0.0, "h = {size}: umbra {p}: solution {e}");
+            }
+        }
+        eprintln!(
+            "h = {size} m: {lit} lit points, worst |ΔE| = {worst:.2e} W/m² (tolerance {tolerance:.2e}, E₀ = {e0:.4}); {umbra} umbra points at 0"
+        );
+        assert!(lit > 800 && umbra > 50, "{lit} lit, {umbra} umbra points");
+        assert!(
+            worst > 0.0,
+            "interpolation error should be visible, not zero"
+        );
+    }
+}
+
+/// Relative RMS √(mean (v − E)²) / mean E over a 100 × 100 jittered floor
+/// grid, the measure of docs/meshing.md and examples/meshing_sweep.rs.
+fn floor_error(s: &Solved, shadow: &LampAndOccluder) -> f64 {
+    let points = floor_points(100, 7);
+    let (mut se, mut sum) = (0.0f64, 0.0f64);
+    for &p in &points {
+        let exact = shadow.irradiance(p, Vec3::Y).unwrap().x as f64;
+        se += (read(s, p).0 as f64 - exact).powi(2);
+        sum += exact;
+    }
+    let n = points.len() as f64;
+    (se / n).sqrt() / (sum / n)
+}
+
+#[test]
+fn floor_error_falls_as_the_uniform_mesh_is_refined() {
+    let shadow = shadow();
+    let errors: Vec<(f32, usize, f64)> = [0.1f32, 0.05, 0.025]
+        .iter()
+        .map(|&h| {
+            let s = solved(h);
+            let m: &Mesh = &s.mesh;
+            (h, m.elements.len(), floor_error(&s, &shadow))
+        })
+        .collect();
+    for (h, elements, e) in &errors {
+        eprintln!(
+            "h = {h} m: {elements} elements, floor relative RMS {:.3} %",
+            100.0 * e
+        );
+    }
+    for w in errors.windows(2) {
+        assert!(w[1].2 < w[0].2, "error did not fall: {errors:?}");
+    }
+}
