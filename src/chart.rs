@@ -215,16 +215,158 @@ pub fn draw(path: &Path, runs: &[Run], title: &str, width: u32, height: u32) -> 
             .map_err(|e| fail(e.to_string()))?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
+    write_png(path, &buf, width, height)
+}
+
+/// Encodes an RGB8 canvas as PNG and writes it atomically.
+fn write_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> {
     let mut bytes = Vec::new();
     image::ImageEncoder::write_image(
         image::codecs::png::PngEncoder::new(&mut bytes),
-        &buf,
+        buf,
         width,
         height,
         image::ExtendedColorType::Rgb8,
     )
-    .map_err(|e| fail(e.to_string()))?;
+    .map_err(|e| Error::Encode {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })?;
     crate::output_file::write_atomically(path, &bytes)
+}
+
+/// A point of a [`Series`] with the text written beside it.
+#[derive(Clone, Debug)]
+pub struct LabelledPoint {
+    /// Abscissa (> 0: the axes are logarithmic).
+    pub x: f64,
+    /// Ordinate (> 0).
+    pub y: f64,
+    /// Text drawn beside the point (e.g. its element size).
+    pub label: String,
+}
+
+/// A curve of a [`Panel`]: its points joined in the order given.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend entry.
+    pub name: String,
+    /// The points; an empty series is left out of the panel and its legend.
+    pub points: Vec<LabelledPoint>,
+}
+
+/// One log–log chart of a [`draw_panels`] grid.
+#[derive(Clone, Debug)]
+pub struct Panel {
+    /// Caption above the panel.
+    pub title: String,
+    /// Horizontal axis description.
+    pub x_desc: String,
+    /// Vertical axis description.
+    pub y_desc: String,
+    /// Curves, coloured by their index (the same index gets the same colour
+    /// in every panel).
+    pub series: Vec<Series>,
+}
+
+/// Draws `panels` row by row in a grid of `columns` columns, each a log–log
+/// chart whose points carry their labels, into a PNG of `width` × `height`
+/// pixels. Points with a non-positive or non-finite coordinate are skipped
+/// (a log axis cannot show them).
+pub fn draw_panels(
+    path: &Path,
+    panels: &[Panel],
+    columns: usize,
+    width: u32,
+    height: u32,
+) -> Result<()> {
+    let fail = |e: String| Error::Encode {
+        path: path.to_owned(),
+        message: e,
+    };
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| fail("the shipped font does not parse".into()))?;
+    let columns = columns.max(1);
+    let rows = panels.len().div_ceil(columns).max(1);
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
+        let areas = root.split_evenly((rows, columns));
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            let usable =
+                |p: &LabelledPoint| p.x > 0.0 && p.y > 0.0 && p.x.is_finite() && p.y.is_finite();
+            let all: Vec<&LabelledPoint> = panel
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter())
+                .filter(|p| usable(p))
+                .collect();
+            if all.is_empty() {
+                area.titled(&panel.title, ("sans-serif", 18))
+                    .map_err(|e| fail(e.to_string()))?;
+                continue;
+            }
+            let span = |f: fn(&LabelledPoint) -> f64| {
+                all.iter()
+                    .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(f(p)), b.max(f(p))))
+            };
+            let (x0, x1) = span(|p| p.x);
+            let (y0, y1) = span(|p| p.y);
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(44)
+                .y_label_area_size(64)
+                .build_cartesian_2d(
+                    (x0 / 1.6..x1 * 1.6).log_scale(),
+                    (y0 / 1.4..y1 * 1.4).log_scale(),
+                )
+                .map_err(|e| fail(e.to_string()))?;
+            chart
+                .configure_mesh()
+                .x_desc(panel.x_desc.as_str())
+                .y_desc(panel.y_desc.as_str())
+                .label_style(("sans-serif", 13))
+                .axis_desc_style(("sans-serif", 14))
+                .draw()
+                .map_err(|e| fail(e.to_string()))?;
+            for (k, series) in panel.series.iter().enumerate() {
+                let pts: Vec<&LabelledPoint> = series.points.iter().filter(|p| usable(p)).collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                let color = Palette99::pick(k).to_rgba();
+                chart
+                    .draw_series(LineSeries::new(
+                        pts.iter().map(|p| (p.x, p.y)),
+                        color.stroke_width(2),
+                    ))
+                    .map_err(|e| fail(e.to_string()))?
+                    .label(series.name.as_str())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+                chart
+                    .draw_series(pts.iter().map(|p| {
+                        EmptyElement::at((p.x, p.y))
+                            + Circle::new((0, 0), 4, color.filled())
+                            + Text::new(p.label.clone(), (6, -14), ("sans-serif", 12))
+                    }))
+                    .map_err(|e| fail(e.to_string()))?;
+            }
+            chart
+                .configure_series_labels()
+                .label_font(("sans-serif", 13))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(|e| fail(e.to_string()))?;
+        }
+        root.present().map_err(|e| fail(e.to_string()))?;
+    }
+    write_png(path, &buf, width, height)
 }
 
 #[cfg(test)]
@@ -258,6 +400,55 @@ mod tests {
         let ink = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
         assert!(ink > 1000, "{ink}");
         assert!(to_csv(&runs).lines().count() == 5);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn draws_a_grid_of_labelled_panels() {
+        let point = |x: f64, y: f64| LabelledPoint {
+            x,
+            y,
+            label: format!("{x}"),
+        };
+        let panel = |title: &str, series: Vec<Series>| Panel {
+            title: title.into(),
+            x_desc: "x".into(),
+            y_desc: "y".into(),
+            series,
+        };
+        let curve = Series {
+            name: "uniform".into(),
+            points: vec![point(100.0, 0.1), point(400.0, 0.05), point(1600.0, 0.02)],
+        };
+        let empty = Series {
+            name: "adaptive".into(),
+            points: Vec::new(),
+        };
+        let panels = vec![
+            panel("a", vec![curve.clone(), empty.clone()]),
+            panel("b", vec![curve]),
+            panel("no data", vec![empty]),
+        ];
+        let dir = std::env::temp_dir().join(format!("diffusor-panels-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("p.png");
+        draw_panels(&path, &panels, 2, 640, 480).unwrap();
+        let img = image::open(&path).unwrap().into_rgb8();
+        assert_eq!(img.dimensions(), (640, 480));
+        // Each drawn panel puts ink in its own quarter; the empty one only a caption.
+        let ink = |x0: u32, y0: u32| {
+            (0..240)
+                .flat_map(|y| (0..320).map(move |x| (x, y)))
+                .filter(|&(x, y)| img.get_pixel(x0 + x, y0 + y).0 != [255, 255, 255])
+                .count()
+        };
+        assert!(
+            ink(0, 0) > 1000 && ink(320, 0) > 1000,
+            "{} {}",
+            ink(0, 0),
+            ink(320, 0)
+        );
+        assert!(ink(0, 240) < ink(0, 0));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
