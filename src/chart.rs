@@ -218,6 +218,21 @@ pub fn draw(path: &Path, runs: &[Run], title: &str, width: u32, height: u32) -> 
     write_png(path, &buf, width, height)
 }
 
+/// A log axis' tick value to three significant digits, without trailing zeros
+/// ("1000", "0.05"), so rounding in the scale's key points does not show.
+fn tick(v: f64) -> String {
+    if v <= 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (2 - v.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// Encodes an RGB8 canvas as PNG and writes it atomically.
 fn write_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> {
     let mut bytes = Vec::new();
@@ -327,6 +342,11 @@ pub fn draw_panels(
                 .configure_mesh()
                 .x_desc(panel.x_desc.as_str())
                 .y_desc(panel.y_desc.as_str())
+                // Fewer labels than the default 10 on x, where "9" and "10"
+                // would run together; y keeps its 1…9 steps.
+                .x_labels(6)
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
                 .label_style(("sans-serif", 13))
                 .axis_desc_style(("sans-serif", 14))
                 .draw()
@@ -449,6 +469,16 @@ mod tests {
             ink(320, 0)
         );
         assert!(ink(0, 240) < ink(0, 0));
+        assert_eq!(
+            [
+                tick(1000.0),
+                tick(0.05),
+                tick(0.099999),
+                tick(12.5),
+                tick(0.0)
+            ],
+            ["1000", "0.05", "0.1", "12.5", "0"]
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
