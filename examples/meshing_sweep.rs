@@ -11,9 +11,9 @@
 //!   ([`diffusor::analytic`]), normalised by the mean closed-form E.
 //!
 //! Each scene runs uniform meshing at four element sizes and adaptive meshing
-//! at four tolerances starting from the coarsest size. While
-//! `pipeline::prepare` refuses adaptive meshing the adaptive runs are skipped
-//! with a message on stderr.
+//! at five tolerances starting from the second-coarsest size (the coarsest is
+//! wider than the sharp shadow's penumbra and the Cornell blocks' contact
+//! shadows, which then fall between its sample points).
 //!
 //!     cargo run --release --example meshing_sweep -- docs/meshing.png > docs/meshing.csv
 //!
@@ -55,8 +55,9 @@ const FLOOR_SEED: u64 = 7;
 /// Uniform element sizes, metres.
 const CORNELL_SIZES: [f32; 4] = [0.05, 0.025, 0.0125, 0.00625];
 const SHADOW_SIZES: [f32; 4] = [0.1, 0.05, 0.025, 0.0125];
-/// Adaptive split tolerances (fractions of the scene's mean reflected radiosity).
-const TOLERANCES: [f32; 4] = [0.2, 0.1, 0.05, 0.025];
+/// Adaptive split tolerances (`mesh.tolerance`: fractions of the scene's mean
+/// irradiance, in reflected luminance).
+const TOLERANCES: [f32; 5] = [0.1, 0.05, 0.02, 0.01, 0.005];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -373,7 +374,7 @@ where
     F: FnMut(&Solved) -> (f64, Option<f64>, Option<f64>),
 {
     let mut settings: Vec<(f32, Option<f32>)> = sizes.iter().map(|&s| (s, None)).collect();
-    settings.extend(TOLERANCES.iter().map(|&t| (sizes[0], Some(t))));
+    settings.extend(TOLERANCES.iter().map(|&t| (sizes[1], Some(t))));
     for (size, tolerance) in settings {
         let Some((solved, seconds)) = run(scene, size, tolerance) else {
             break; // adaptive refused: the rest are adaptive too

@@ -135,8 +135,19 @@ impl Shot {
                 .max(1);
             let len_u = piece.corners[0].distance(piece.corners[1]);
             let len_v = piece.corners[0].distance(piece.corners[3]).max(1e-12);
-            let cu = ((share as f32 * len_u / len_v).sqrt().round() as u32).clamp(1, piece.nu);
-            let cv = ((share as f32 / cu as f32).round() as u32).clamp(1, piece.nv);
+            // A reflector's cells are no finer than its base elements: its
+            // radiosity has no finer detail, and a model of many small faces
+            // would otherwise cast `cells` rays per face. An emitter's cells are
+            // not bounded so: they sample the visibility of the light itself,
+            // which is what resolves its shadows' penumbrae, however coarse the
+            // emitter's own mesh.
+            let (max_u, max_v) = if emitted != Vec3::ZERO {
+                (u32::MAX, u32::MAX)
+            } else {
+                (piece.nu, piece.nv)
+            };
+            let cu = ((share as f32 * len_u / len_v).sqrt().round() as u32).clamp(1, max_u);
+            let cv = ((share as f32 / cu as f32).round() as u32).clamp(1, max_v);
             shot.grids.push(CellGrid {
                 first_cell: shot.cells.len() as u32,
                 cu,

@@ -60,9 +60,9 @@ impl Piece {
         (self.max_level - level) as u32
     }
 
-    /// Key and (u, v) of node (x, y) of the level-`level` grid. The apex row of
-    /// a triangle is one node.
-    fn node(&self, level: u8, x: u32, y: u32) -> (u64, Vec2) {
+    /// Key and (u, v) of node (x, y) of the level-`level` grid
+    /// (`level` ≤ [`Piece::max_level`]). The apex row of a triangle is one node.
+    pub fn node_at(&self, level: u8, x: u32, y: u32) -> (u64, Vec2) {
         let s = self.shift(level);
         let (fx, fy) = (x << s, y << s);
         let (w, h) = (self.nu << self.max_level, self.nv << self.max_level);
@@ -211,7 +211,7 @@ impl Mesh {
                 // Base nodes are placed from i/nu, j/nv as they always were, so a
                 // uniform mesh is bit-identical to the grid it replaces.
                 let (u, v) = (i as f32 / nu as f32, j as f32 / nv as f32);
-                let (key, _) = piece.node(0, i, j);
+                let (key, _) = piece.node_at(0, i, j);
                 nodes.insert(key, self.vertices.len() as u32);
                 self.vertices.push(Vertex {
                     position: piece.point(if row == 1 { 0.5 } else { u }, v),
@@ -301,7 +301,7 @@ impl Mesh {
             return;
         }
         let mut vertex = |mesh: &mut Mesh, level: u8, x: u32, y: u32| -> u32 {
-            let (key, uv) = piece.node(level, x, y);
+            let (key, uv) = piece.node_at(level, x, y);
             *nodes.entry(key).or_insert_with(|| {
                 mesh.vertices.push(Vertex {
                     position: piece.point(uv.x, uv.y),
@@ -399,15 +399,6 @@ impl Mesh {
             .map(|v| index[&(v.piece, v.node)])
             .collect();
         (mesh, old_to_new, splits, full)
-    }
-
-    /// The node at the centre of an element and its position: where a split
-    /// puts the children's shared corner.
-    pub fn element_centre(&self, element: u32) -> (u64, glam::Vec3) {
-        let e = &self.elements[element as usize];
-        let piece = &self.pieces[e.piece as usize];
-        let (key, uv) = piece.node(e.level + 1, 2 * e.cell[0] + 1, 2 * e.cell[1] + 1);
-        (key, piece.point(uv.x, uv.y))
     }
 
     /// The length of an element's longest edge, metres.

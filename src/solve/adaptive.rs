@@ -3,16 +3,16 @@
 //! Immel & Brock 1986: patches shoot, elements receive and are subdivided).
 //!
 //! A round: progressive refinement to the residual on the current mesh; then
-//! the centre of every leaf not yet assessed is probed by a gather, and the
-//! leaves where the solution there differs from what the leaf interpolates
-//! (the mean of its diagonal's ends) by more than `tolerance` × the scene's
-//! mean irradiance, in reflected luminance Y(ρ·ΔE), are split, largest error
-//! first, while the element limit allows and their halves stay at least
-//! `min_element_size` long. The probe measures the interpolation error itself:
-//! a linear gradient, however steep, is not refined, while a shadow edge or a
-//! contact line crossing a leaf is, and so is a small shadow that falls
-//! between its vertices but over its centre. A probed centre becomes the
-//! children's shared corner, so the probe is not wasted when the leaf splits.
+//! every leaf not yet assessed is probed at the five nodes a split would add
+//! (its edge midpoints and centre), each gathered once, and the leaves where
+//! the solution at one of them differs from what the leaf interpolates there
+//! (the mean of that edge's or diagonal's ends) by more than `tolerance` × the
+//! scene's mean irradiance, in reflected luminance Y(ρ·ΔE), are split, largest
+//! error first, while the element limit allows and their halves stay at least
+//! `min_element_size` long. The probes measure the interpolation error
+//! itself: a linear gradient, however steep, is not refined, while a shadow
+//! edge, a contact line or a small shadow between the vertices is. A probed
+//! node becomes a vertex when its leaf splits, so its gather is not wasted.
 //!
 //! Carrying over: old vertices keep their values; a new vertex first takes the
 //! old mesh's interpolant at its place. Children triangulate inside their parent's
@@ -167,7 +167,7 @@ pub fn solve(
             None => {
                 let gatherer = Gatherer::new(&mesh, caster, settings, &solver, stats.rounds as u64);
                 let ambient = solver.ambient();
-                let probed = probe_centres(
+                let probed = probe_leaves(
                     &mesh,
                     &gatherer,
                     &solver.irradiance,
@@ -241,33 +241,56 @@ pub fn solve(
     }
 }
 
-/// One leaf's probe: its interpolation error at the centre (reflected
-/// luminance, W·m⁻²), the gathered centre (node key, irradiance) when it was
-/// gathered, and the rays taken.
-type CentreProbe = (f32, Option<(u64, Vec3)>, u64);
-
-/// What probing the centres of the leaves found.
+/// What probing the leaves found.
 struct Probed {
     /// Leaves to split, largest interpolation error first.
     split: Vec<u32>,
     /// Leaves probed and found within tolerance.
     within: Vec<u32>,
-    /// Irradiance gathered at probed centres, by (piece, node).
+    /// Irradiance gathered at probed nodes, by (piece, node).
     values: HashMap<(u32, u64), Vec3>,
-    /// Centres gathered.
+    /// Points gathered.
     probes: usize,
     /// Shadow rays the probes took.
     rays: u64,
 }
 
-/// Probes the centre of every splittable leaf not yet assessed, and marks for
-/// splitting those where the solution differs from what the leaf interpolates
-/// there by more than `tolerance` × the scene's mean irradiance, in reflected
-/// luminance Y(ρ·ΔE). A leaf without T-vertices interpolates its centre from
-/// its diagonal's two ends, so the probe measures exactly the error the
-/// element makes; a leaf with T-vertices already has a centre vertex, whose
-/// value is compared with the diagonal's mean in the same way.
-fn probe_centres(
+/// The five nodes a split adds to a leaf (edge midpoints 0–3, then the
+/// centre), and for each the two corners whose mean the leaf interpolates there
+/// (ignoring T-vertices: what the leaf itself represents).
+fn split_nodes(mesh: &Mesh, e: u32) -> [(u64, Vec3, [u32; 2]); 5] {
+    let el = &mesh.elements[e as usize];
+    let piece = &mesh.pieces[el.piece as usize];
+    let (i, j) = (2 * el.cell[0], 2 * el.cell[1]);
+    let at = |x: u32, y: u32| {
+        let (key, uv) = piece.node_at(el.level + 1, x, y);
+        (key, piece.point(uv.x, uv.y))
+    };
+    let v = el.vertices;
+    let diagonal = if el.anti_diagonal {
+        [v[1], v[3]]
+    } else {
+        [v[0], v[2]]
+    };
+    let nodes = [
+        (at(i + 1, j), [v[0], v[1]]),
+        (at(i + 2, j + 1), [v[1], v[2]]),
+        (at(i + 1, j + 2), [v[2], v[3]]),
+        (at(i, j + 1), [v[3], v[0]]),
+        (at(i + 1, j + 1), diagonal),
+    ];
+    nodes.map(|((key, p), ends)| (key, p, ends))
+}
+
+/// Probes every splittable leaf not yet assessed at the five nodes a split
+/// would add (its edge midpoints and centre), and marks for splitting those
+/// where the solution at one of them differs from what the leaf interpolates
+/// there (the mean of that edge's or diagonal's ends) by more than
+/// `tolerance` × the scene's mean irradiance, in reflected luminance
+/// Y(ρ·ΔE). A node that is already a vertex (a T-vertex, a fan's centre) is
+/// read, the others are gathered once per round and, when the leaf splits,
+/// become its new vertices' values.
+fn probe_leaves(
     mesh: &Mesh,
     gatherer: &Gatherer,
     irradiance: &[Vec3],
@@ -289,44 +312,56 @@ fn probe_centres(
                 && !assessed.contains(&(el.piece, el.level, el.cell))
         })
         .collect();
-    let results: Vec<CentreProbe> = candidates
+    // Every node to gather, once: those that are not vertices yet.
+    let existing: HashMap<(u32, u64), u32> = mesh
+        .vertices
+        .iter()
+        .enumerate()
+        .map(|(k, v)| ((v.piece, v.node), k as u32))
+        .collect();
+    let mut wanted: Vec<(u32, u64, Vec3)> = Vec::new();
+    let mut seen: HashSet<(u32, u64)> = HashSet::new();
+    let nodes: Vec<[(u64, Vec3, [u32; 2]); 5]> =
+        candidates.iter().map(|&e| split_nodes(mesh, e)).collect();
+    for (&e, list) in candidates.iter().zip(&nodes) {
+        let piece = mesh.elements[e as usize].piece;
+        for &(key, p, _) in list {
+            if !existing.contains_key(&(piece, key)) && seen.insert((piece, key)) {
+                wanted.push((piece, key, p));
+            }
+        }
+    }
+    let gathered: Vec<(Vec3, u64)> = wanted
         .par_iter()
-        .map_init(EdgeCache::default, |cache, &e| {
-            let el = &mesh.elements[e as usize];
-            let value = |k: u32| irradiance[k as usize];
-            let diagonal = if el.anti_diagonal {
-                0.5 * (value(el.vertices[1]) + value(el.vertices[3]))
-            } else {
-                0.5 * (value(el.vertices[0]) + value(el.vertices[2]))
-            };
-            let (centre, gathered, rays) = if el.is_plain() {
-                let (key, p) = mesh.element_centre(e);
-                let (g, rays) = gatherer.at(el.piece, p, cache);
-                (g, Some((key, g)), rays)
-            } else {
-                (value(el.centre), None, 0)
-            };
-            let rho = mesh.patches[mesh.pieces[el.piece as usize].patch as usize].reflectance;
-            let error = luminance(rho * (centre - diagonal)).abs();
-            (error, gathered, rays)
+        .map_init(EdgeCache::default, |cache, &(piece, _, p)| {
+            gatherer.at(piece, p, cache)
         })
         .collect();
     let mut probed = Probed {
         split: Vec::new(),
         within: Vec::new(),
-        values: HashMap::new(),
-        probes: 0,
-        rays: 0,
+        values: HashMap::with_capacity(wanted.len()),
+        probes: wanted.len(),
+        rays: gathered.iter().map(|g| g.1).sum(),
     };
+    for (&(piece, key, _), &(e, _)) in wanted.iter().zip(&gathered) {
+        probed.values.insert((piece, key), e);
+    }
     let mut ranked = Vec::new();
-    for (&e, (error, gathered, rays)) in candidates.iter().zip(results) {
-        probed.rays += rays;
-        if let Some((key, g)) = gathered {
-            probed.probes += 1;
-            probed
-                .values
-                .insert((mesh.elements[e as usize].piece, key), g);
-        }
+    for (&e, list) in candidates.iter().zip(&nodes) {
+        let el = &mesh.elements[e as usize];
+        let rho = mesh.patches[mesh.pieces[el.piece as usize].patch as usize].reflectance;
+        let error = list
+            .iter()
+            .map(|&(key, _, [a, b])| {
+                let value = match existing.get(&(el.piece, key)) {
+                    Some(&v) => irradiance[v as usize],
+                    None => probed.values[&(el.piece, key)],
+                };
+                let interpolated = 0.5 * (irradiance[a as usize] + irradiance[b as usize]);
+                luminance(rho * (value - interpolated)).abs()
+            })
+            .fold(0.0, f32::max);
         if error > threshold {
             ranked.push((error, e));
         } else {
