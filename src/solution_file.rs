@@ -199,20 +199,20 @@ fn apply_split_flags(mesh: &mut Mesh, flags: &[u8]) -> std::result::Result<(), S
         at: &mut usize,
     ) -> std::result::Result<(), String> {
         let Some(&flag) = flags.get(*at) else {
-            return Err("its split flags end early".into());
+            return Err("its recorded refinement ends early".into());
         };
         *at += 1;
         let c = mesh
             .cell_at(piece, level, i as i64, j as i64)
-            .ok_or("its split flags describe an unbalanced tree")?;
+            .ok_or("its recorded refinement does not fit the scene's elements")?;
         match flag {
             0 if mesh.cells[c as usize].children == NO_CHILDREN => Ok(()),
-            0 => Err("its split flags describe an unbalanced tree".into()),
+            0 => Err("its recorded refinement does not fit the scene's elements".into()),
             1 => {
                 if mesh.cells[c as usize].children == NO_CHILDREN
                     && mesh.split_cell(piece, level, i, j) == 0
                 {
-                    return Err("its split flags split a cell past the deepest level".into());
+                    return Err("its recorded refinement splits past the deepest level".into());
                 }
                 for k in 0..4 {
                     let (dx, dy) = (k & 1, k >> 1);
@@ -236,7 +236,10 @@ fn apply_split_flags(mesh: &mut Mesh, flags: &[u8]) -> std::result::Result<(), S
         }
     }
     if at != flags.len() {
-        return Err(format!("{} split flags are left over", flags.len() - at));
+        return Err(format!(
+            "its recorded refinement has {} flags left over",
+            flags.len() - at
+        ));
     }
     mesh.assemble();
     Ok(())
@@ -309,7 +312,12 @@ pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)>
     }
     let flags = r.slice(flag_count as usize);
     let mut mesh = mesh;
-    apply_split_flags(&mut mesh, flags).map_err(|why| bad(format!("malformed: {why}")))?;
+    // The checksum held, so flags that do not fit come from another mesh.
+    apply_split_flags(&mut mesh, flags).map_err(|why| {
+        bad(format!(
+            "does not belong to this scene's mesh: {why}. The scene (or --element-size) changed since it was saved; solve again"
+        ))
+    })?;
     if let Some(why) = file.mismatch(&Fingerprint::of(&mesh)) {
         return Err(bad(format!(
             "does not belong to this scene's mesh: {why}. The scene (or --element-size) changed since it was saved; solve again"

@@ -65,7 +65,7 @@ fn lamp_scene(emitter: &str, le: f32, floor_half: f32, element: f32) -> String {
                         \"black\": (reflectance: (0, 0, 0)) }},
           objects: [ {floor}{emitter} ],
           camera: (eye: (0, 0.5, -3), target: (0, 0.5, 0), fov_y_degrees: 60),
-          mesh: (element_size: {element}),
+          mesh: (element_size: {element}, meshing: Uniform),
         )",
         floor = quad(
             "floor",
@@ -288,7 +288,7 @@ fn cie_room(rho: f32, element: f32) -> String {
                         \"lamp\": (reflectance: ({rho}, {rho}, {rho}), emission: ({le}, {le}, {le})) }},
           objects: [ {objects} ],
           camera: (eye: (2, 2, 0.5), target: (2, 2, 4), fov_y_degrees: 90),
-          mesh: (element_size: {element}),
+          mesh: (element_size: {element}, meshing: Uniform),
           solver: (residual: 0.0005),
         )"
     )
@@ -402,7 +402,7 @@ fn sphere(
                         \"black\": (reflectance: (0, 0, 0)) }},
           objects: [ {objects} ],
           camera: (eye: (0, 0, 0), target: (0, 0, 1), fov_y_degrees: 90),
-          mesh: (element_size: 10),
+          mesh: (element_size: 10, meshing: Uniform),
           solver: (residual: 1e-9),
         )"
     )
@@ -598,7 +598,7 @@ fn furnace_box() {
         "(materials: {{ \"m\": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
           objects: [ (name: \"box\", material: \"m\", shape: Box(min: (0, 0, 0), max: (1, 0.8, 0.6), inward: true)) ],
           camera: (eye: (0.5, 0.4, 0.05), target: (0.5, 0.4, 0.6), fov_y_degrees: 90),
-          mesh: (element_size: 0.1),
+          mesh: (element_size: 0.1, meshing: Uniform),
           solver: (residual: 1e-5),
         )"
     );

@@ -37,6 +37,12 @@ fn render(threads: &str, dir: &Path) -> (Vec<u8>, serde_json::Value) {
         .unwrap()
         .remove("seconds")
         .unwrap();
+    // The scene file meshes adaptively: its refinement's own wall time too.
+    json["solve"]["refinement"]
+        .as_object_mut()
+        .expect("the Cornell box is meshed adaptively")
+        .remove("regather_seconds")
+        .unwrap();
     (std::fs::read(&png).unwrap(), json)
 }
 

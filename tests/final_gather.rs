@@ -19,7 +19,7 @@ fn furnace_text(rho: f32, max_shots: usize) -> String {
         r#"(
         materials: {{ "wall": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
         objects: [ (name: "box", shape: Box(min: (0, 0, 0), max: (1, 1, 1), inward: true), material: "wall") ],
-        mesh: (element_size: 0.125),
+        mesh: (element_size: 0.125, meshing: Uniform),
         solver: (residual: 1e-6, max_shots: {max_shots}),
     )"#
     )
@@ -110,7 +110,7 @@ fn gather_counts_emission_once() {
             (name: "floor", shape: Quad([(-3,0,-3), (-3,0,4), (4,0,4), (4,0,-3)]), material: "black"),
             (name: "grey card", shape: Quad([(0.6,0.5,0.6), (0.6,0.5,1), (1,0.5,1), (1,0.5,0.6)]), material: "grey"),
         ],
-        mesh: (element_size: 0.1),
+        mesh: (element_size: 0.1, meshing: Uniform),
         solver: (residual: 1e-6),
     )"#;
     let scene = scene(text);
@@ -182,7 +182,7 @@ fn gather_reproduces_the_cie_room_mean() {
             (name: "ceiling d", shape: Quad([(2.25,4,1.75), (4,4,1.75), (4,4,2.25), (2.25,4,2.25)]), material: "surface"),
             (name: "emitter", shape: Quad([(1.75,4,1.75), (2.25,4,1.75), (2.25,4,2.25), (1.75,4,2.25)]), material: "emitter"),
         ],
-        mesh: (element_size: 0.25),
+        mesh: (element_size: 0.25, meshing: Uniform),
         solver: (residual: 1e-5),
     )"#
     );

@@ -32,7 +32,7 @@ fn patch_to_patch_with(source: &str, receiver: &str, rule: &str) -> f32 {
             (name: "source", shape: Quad([{source}]), material: "source"),
             (name: "receiver", shape: Quad([{receiver}]), material: "black"),
         ],
-        mesh: (element_size: 0.0625),
+        mesh: (element_size: 0.0625, meshing: Uniform),
         solver: (max_shots: 1, far_field: {rule}),
     )"#
     );

@@ -22,7 +22,7 @@ fn furnace(rho: f32, le: f32, extra: &str) -> String {
             {extra}
         ],
         camera: (eye: (0.5, 0.5, 0.05), target: (0.5, 0.5, 1.0), fov_y_degrees: 60, width: 64, height: 64),
-        mesh: (element_size: 0.125),
+        mesh: (element_size: 0.125, meshing: Uniform),
         solver: (residual: 1e-6, max_shots: 100000),
     )"#
     )

@@ -22,7 +22,7 @@ fn room(rho: f32, mode: &str) -> String {
             (name: "table", shape: Box(min: (0.8, 0, 0.8), max: (1.6, 0.7, 1.6)), material: "surface"),
         ],
         camera: (eye: (1.5, 1.4, 3.0), target: (1.5, 0.8, 0), fov_y_degrees: 70, width: 48, height: 48),
-        mesh: (element_size: 0.2),
+        mesh: (element_size: 0.2, meshing: Uniform),
         solver: (residual: 0.01),
         metering: (mode: {mode}),
     )"#

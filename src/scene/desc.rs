@@ -174,10 +174,12 @@ pub struct MeshDesc {
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
 pub enum MeshingMode {
     /// A regular grid of `element_size` on every piece.
-    #[default]
     Uniform,
-    /// Start at `element_size`; split elements where the solution varies or a
-    /// dominant shooter's shadow boundary crosses them (see `src/mesh/refine.rs`).
+    /// Start at `element_size`; split elements where the solution departs from
+    /// what they interpolate (see `src/solve/adaptive.rs`). The default: on
+    /// docs/meshing.md's chart it reaches the finest uniform mesh's error with
+    /// a fifth of its elements or fewer.
+    #[default]
     Adaptive,
 }
 

@@ -21,7 +21,7 @@ fn emitter(half: f64, le: f64, h: f64, rule: &str, radius: f64) -> (f64, f64) {
             (name: "emitter", shape: Quad([(-{half}, {h}, -{half}), ({half}, {h}, -{half}), ({half}, {h}, {half}), (-{half}, {h}, {half})]), material: "emitter"),
             (name: "floor", shape: Quad([(-1, 0, -1), (-1, 0, 1), (1, 0, 1), (1, 0, -1)]), material: "black"),
         ],
-        mesh: (element_size: 0.05),
+        mesh: (element_size: 0.05, meshing: Uniform),
         solver: (max_shots: 1, far_field: {rule}, ambient: false),
     )"#
     );

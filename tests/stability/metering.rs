@@ -13,7 +13,7 @@ fn room(objects: &str, camera: &str, metering: &str) -> String {
         }},
         objects: [ {objects} ],
         camera: {camera},
-        mesh: (element_size: 0.25),
+        mesh: (element_size: 0.25, meshing: Uniform),
         solver: (residual: 0.01),
         metering: {metering},
     )"#

@@ -22,7 +22,7 @@ fn pair(panel: &str, floor: &str) -> String {
             (name: "panel", shape: Quad([{panel}]), material: "panel"),
             (name: "floor", shape: Quad([{floor}]), material: "grey"),
         ],
-        mesh: (element_size: 0.25),
+        mesh: (element_size: 0.25, meshing: Uniform),
         solver: (max_shots: 4, ambient: false),
     )"#,
         le = UNIT_RADIOSITY_LE

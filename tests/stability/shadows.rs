@@ -37,7 +37,7 @@ fn shadow_depth(size: f64, c: f64, rule: &str) -> (f64, f64) {
             (name: "floor", shape: Quad([(0, 0, 0), (0, 0, 0.2), (1, 0, 0.2), (1, 0, 0)]), material: "black"),
             (name: "strip", shape: Quad([({a}, 0.1, -0.5), ({a}, 0.1, 0.7), ({b}, 0.1, 0.7), ({b}, 0.1, -0.5)]), material: "black"),
         ],
-        mesh: (element_size: {size}),
+        mesh: (element_size: {size}, meshing: Uniform),
         solver: (max_shots: 1, far_field: {rule}, ambient: false),
     )"#,
         le = UNIT_RADIOSITY_LE,

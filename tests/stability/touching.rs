@@ -26,7 +26,7 @@ fn one_shot(
             (name: "source", shape: Quad([{source}]), material: "source"),
             (name: "receiver", shape: Quad([{receiver}]), material: "black"),
         ],
-        mesh: (element_size: 0.0625),
+        mesh: (element_size: 0.0625, meshing: Uniform),
         solver: (max_shots: 1, far_field: {rule}, ambient: false),
     )"#,
         le = UNIT_RADIOSITY_LE
