@@ -349,23 +349,20 @@ struct Run {
     noise: Option<f64>,
 }
 
-/// Meshes and solves; `None` (with the reason on stderr) when the pipeline
-/// refuses the meshing mode.
-fn run(scene: &Scene, size: f32, tolerance: Option<f32>) -> Option<(Solved, f64)> {
+/// Meshes and solves, uniform or (with a tolerance) adaptive; returns the
+/// result and its wall time.
+fn run(scene: &Scene, size: f32, tolerance: Option<f32>) -> (Solved, f64) {
     let mut s = scene.clone();
     s.element_size = size;
+    s.meshing.mode = MeshingMode::Uniform;
     if let Some(t) = tolerance {
         s.meshing.mode = MeshingMode::Adaptive;
         s.meshing.tolerance = t;
     }
     let t = Instant::now();
     match pipeline::solve(&s, |_| true) {
-        Ok(solved) => Some((solved, t.elapsed().as_secs_f64())),
-        Err(e) if tolerance.is_some() => {
-            eprintln!("skipping the adaptive runs: {e}");
-            None
-        }
-        Err(e) => panic!("uniform {size} m: {e}"),
+        Ok(solved) => (solved, t.elapsed().as_secs_f64()),
+        Err(e) => panic!("{size} m, tolerance {tolerance:?}: {e}"),
     }
 }
 
@@ -376,9 +373,7 @@ where
     let mut settings: Vec<(f32, Option<f32>)> = sizes.iter().map(|&s| (s, None)).collect();
     settings.extend(TOLERANCES.iter().map(|&t| (sizes[1], Some(t))));
     for (size, tolerance) in settings {
-        let Some((solved, seconds)) = run(scene, size, tolerance) else {
-            break; // adaptive refused: the rest are adaptive too
-        };
+        let (solved, seconds) = run(scene, size, tolerance);
         let (e, raw, noise) = error(&solved);
         let r = Run {
             scene: name,
