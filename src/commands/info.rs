@@ -1,6 +1,7 @@
 //! `diffusor info`: what a scene contains, without solving it.
 
 use clap::Args;
+use diffusor::scene::desc::MeshingMode;
 use diffusor::{Error, mesh::Mesh, scene::Scene};
 use std::f64::consts::PI;
 use std::path::PathBuf;
@@ -93,6 +94,17 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
         mesh.element_size,
         mesh.vertices.len()
     );
+    let m = &scene.meshing;
+    let _ = match m.mode {
+        MeshingMode::Uniform => writeln!(s, "meshing:  uniform"),
+        MeshingMode::Adaptive => writeln!(
+            s,
+            "meshing:  adaptive from the elements above: tolerance {}, smallest element {} m, at most {} elements",
+            m.tolerance,
+            m.min_element_size,
+            m.element_limit(mesh.elements.len())
+        ),
+    };
     let names: Vec<&str> = scene
         .objects
         .iter()

@@ -171,6 +171,19 @@ pub fn print_solve(mesh: &Mesh, stats: &SolveStats) {
         100.0 * stats.unshot_fraction,
         stats.stop_reason
     );
+    if let Some(r) = &stats.refinement {
+        eprintln!(
+            "adaptive meshing: {} → {} elements in {} rounds, tolerance {}; {} nodes probed, {} new vertices ({:.2} s); stopped: {:?}",
+            r.initial_elements,
+            r.elements,
+            r.rounds,
+            r.tolerance,
+            r.probes,
+            r.regathered_vertices,
+            r.regather_seconds,
+            r.stop
+        );
+    }
 }
 
 /// Prints the metering result.

@@ -137,7 +137,7 @@ pub fn solve(
     };
     // Cells per shot, summed over the solve so far (for the replay comparison).
     let mut shot_cells = 0u64;
-    // Leaves whose centre was probed and found within tolerance.
+    // Leaves probed and found within tolerance: not probed again.
     let mut assessed: HashSet<(u32, u8, [u32; 2])> = HashSet::new();
     let mut mesh = mesh;
     let mut state: Option<SolverState> = None;
@@ -162,8 +162,9 @@ pub fn solve(
             None
         };
         let t = Instant::now();
+        // Probe, split and gather, or say why not.
         let plan = match why {
-            Some(_) => None,
+            Some(why) => Err(why),
             None => {
                 let gatherer = Gatherer::new(&mesh, caster, settings, &solver, stats.rounds as u64);
                 let ambient = solver.ambient();
@@ -177,63 +178,70 @@ pub fn solve(
                 );
                 stats.probes += probed.probes;
                 stats.regather_rays += probed.rays;
+                stats.regather_cells += gatherer.cells_per_point() * probed.probes as u64;
+                stats.replay_cells += shot_cells * probed.probes as u64;
+                caster.count_rays(probed.rays);
                 for &e in &probed.within {
                     let el = &mesh.elements[e as usize];
                     assessed.insert((el.piece, el.level, el.cell));
                 }
                 let (refined, old_to_new, splits, hit_limit) =
                     mesh.refined_within(&probed.split, limit);
-                if splits == 0 {
-                    None
+                if probed.split.is_empty() {
+                    Err(RefinementStop::WithinTolerance)
+                } else if splits == 0 {
+                    Err(RefinementStop::ElementLimit)
                 } else {
-                    // New vertices: the probe where it was one, else a gather.
-                    let is_old = {
-                        let mut v = vec![false; refined.vertices.len()];
-                        for &w in &old_to_new {
-                            v[w as usize] = true;
-                        }
-                        v
-                    };
-                    let fresh: Vec<u32> = (0..refined.vertices.len() as u32)
-                        .filter(|&v| !is_old[v as usize])
-                        .collect();
-                    let gathered: Vec<(Vec3, u64)> = fresh
+                    let fresh = new_vertices(&refined, &old_to_new);
+                    // A probed node's gather is its vertex's value; the rest
+                    // are gathered now.
+                    let gathered: Vec<Option<(Vec3, u64)>> = fresh
                         .par_iter()
                         .map_init(EdgeCache::default, |cache, &v| {
                             let vertex = &refined.vertices[v as usize];
                             match probed.values.get(&(vertex.piece, vertex.node)) {
-                                Some(&e) => (e, 0),
-                                None => gatherer.at(vertex.piece, vertex.position, cache),
+                                Some(_) => None,
+                                None => Some(gatherer.at(vertex.piece, vertex.position, cache)),
                             }
                         })
                         .collect();
-                    let rays: u64 = gathered.iter().map(|g| g.1).sum();
+                    let values: Vec<Vec3> = fresh
+                        .iter()
+                        .zip(&gathered)
+                        .map(|(&v, g)| match g {
+                            Some((e, _)) => *e,
+                            None => {
+                                let vertex = &refined.vertices[v as usize];
+                                probed.values[&(vertex.piece, vertex.node)]
+                            }
+                        })
+                        .collect();
+                    let new_points = gathered.iter().flatten().count() as u64;
+                    let rays: u64 = gathered.iter().flatten().map(|g| g.1).sum();
                     stats.regather_rays += rays;
                     stats.regathered_vertices += fresh.len();
-                    stats.regather_cells +=
-                        gatherer.cells_per_point() * (fresh.len() + probed.probes) as u64;
-                    stats.replay_cells += shot_cells * (fresh.len() + probed.probes) as u64;
+                    stats.regather_cells += gatherer.cells_per_point() * new_points;
+                    stats.replay_cells += shot_cells * new_points;
                     stats.splits += splits;
-                    caster.count_rays(rays + probed.rays);
-                    Some((refined, old_to_new, fresh, gathered, hit_limit))
+                    caster.count_rays(rays);
+                    Ok((refined, old_to_new, fresh, values, hit_limit))
                 }
             }
         };
         stats.regather_seconds += t.elapsed().as_secs_f64();
-        let Some((refined, old_to_new, fresh, gathered, hit_limit)) = plan else {
-            stats.stop = why.unwrap_or(if mesh.elements.len() + 3 > limit {
-                RefinementStop::ElementLimit
-            } else {
-                RefinementStop::WithinTolerance
-            });
-            stats.elements = mesh.elements.len();
-            let mut solution =
-                solver.finish(stop, caster.take_ray_count(), start.elapsed().as_secs_f64());
-            solution.stats.refinement = Some(stats);
-            return Ok((mesh, solution));
+        let (refined, old_to_new, fresh, values, hit_limit) = match plan {
+            Ok(plan) => plan,
+            Err(why) => {
+                stats.stop = why;
+                stats.elements = mesh.elements.len();
+                let mut solution =
+                    solver.finish(stop, caster.take_ray_count(), start.elapsed().as_secs_f64());
+                solution.stats.refinement = Some(stats);
+                return Ok((mesh, solution));
+            }
         };
         let mut carried = carry_over(&mesh, &refined, &old_to_new, &fresh, solver.into_state());
-        book_regathered(&refined, &mut carried, &fresh, &gathered);
+        book_regathered(&refined, &mut carried, &fresh, &values);
         mesh = refined;
         state = Some(carried);
         // With the limit reached, the next solve is the last.
@@ -516,11 +524,22 @@ impl<'a> Gatherer<'a> {
     }
 }
 
+/// The vertices of `refined` that the mesh before it did not have.
+fn new_vertices(refined: &Mesh, old_to_new: &[u32]) -> Vec<u32> {
+    let mut is_old = vec![false; refined.vertices.len()];
+    for &w in old_to_new {
+        is_old[w as usize] = true;
+    }
+    (0..refined.vertices.len() as u32)
+        .filter(|&v| !is_old[v as usize])
+        .collect()
+}
+
 /// Sets the fresh vertices' gathered irradiance and books the difference to
 /// their interpolated values (see the module docs).
-fn book_regathered(mesh: &Mesh, state: &mut SolverState, fresh: &[u32], gathered: &[(Vec3, u64)]) {
+fn book_regathered(mesh: &Mesh, state: &mut SolverState, fresh: &[u32], gathered: &[Vec3]) {
     let mut found = DVec3::ZERO;
-    for (&v, &(e, _)) in fresh.iter().zip(gathered) {
+    for (&v, &e) in fresh.iter().zip(gathered) {
         let v = v as usize;
         let correction = e - state.irradiance[v];
         state.irradiance[v] = e;
