@@ -599,12 +599,20 @@ mod tests {
         }
     }
 
-    /// A mesh refined in a few places, with balance splits and T-vertices.
+    /// A mesh refined in a few places, with balance splits and T-vertices, on
+    /// the quad and at the triangle's apex.
     fn refined() -> Mesh {
         let mesh = Mesh::build(&scene(SCENE), 0.5).unwrap();
+        let apex = |m: &Mesh| {
+            m.elements
+                .iter()
+                .rposition(|e| e.vertices[2] == e.vertices[3])
+                .expect("the triangle has an apex row") as u32
+        };
+        let (mesh, _) = mesh.refined(&[0, apex(&mesh)]);
+        let (mesh, _) = mesh.refined(&[0, 1, apex(&mesh)]);
         let (mesh, _) = mesh.refined(&[0]);
-        let (mesh, _) = mesh.refined(&[0, 1]);
-        let (mesh, _) = mesh.refined(&[0]);
+        assert!(mesh.pieces[1].element_count > 4, "the triangle was not refined");
         mesh
     }
 
@@ -659,9 +667,17 @@ mod tests {
                     Some(c) => {
                         let children = mesh.cells[c as usize].children;
                         if children != quadtree::NO_CHILDREN {
-                            for k in 0..4 {
+                            // The two children along the shared edge (the
+                            // neighbour's left column or bottom row) are leaves.
+                            let along = if di == 1 { [0, 2] } else { [0, 1] };
+                            for k in along {
                                 let child = mesh.cells[(children + k) as usize];
-                                assert_eq!(child.children, quadtree::NO_CHILDREN);
+                                assert_eq!(
+                                    child.children,
+                                    quadtree::NO_CHILDREN,
+                                    "two levels apart at {:?}",
+                                    e.cell
+                                );
                             }
                         }
                     }
