@@ -31,6 +31,14 @@ pub struct ChartArgs {
 
 /// Runs `diffusor chart`.
 pub fn run(args: ChartArgs) -> Result<(), Error> {
+    // The sweep compares the estimators on uniform meshes of 2h, h and h/2 (the
+    // shooting estimator cannot refine); a silently ignored flag would mislead.
+    if args.solve.meshing.as_deref() == Some("adaptive") {
+        return Err(Error::invalid(
+            "--meshing",
+            "chart sweeps the estimators on uniform meshes; the uniform-against-adaptive chart is `cargo run --release --example meshing_sweep` (docs/meshing.md)",
+        ));
+    }
     let scene = load(&args.solve)?;
     let mesh = Mesh::build(&scene, scene.element_size)?;
     let caster = RayCaster::new(&mesh);

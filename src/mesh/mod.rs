@@ -612,7 +612,10 @@ mod tests {
         let (mesh, _) = mesh.refined(&[0, apex(&mesh)]);
         let (mesh, _) = mesh.refined(&[0, 1, apex(&mesh)]);
         let (mesh, _) = mesh.refined(&[0]);
-        assert!(mesh.pieces[1].element_count > 4, "the triangle was not refined");
+        assert!(
+            mesh.pieces[1].element_count > 4,
+            "the triangle was not refined"
+        );
         mesh
     }
 
