@@ -11,7 +11,7 @@ mod shooting;
 mod vertex;
 
 pub use shooting::Shooting;
-pub use vertex::{EdgeCache, SourceToVertex, receiver_point};
+pub use vertex::{EdgeCache, SourceToVertex, Tally, receiver_point};
 
 use crate::mesh::Mesh;
 use crate::random;

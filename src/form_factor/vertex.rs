@@ -57,7 +57,7 @@ impl SourceToVertex {
         shot: &Shot,
         mesh: &Mesh,
         caster: &RayCaster,
-        rays: &mut u64,
+        tally: &mut Tally,
         grid: Option<(&mut EdgeCache, usize, usize)>,
     ) -> Vec3 {
         let source_normal = mesh.pieces[cell.piece as usize].normal;
@@ -97,7 +97,7 @@ impl SourceToVertex {
                         shot,
                         mesh,
                         caster,
-                        rays,
+                        tally,
                         None,
                     )
                 })
@@ -140,12 +140,23 @@ impl SourceToVertex {
             }
             clipped[..k].iter().sum::<Vec3>() / k as f32
         };
-        *rays += 1;
+        tally.rays += 1;
+        tally.unoccluded += cell.radiosity * factor;
         if caster.occluded_uncounted(x, target, receiver, shot.patch) {
             return Vec3::ZERO;
         }
         cell.radiosity * factor
     }
+}
+
+/// What one receiver's evaluation of a shot counted besides its irradiance.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Tally {
+    /// Shadow rays cast.
+    pub rays: u64,
+    /// The irradiance had every shadow ray been clear, W·m⁻² (RGB): with the
+    /// delivered irradiance it gives the fraction of the shooter that is seen.
+    pub unoccluded: Vec3,
 }
 
 /// One receiver's memo of the exact factor's edge terms over one cell grid.
@@ -292,12 +303,29 @@ impl SourceToVertex {
         p: Vec3,
         cache: &mut EdgeCache,
     ) -> (Vec3, u64) {
+        let (e, tally) = self.point_tally(shot, mesh, caster, reachable, piece_index, p, cache);
+        (e, tally.rays)
+    }
+
+    /// [`SourceToVertex::point_irradiance`] with its [`Tally`]: the rays, and the
+    /// irradiance the shot would deliver were nothing in the way.
+    #[allow(clippy::too_many_arguments)]
+    pub fn point_tally(
+        &self,
+        shot: &Shot,
+        mesh: &Mesh,
+        caster: &RayCaster,
+        reachable: &[bool],
+        piece_index: u32,
+        p: Vec3,
+        cache: &mut EdgeCache,
+    ) -> (Vec3, Tally) {
+        let mut tally = Tally::default();
         if !reachable[piece_index as usize] {
-            return (Vec3::ZERO, 0);
+            return (Vec3::ZERO, tally);
         }
         let piece = &mesh.pieces[piece_index as usize];
         let (x, n) = (mesh.evaluation_point(piece_index, p), piece.normal);
-        let mut rays = 0;
         // Cells in `shot.cells` order, so the sum is the same.
         let mut total = Vec3::ZERO;
         for g in &shot.grids {
@@ -315,13 +343,13 @@ impl SourceToVertex {
                         shot,
                         mesh,
                         caster,
-                        &mut rays,
+                        &mut tally,
                         Some((cache, i, j)),
                     );
                 }
             }
         }
-        (total, rays)
+        (total, tally)
     }
 }
 
