@@ -13,6 +13,9 @@
 //! itself: a linear gradient, however steep, is not refined, while a shadow
 //! edge, a contact line or a small shadow between the vertices is. A probed
 //! node becomes a vertex when its leaf splits, so its gather is not wasted.
+//! A leaf is split too where a dominant emitter is partly visible from it (a
+//! shadow boundary crosses it) and the step that makes in reflected light,
+//! halved, exceeds the same threshold: see [`shadow_boundary_error`].
 //!
 //! Carrying over: old vertices keep their values; a new vertex first takes the
 //! old mesh's interpolant at its place. Children triangulate inside their parent's
@@ -48,6 +51,17 @@ use std::time::Instant;
 /// A gather samples each reflector with this many times its shooter cells.
 pub const GATHER_CELLS_FACTOR: usize = 4;
 
+/// Shooters are dominant when they are emitters with at least this share of the
+/// strongest emitter's power.
+pub const DOMINANT_SHARE: f32 = 0.1;
+/// Dominant shooters watched for partial visibility at most (the strongest).
+pub const MAX_DOMINANT: usize = 4;
+/// A leaf sees a dominant shooter partly (a shadow boundary crosses it) when
+/// the fraction of the shooter seen ranges over at least this much across the
+/// leaf's corners and split nodes; a gentler range is a wide penumbra, which
+/// the interpolation probes judge on their own.
+pub const PARTLY_VISIBLE: f32 = 0.5;
+
 /// Refinement rounds at most (each at least halves the smallest elements).
 pub const MAX_ROUNDS: usize = 12;
 
@@ -79,6 +93,11 @@ pub struct RefinementStats {
     pub splits: usize,
     /// Element centres probed (gathered) to decide on splits.
     pub probes: usize,
+    /// Leaves marked for splitting by the shadow-boundary test alone: their
+    /// probes were within tolerance, but a dominant shooter is partly visible.
+    pub shadow_marked: usize,
+    /// Vertices whose view of the dominant shooters was gathered for that test.
+    pub visibility_points: usize,
     /// New vertices given gathered values (probed centres reused).
     pub regathered_vertices: usize,
     /// Shadow rays of the re-gathers.
@@ -125,6 +144,8 @@ pub fn solve(
         elements: mesh.elements.len(),
         splits: 0,
         probes: 0,
+        shadow_marked: 0,
+        visibility_points: 0,
         regathered_vertices: 0,
         regather_rays: 0,
         regather_seconds: 0.0,
@@ -177,8 +198,13 @@ pub fn solve(
                     &assessed,
                 );
                 stats.probes += probed.probes;
+                stats.shadow_marked += probed.shadow_marked;
+                stats.visibility_points += probed.visibility_points;
                 stats.regather_rays += probed.rays;
-                stats.regather_cells += gatherer.cells_per_point() * probed.probes as u64;
+                // A replay would have each shot's part of a vertex for free: the
+                // visibility gathers count against the re-gather.
+                stats.regather_cells += gatherer.cells_per_point() * probed.probes as u64
+                    + gatherer.dominant_cells() * probed.visibility_points as u64;
                 stats.replay_cells += shot_cells * probed.probes as u64;
                 caster.count_rays(probed.rays);
                 for &e in &probed.within {
@@ -261,6 +287,48 @@ struct Probed {
     probes: usize,
     /// Shadow rays the probes took.
     rays: u64,
+    /// Leaves split for a shadow boundary alone (their probes were within
+    /// tolerance).
+    shadow_marked: usize,
+    /// Vertices whose view of the dominant shooters was gathered.
+    visibility_points: usize,
+}
+
+/// A lower bound on the interpolation error a shadow boundary crossing a leaf
+/// leaves somewhere in it, in reflected luminance, W·m⁻²; zero when no dominant
+/// shooter is partly visible from the leaf.
+///
+/// `points` are what the leaf's corners and split nodes saw of the first
+/// `dominant` shooters. Where the seen fraction ranges over Δf ≥
+/// [`PARTLY_VISIBLE`], the shooter's reflected light Y(ρ·E_unoccluded) drops by
+/// about J = Δf · max Y(ρ·E_unoccluded) across the boundary; linear
+/// interpolation across a step of J is off by at least J / 2 on one side of it,
+/// whatever values the vertices hold. The probes can pass such a leaf when the
+/// boundary falls between them, or when they sit where the interpolant happens
+/// to be right.
+fn shadow_boundary_error<'s>(
+    points: impl Iterator<Item = &'s Seen>,
+    dominant: usize,
+    rho: Vec3,
+) -> f32 {
+    let mut range = [(f32::INFINITY, f32::NEG_INFINITY, 0.0f32); MAX_DOMINANT];
+    for seen in points {
+        for (d, &(visible, unoccluded)) in seen.iter().take(dominant).enumerate() {
+            let full = luminance(unoccluded);
+            // A point that faces away from the shooter says nothing about
+            // its visibility.
+            if full > 0.0 {
+                let f = (luminance(visible) / full).clamp(0.0, 1.0);
+                let r = &mut range[d];
+                *r = (r.0.min(f), r.1.max(f), r.2.max(luminance(rho * unoccluded)));
+            }
+        }
+    }
+    range
+        .iter()
+        .filter(|r| r.1 - r.0 >= PARTLY_VISIBLE)
+        .map(|r| 0.5 * (r.1 - r.0) * r.2)
+        .fold(0.0, f32::max)
 }
 
 /// The five nodes a split adds to a leaf (edge midpoints 0–3, then the
@@ -339,27 +407,60 @@ fn probe_leaves(
             }
         }
     }
-    let gathered: Vec<(Vec3, u64)> = wanted
+    let gathered: Vec<(Vec3, u64, Seen)> = wanted
         .par_iter()
         .map_init(EdgeCache::default, |cache, &(piece, _, p)| {
-            gatherer.at(piece, p, cache)
+            gatherer.at_seeing(piece, p, cache)
         })
+        .collect();
+    // What the vertices among the candidates' corners and split nodes see of
+    // the dominant shooters (the solve keeps only their sum).
+    let mut watched: Vec<u32> = Vec::new();
+    if !gatherer.dominant.is_empty() {
+        let mut is_watched = vec![false; mesh.vertices.len()];
+        for (&e, list) in candidates.iter().zip(&nodes) {
+            let el = &mesh.elements[e as usize];
+            let at_nodes = list.iter().filter_map(|n| existing.get(&(el.piece, n.0)));
+            for &v in el.vertices.iter().chain(at_nodes) {
+                if !is_watched[v as usize] {
+                    is_watched[v as usize] = true;
+                    watched.push(v);
+                }
+            }
+        }
+    }
+    let watched_seen: Vec<(Seen, u64)> = watched
+        .par_iter()
+        .map_init(EdgeCache::default, |cache, &v| {
+            let vertex = &mesh.vertices[v as usize];
+            gatherer.seeing(vertex.piece, vertex.position, cache)
+        })
+        .collect();
+    let vertex_seen: HashMap<u32, Seen> = watched
+        .iter()
+        .zip(&watched_seen)
+        .map(|(&v, &(seen, _))| (v, seen))
         .collect();
     let mut probed = Probed {
         split: Vec::new(),
         within: Vec::new(),
         values: HashMap::with_capacity(wanted.len()),
         probes: wanted.len(),
-        rays: gathered.iter().map(|g| g.1).sum(),
+        rays: gathered.iter().map(|g| g.1).sum::<u64>()
+            + watched_seen.iter().map(|w| w.1).sum::<u64>(),
+        shadow_marked: 0,
+        visibility_points: watched.len(),
     };
-    for (&(piece, key, _), &(e, _)) in wanted.iter().zip(&gathered) {
+    let mut node_seen: HashMap<(u32, u64), Seen> = HashMap::with_capacity(wanted.len());
+    for (&(piece, key, _), &(e, _, seen)) in wanted.iter().zip(&gathered) {
         probed.values.insert((piece, key), e);
+        node_seen.insert((piece, key), seen);
     }
     let mut ranked = Vec::new();
     for (&e, list) in candidates.iter().zip(&nodes) {
         let el = &mesh.elements[e as usize];
         let rho = mesh.patches[mesh.pieces[el.piece as usize].patch as usize].reflectance;
-        let error = list
+        let interpolation_error = list
             .iter()
             .map(|&(key, _, [a, b])| {
                 let value = match existing.get(&(el.piece, key)) {
@@ -370,7 +471,27 @@ fn probe_leaves(
                 luminance(rho * (value - interpolated)).abs()
             })
             .fold(0.0, f32::max);
+        let shadow_error = if gatherer.dominant.is_empty() {
+            0.0
+        } else {
+            let points = el
+                .vertices
+                .iter()
+                .map(|v| &vertex_seen[v])
+                .chain(
+                    list.iter()
+                        .map(|&(key, _, _)| match existing.get(&(el.piece, key)) {
+                            Some(v) => &vertex_seen[v],
+                            None => &node_seen[&(el.piece, key)],
+                        }),
+                );
+            shadow_boundary_error(points, gatherer.dominant.len(), rho)
+        };
+        let error = interpolation_error.max(shadow_error);
         if error > threshold {
+            if interpolation_error <= threshold {
+                probed.shadow_marked += 1;
+            }
             ranked.push((error, e));
         } else {
             probed.within.push(e);
@@ -434,7 +555,15 @@ struct Gatherer<'a> {
     estimator: SourceToVertex,
     shots: Vec<Shot>,
     reachable: Vec<Vec<bool>>,
+    /// Indices in `shots` of the dominant shooters: the emitters carrying at
+    /// least [`DOMINANT_SHARE`] of the strongest one's power, at most
+    /// [`MAX_DOMINANT`].
+    dominant: Vec<usize>,
 }
+
+/// What a gather at a point saw of each dominant shooter: the irradiance it
+/// delivered and the irradiance it would deliver unoccluded, W·m⁻² (RGB).
+type Seen = [(Vec3, Vec3); MAX_DOMINANT];
 
 impl<'a> Gatherer<'a> {
     fn new(
@@ -488,6 +617,20 @@ impl<'a> Gatherer<'a> {
             .iter()
             .map(|s| SourceToVertex::reachable(s, mesh))
             .collect();
+        let emitted = |s: &Shot| {
+            let p = &mesh.patches[s.patch as usize];
+            luminance(p.emission) * p.area
+        };
+        let strongest = shots.iter().map(emitted).fold(0.0, f32::max);
+        let mut dominant: Vec<usize> = (0..shots.len())
+            .filter(|&k| strongest > 0.0 && emitted(&shots[k]) >= DOMINANT_SHARE * strongest)
+            .collect();
+        dominant.sort_by(|&a, &b| {
+            emitted(&shots[b])
+                .total_cmp(&emitted(&shots[a]))
+                .then(a.cmp(&b))
+        });
+        dominant.truncate(MAX_DOMINANT);
         Self {
             mesh,
             caster,
@@ -496,7 +639,45 @@ impl<'a> Gatherer<'a> {
             },
             shots,
             reachable,
+            dominant,
         }
+    }
+
+    /// [`Gatherer::at`], and what the point saw of each dominant shooter.
+    fn at_seeing(&self, piece: u32, p: Vec3, cache: &mut EdgeCache) -> (Vec3, u64, Seen) {
+        let mut seen = [(Vec3::ZERO, Vec3::ZERO); MAX_DOMINANT];
+        let mut total = (Vec3::ZERO, 0);
+        for (k, (shot, reach)) in self.shots.iter().zip(&self.reachable).enumerate() {
+            let (e, tally) =
+                self.estimator
+                    .point_tally(shot, self.mesh, self.caster, reach, piece, p, cache);
+            if let Some(d) = self.dominant.iter().position(|&i| i == k) {
+                seen[d] = (e, tally.unoccluded);
+            }
+            total = (total.0 + e, total.1 + tally.rays);
+        }
+        (total.0, total.1, seen)
+    }
+
+    /// What a point sees of each dominant shooter (only those shots are cast),
+    /// and the rays taken.
+    fn seeing(&self, piece: u32, p: Vec3, cache: &mut EdgeCache) -> (Seen, u64) {
+        let mut seen = [(Vec3::ZERO, Vec3::ZERO); MAX_DOMINANT];
+        let mut rays = 0;
+        for (d, &k) in self.dominant.iter().enumerate() {
+            let (e, tally) = self.estimator.point_tally(
+                &self.shots[k],
+                self.mesh,
+                self.caster,
+                &self.reachable[k],
+                piece,
+                p,
+                cache,
+            );
+            seen[d] = (e, tally.unoccluded);
+            rays += tally.rays;
+        }
+        (seen, rays)
     }
 
     /// Irradiance at surface point `p` of `piece`, W·m⁻², and the rays taken.
@@ -521,6 +702,14 @@ impl<'a> Gatherer<'a> {
     /// Source cells one gather evaluates (before near-field subdivision).
     fn cells_per_point(&self) -> u64 {
         self.shots.iter().map(|s| s.cells.len() as u64).sum()
+    }
+
+    /// Source cells of the dominant shooters (one [`Gatherer::seeing`]).
+    fn dominant_cells(&self) -> u64 {
+        self.dominant
+            .iter()
+            .map(|&k| self.shots[k].cells.len() as u64)
+            .sum()
     }
 }
 
@@ -588,5 +777,75 @@ mod tests {
         // two integrals agree to well under 1 %.
         let error = (gathered - solved) / solved;
         assert!(error.abs() < 0.01, "{error}");
+    }
+
+    #[test]
+    fn the_lamp_is_seen_whole_in_the_open_and_not_at_all_in_the_umbra() {
+        let s = scene(ROOM);
+        let mesh = Mesh::build(&s, s.element_size).unwrap();
+        let caster = RayCaster::new(&mesh);
+        let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
+        solver.run_until(|_| true);
+        let gatherer = Gatherer::new(&mesh, &caster, &s.solver, &solver, 1);
+        assert_eq!(gatherer.dominant.len(), 1, "one lamp");
+        let floor = mesh
+            .pieces
+            .iter()
+            .position(|p| p.normal.y > 0.99 && p.corners[0].y.abs() < 1e-6)
+            .unwrap() as u32;
+        let mut cache = EdgeCache::default();
+        let fraction = |p: Vec3, cache: &mut EdgeCache| {
+            let (e, _, seen) = gatherer.at_seeing(floor, p, cache);
+            let (visible, unoccluded) = seen[0];
+            // The dominant shooter's part is a part of the whole gather.
+            assert!(luminance(visible) <= luminance(e) + 1e-6);
+            luminance(visible) / luminance(unoccluded)
+        };
+        // Nothing stands between the far corner of the floor and the lamp.
+        assert_eq!(fraction(Vec3::new(0.9, 0.0, 0.9), &mut cache), 1.0);
+        // Every segment from the lamp (x, z in [0.4, 0.6] at y 0.99) to
+        // (0.28, 0, 0.4) crosses the block's face x = 0.3 below y 0.17.
+        assert_eq!(fraction(Vec3::new(0.28, 0.0, 0.4), &mut cache), 0.0);
+        // Halfway out of the block's shadow, some of the lamp shows.
+        let f = fraction(Vec3::new(0.2, 0.0, 0.4), &mut cache);
+        assert!(f > 0.0 && f < 1.0, "{f}");
+        // `seeing` casts the dominant shots alone and agrees with `at_seeing`.
+        let p = Vec3::new(0.2, 0.0, 0.4);
+        let (seen, _) = gatherer.seeing(floor, p, &mut cache);
+        assert_eq!(seen[0], gatherer.at_seeing(floor, p, &mut cache).2[0]);
+    }
+
+    fn seen(visible: f32, unoccluded: f32) -> Seen {
+        let mut s = [(Vec3::ZERO, Vec3::ZERO); MAX_DOMINANT];
+        s[0] = (Vec3::splat(visible), Vec3::splat(unoccluded));
+        s
+    }
+
+    #[test]
+    fn a_shadow_step_across_a_leaf_is_half_the_reflected_jump() {
+        let rho = Vec3::splat(0.5);
+        // Lit at 2 W/m² on one side, dark on the other: J = 0.5 · 2 = 1.
+        let points = [
+            seen(2.0, 2.0),
+            seen(2.0, 2.0),
+            seen(0.0, 2.0),
+            seen(0.0, 1.8),
+        ];
+        let error = shadow_boundary_error(points.iter(), 1, rho);
+        assert!((error - 0.5).abs() < 1e-6, "{error}");
+        // Only the first `dominant` shooters count.
+        assert_eq!(shadow_boundary_error(points.iter(), 0, rho), 0.0);
+    }
+
+    #[test]
+    fn a_gentle_penumbra_or_a_point_facing_away_is_no_shadow_boundary() {
+        let rho = Vec3::splat(0.5);
+        // The seen fraction ranges over 0.3 < PARTLY_VISIBLE.
+        let penumbra = [seen(1.0, 2.0), seen(1.6, 2.0), seen(1.2, 2.0)];
+        assert_eq!(shadow_boundary_error(penumbra.iter(), 1, rho), 0.0);
+        // A point that gets nothing unoccluded faces away: it is not a point
+        // in shadow.
+        let horizon = [seen(2.0, 2.0), seen(0.0, 0.0), seen(1.9, 2.0)];
+        assert_eq!(shadow_boundary_error(horizon.iter(), 1, rho), 0.0);
     }
 }
