@@ -5,6 +5,7 @@
 //! Inside the lit region and inside the umbra the uniform solution must match
 //! the closed form to a derived tolerance; across the floor its relative RMS
 //! must fall as the element size halves.
+//! Adaptive meshing must leave no splittable leaf across the shadow's edges.
 
 mod support;
 
@@ -15,15 +16,18 @@ use diffusor::meter::irradiance_at;
 use diffusor::pipeline::{self, Solved};
 use diffusor::probe;
 use diffusor::random;
+use diffusor::scene::desc::MeshingMode;
 use glam::Vec3;
 use support::scene_file;
 
 /// Lamp height above the floor, metres (the scene's y = 1).
 const LAMP_HEIGHT: f32 = 1.0;
 
+/// The uniform solution at element size `size`, metres.
 fn solved(size: f32) -> Solved {
     let mut scene = scene_file("scenes/sharp-shadow.ron");
     scene.element_size = size;
+    scene.meshing.mode = MeshingMode::Uniform;
     pipeline::solve(&scene, |_| true).expect("solves")
 }
 
@@ -171,4 +175,82 @@ fn floor_error_falls_as_the_uniform_mesh_is_refined() {
     for w in errors.windows(2) {
         assert!(w[1].2 < w[0].2, "error did not fall: {errors:?}");
     }
+}
+
+/// Adaptive meshing from 50 mm at tolerance 0.1 leaves no splittable floor
+/// leaf across which the lamp goes from seen to hidden: wherever the closed
+/// form's seen fraction f = E / E_unoccluded ranges over Δf ≥ 0.75 across a
+/// leaf's corners and the step it makes, half of Δf · ρ · max E_unoccluded,
+/// is over twice the split threshold, the leaf must be at the minimum size.
+///
+/// The margins: the solver decides on the fraction it samples with 64 source
+/// cells (±1/64 and the shadow rays' jitter) at a split gate of Δf ≥ 0.5, so
+/// 0.75 is a boundary it sees whatever the sampling; the threshold is
+/// tolerance × the mean irradiance of the round that decided, which moves by
+/// less than a few per cent between rounds, well inside the factor 2. Probes
+/// find many such leaves by their interpolation error; the shadow-boundary
+/// test finds those whose boundary passes between the probes.
+#[test]
+fn adaptive_meshing_resolves_every_shadow_boundary_that_matters() {
+    let shadow = shadow();
+    let mut scene = scene_file("scenes/sharp-shadow.ron");
+    scene.element_size = 0.05;
+    scene.meshing.mode = MeshingMode::Adaptive;
+    scene.meshing.tolerance = 0.1;
+    let s = pipeline::solve(&scene, |_| true).expect("solves");
+    let refinement = s.solution.stats.refinement.as_ref().expect("adaptive");
+    let mesh = &s.mesh;
+    let (mut sum, mut area) = (0.0f64, 0.0f64);
+    for (v, vertex) in mesh.vertices.iter().enumerate() {
+        sum += (luminance(s.solution.irradiance[v]) * vertex.area_weight) as f64;
+        area += vertex.area_weight as f64;
+    }
+    let threshold = refinement.tolerance * (sum / area) as f32;
+    let straddling = |mesh: &Mesh| {
+        let floor = mesh
+            .pieces
+            .iter()
+            .position(|p| p.normal.y > 0.99 && p.corners[0].y.abs() < 1e-6)
+            .expect("a floor piece") as u32;
+        let piece = &mesh.pieces[floor as usize];
+        let rho = luminance(mesh.patches[piece.patch as usize].reflectance);
+        let mut found = Vec::new();
+        for (e, el) in mesh.elements.iter().enumerate() {
+            if el.piece != floor {
+                continue;
+            }
+            let (mut lo, mut hi, mut full_max) = (f32::INFINITY, f32::NEG_INFINITY, 0.0f32);
+            for &v in &el.vertices {
+                let x = mesh.vertices[v as usize].position;
+                let full = shadow.unoccluded_irradiance(x, Vec3::Y).x;
+                let f = shadow.irradiance(x, Vec3::Y).unwrap().x / full;
+                (lo, hi, full_max) = (lo.min(f), hi.max(f), full_max.max(full));
+            }
+            let step = 0.5 * (hi - lo) * rho * full_max;
+            let size = mesh.element_extent(e as u32);
+            let splittable =
+                el.level < piece.max_level && size >= 2.0 * refinement.min_element_size;
+            if hi - lo >= 0.75 && step > 2.0 * threshold {
+                found.push((e, size, hi - lo, step / threshold, splittable));
+            }
+        }
+        found
+    };
+    let start = straddling(&Mesh::build(&scene, scene.element_size).unwrap());
+    let after = straddling(mesh);
+    let unresolved: Vec<_> = after.iter().filter(|l| l.4).collect();
+    eprintln!(
+        "{} → {} elements, {} leaves marked for a shadow boundary alone; floor leaves across a boundary: {} at the start, {} after ({} splittable)",
+        refinement.initial_elements,
+        mesh.elements.len(),
+        refinement.shadow_marked,
+        start.len(),
+        after.len(),
+        unresolved.len()
+    );
+    assert!(start.len() > 20, "the plate casts a shadow: {start:?}");
+    assert!(
+        unresolved.is_empty(),
+        "splittable leaves across a shadow boundary (element, size m, Δf, step/threshold, splittable): {unresolved:?}"
+    );
 }
