@@ -757,62 +757,65 @@ mod tests {
         mesh: (element_size: 0.125),
     )"#;
 
-    #[test]
-    fn a_gather_at_existing_vertices_reproduces_their_irradiance() {
+    /// Runs `check` with the solved ROOM, its solver and a gatherer over it.
+    fn with_solved_room(check: impl FnOnce(&Mesh, &ProgressiveSolver, &Gatherer)) {
         let s = scene(ROOM);
         let mesh = Mesh::build(&s, s.element_size).unwrap();
         let caster = RayCaster::new(&mesh);
         let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
         solver.run_until(|_| true);
         let gatherer = Gatherer::new(&mesh, &caster, &s.solver, &solver, 1);
-        let mut cache = EdgeCache::default();
-        let (mut solved, mut gathered) = (0.0f64, 0.0f64);
-        for (v, vertex) in mesh.vertices.iter().enumerate() {
-            let (e, _) = gatherer.at(vertex.piece, vertex.position, &mut cache);
-            gathered += (e.x * vertex.area_weight) as f64;
-            solved += (solver.irradiance[v].x * vertex.area_weight) as f64;
-        }
-        // The solve stopped at 0.1 % unshot, and the gather samples each
-        // reflector once where the solve sampled it in every shot it took: the
-        // two integrals agree to well under 1 %.
-        let error = (gathered - solved) / solved;
-        assert!(error.abs() < 0.01, "{error}");
+        check(&mesh, &solver, &gatherer);
+    }
+
+    #[test]
+    fn a_gather_at_existing_vertices_reproduces_their_irradiance() {
+        with_solved_room(|mesh, solver, gatherer| {
+            let mut cache = EdgeCache::default();
+            let (mut solved, mut gathered) = (0.0f64, 0.0f64);
+            for (v, vertex) in mesh.vertices.iter().enumerate() {
+                let (e, _) = gatherer.at(vertex.piece, vertex.position, &mut cache);
+                gathered += (e.x * vertex.area_weight) as f64;
+                solved += (solver.irradiance[v].x * vertex.area_weight) as f64;
+            }
+            // The solve stopped at 0.1 % unshot, and the gather samples each
+            // reflector once where the solve sampled it in every shot it took: the
+            // two integrals agree to well under 1 %.
+            let error = (gathered - solved) / solved;
+            assert!(error.abs() < 0.01, "{error}");
+        });
     }
 
     #[test]
     fn the_lamp_is_seen_whole_in_the_open_and_not_at_all_in_the_umbra() {
-        let s = scene(ROOM);
-        let mesh = Mesh::build(&s, s.element_size).unwrap();
-        let caster = RayCaster::new(&mesh);
-        let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
-        solver.run_until(|_| true);
-        let gatherer = Gatherer::new(&mesh, &caster, &s.solver, &solver, 1);
-        assert_eq!(gatherer.dominant.len(), 1, "one lamp");
-        let floor = mesh
-            .pieces
-            .iter()
-            .position(|p| p.normal.y > 0.99 && p.corners[0].y.abs() < 1e-6)
-            .unwrap() as u32;
-        let mut cache = EdgeCache::default();
-        let fraction = |p: Vec3, cache: &mut EdgeCache| {
-            let (e, _, seen) = gatherer.at_seeing(floor, p, cache);
-            let (visible, unoccluded) = seen[0];
-            // The dominant shooter's part is a part of the whole gather.
-            assert!(luminance(visible) <= luminance(e) + 1e-6);
-            luminance(visible) / luminance(unoccluded)
-        };
-        // Nothing stands between the far corner of the floor and the lamp.
-        assert_eq!(fraction(Vec3::new(0.9, 0.0, 0.9), &mut cache), 1.0);
-        // Every segment from the lamp (x, z in [0.4, 0.6] at y 0.99) to
-        // (0.28, 0, 0.4) crosses the block's face x = 0.3 below y 0.17.
-        assert_eq!(fraction(Vec3::new(0.28, 0.0, 0.4), &mut cache), 0.0);
-        // Halfway out of the block's shadow, some of the lamp shows.
-        let f = fraction(Vec3::new(0.2, 0.0, 0.4), &mut cache);
-        assert!(f > 0.0 && f < 1.0, "{f}");
-        // `seeing` casts the dominant shots alone and agrees with `at_seeing`.
-        let p = Vec3::new(0.2, 0.0, 0.4);
-        let (seen, _) = gatherer.seeing(floor, p, &mut cache);
-        assert_eq!(seen[0], gatherer.at_seeing(floor, p, &mut cache).2[0]);
+        with_solved_room(|mesh, _, gatherer| {
+            assert_eq!(gatherer.dominant.len(), 1, "one lamp");
+            let floor = mesh
+                .pieces
+                .iter()
+                .position(|p| p.normal.y > 0.99 && p.corners[0].y.abs() < 1e-6)
+                .unwrap() as u32;
+            let mut cache = EdgeCache::default();
+            let fraction = |p: Vec3, cache: &mut EdgeCache| {
+                let (e, _, seen) = gatherer.at_seeing(floor, p, cache);
+                let (visible, unoccluded) = seen[0];
+                // The dominant shooter's part is a part of the whole gather.
+                assert!(luminance(visible) <= luminance(e) + 1e-6);
+                luminance(visible) / luminance(unoccluded)
+            };
+            // Nothing stands between the far corner of the floor and the lamp.
+            assert_eq!(fraction(Vec3::new(0.9, 0.0, 0.9), &mut cache), 1.0);
+            // Every segment from the lamp (x, z in [0.4, 0.6] at y 0.99) to
+            // (0.28, 0, 0.4) crosses the block's face x = 0.3 below y 0.17.
+            assert_eq!(fraction(Vec3::new(0.28, 0.0, 0.4), &mut cache), 0.0);
+            // Halfway out of the block's shadow, some of the lamp shows.
+            let f = fraction(Vec3::new(0.2, 0.0, 0.4), &mut cache);
+            assert!(f > 0.0 && f < 1.0, "{f}");
+            // `seeing` casts the dominant shots alone and agrees with `at_seeing`.
+            let p = Vec3::new(0.2, 0.0, 0.4);
+            let (seen, _) = gatherer.seeing(floor, p, &mut cache);
+            assert_eq!(seen[0], gatherer.at_seeing(floor, p, &mut cache).2[0]);
+        });
     }
 
     fn seen(visible: f32, unoccluded: f32) -> Seen {
