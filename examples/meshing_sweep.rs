@@ -24,6 +24,12 @@
 //!     cargo run --release --example meshing_sweep -- --write-points docs/meshing-cornell-points.csv
 //!
 //! and their reference by `diffusor probe` (the command is in docs/meshing.md).
+//!
+//!     cargo run --release --example meshing_sweep -- --seeds 6 > docs/meshing-seeds.csv
+//!
+//! repeats the goal's comparison (the finest uniform mesh against adaptive
+//! runs from the second-coarsest size) under solver seeds 0 … n − 1: the
+//! errors above are one seed's, and the sampling's share of them moves with it.
 
 use diffusor::analytic::LampAndOccluder;
 use diffusor::chart::{self, LabelledPoint, Panel, Series};
@@ -477,11 +483,69 @@ fn chart_panels(runs: &[Run]) -> Vec<Panel> {
     panels
 }
 
+/// One run: element size, metres, and the adaptive tolerance (`None`: uniform).
+type Setting = (f32, Option<f32>);
+
+/// The goal's runs per scene: the finest uniform mesh and adaptive meshing
+/// from the second-coarsest size.
+const SEED_RUNS: [(&str, [Setting; 3]); 2] = [
+    (
+        "cornell-box",
+        [(0.00625, None), (0.025, Some(0.05)), (0.025, Some(0.02))],
+    ),
+    (
+        "sharp-shadow",
+        [(0.0125, None), (0.05, Some(0.1)), (0.05, Some(0.05))],
+    ),
+];
+
+/// Prints one CSV row per scene, run and solver seed in `0..seeds`.
+fn seed_study(seeds: u64) {
+    let cornell = Scene::load(&root().join("scenes/cornell-box.ron")).unwrap();
+    let reference = cornell_reference();
+    let shadow = Scene::load(&root().join("scenes/sharp-shadow.ron")).unwrap();
+    let (points, exact) = floor_grid(&shadow);
+    println!("scene,seed,meshing,element_size_m,tolerance,elements,seconds,relative_rms");
+    for seed in 0..seeds {
+        for (name, runs) in SEED_RUNS {
+            for (size, tolerance) in runs {
+                let mut scene = if name == "cornell-box" {
+                    cornell.clone()
+                } else {
+                    shadow.clone()
+                };
+                scene.solver.seed = seed;
+                let (solved, seconds) = run(&scene, size, tolerance);
+                let error = if name == "cornell-box" {
+                    cornell_error(&solved, &reference).corrected
+                } else {
+                    shadow_error(&solved, &points, &exact)
+                };
+                println!(
+                    "{name},{seed},{},{size},{},{},{seconds:.5},{error:.6}",
+                    if tolerance.is_some() {
+                        "adaptive"
+                    } else {
+                        "uniform"
+                    },
+                    tolerance.map_or(String::new(), |t| t.to_string()),
+                    solved.mesh.elements.len()
+                );
+            }
+        }
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().map(String::as_str) == Some("--write-points") {
         let path = args.get(1).expect("--write-points PATH");
         write_points(Path::new(path));
+        return;
+    }
+    if args.first().map(String::as_str) == Some("--seeds") {
+        let n = args.get(1).and_then(|n| n.parse().ok()).expect("--seeds N");
+        seed_study(n);
         return;
     }
     let mut runs = Vec::new();
