@@ -488,14 +488,19 @@ type Setting = (f32, Option<f32>);
 
 /// The goal's runs per scene: the finest uniform mesh and adaptive meshing
 /// from the second-coarsest size.
-const SEED_RUNS: [(&str, [Setting; 3]); 2] = [
+const SEED_RUNS: [(&str, &[Setting]); 2] = [
     (
         "cornell-box",
-        [(0.00625, None), (0.025, Some(0.05)), (0.025, Some(0.02))],
+        &[
+            (0.00625, None),
+            (0.025, Some(0.05)),
+            (0.025, Some(0.02)),
+            (0.025, Some(0.01)),
+        ],
     ),
     (
         "sharp-shadow",
-        [(0.0125, None), (0.05, Some(0.1)), (0.05, Some(0.05))],
+        &[(0.0125, None), (0.05, Some(0.1)), (0.05, Some(0.05))],
     ),
 ];
 
@@ -508,7 +513,7 @@ fn seed_study(seeds: u64) {
     println!("scene,seed,meshing,element_size_m,tolerance,elements,seconds,relative_rms");
     for seed in 0..seeds {
         for (name, runs) in SEED_RUNS {
-            for (size, tolerance) in runs {
+            for &(size, tolerance) in runs {
                 let mut scene = if name == "cornell-box" {
                     cornell.clone()
                 } else {

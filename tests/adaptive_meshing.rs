@@ -235,3 +235,27 @@ fn a_refined_wall_seen_face_on_has_no_cracks() {
             .all(|p| p.is_finite() && p.min_element() > 0.0)
     );
 }
+
+/// In `scenes/stability/box-on-floor.ron` the lamp's edge and the box's edge
+/// line up, so the box's penumbra on the floor is a straight band parallel to
+/// the lamp's cell columns, and the vertex estimator's field there climbs in
+/// the stairs of its shadow rays (several of one column's samples flip within
+/// a few millimetres). Refinement must not chase those stairs: it has to stop
+/// because the mesh is within tolerance, not at the round limit, as it did
+/// before the split test learnt the visibility sampling's noise (13 rounds,
+/// `RoundLimit`).
+#[test]
+fn refinement_does_not_chase_the_penumbra_sampling() {
+    use diffusor::solve::adaptive::{MAX_ROUNDS, RefinementStop};
+    let scene = support::scene_file("scenes/stability/box-on-floor.ron");
+    assert_eq!(scene.meshing.mode, MeshingMode::Adaptive, "the default");
+    let solved = pipeline::solve(&scene, |_| true).unwrap();
+    let r = solved.solution.stats.refinement.as_ref().unwrap();
+    eprintln!(
+        "{} → {} elements in {} rounds; {} leaves held as noise; {:?}",
+        r.initial_elements, r.elements, r.rounds, r.noise_held, r.stop
+    );
+    assert_eq!(r.stop, RefinementStop::WithinTolerance, "{r:?}");
+    assert!(r.rounds <= MAX_ROUNDS, "{r:?}");
+    assert!(r.elements > r.initial_elements, "it still refines: {r:?}");
+}

@@ -173,13 +173,14 @@ pub fn print_solve(mesh: &Mesh, stats: &SolveStats) {
     );
     if let Some(r) = &stats.refinement {
         eprintln!(
-            "adaptive meshing: {} → {} elements in {} rounds, tolerance {}; {} nodes probed, {} leaves marked for a shadow boundary alone, {} new vertices ({:.2} s); stopped: {:?}",
+            "adaptive meshing: {} → {} elements in {} rounds, tolerance {}; {} nodes probed, {} leaves marked for a shadow boundary alone, {} held as sampling noise, {} new vertices ({:.2} s); stopped: {:?}",
             r.initial_elements,
             r.elements,
             r.rounds,
             r.tolerance,
             r.probes,
             r.shadow_marked,
+            r.noise_held,
             r.regathered_vertices,
             r.regather_seconds,
             r.stop

@@ -16,6 +16,9 @@
 //! A leaf is split too where a dominant emitter is partly visible from it (a
 //! shadow boundary crosses it) and the step that makes in reflected light,
 //! halved, exceeds the same threshold: see [`shadow_boundary_error`].
+//! And a probe's error counts only where it stands out of the noise of the
+//! estimator's own visibility sampling, measured by sampling the dominant
+//! emitters' visibility a second time at the probe ([`NOISE_MARGIN`]).
 //!
 //! Carrying over: old vertices keep their values; a new vertex first takes the
 //! old mesh's interpolant at its place. Children triangulate inside their parent's
@@ -62,6 +65,12 @@ pub const MAX_DOMINANT: usize = 4;
 /// the interpolation probes judge on their own.
 pub const PARTLY_VISIBLE: f32 = 0.5;
 
+/// A probe's interpolation error splits its leaf only when it is at least
+/// this many times the sampling noise of the dominant shooters' visibility
+/// there (see [`Gatherer::resampled_difference`]): splitting cannot remove
+/// the estimator's own noise, only chase it.
+pub const NOISE_MARGIN: f32 = 2.0;
+
 /// Refinement rounds at most (each at least halves the smallest elements).
 pub const MAX_ROUNDS: usize = 12;
 
@@ -98,6 +107,10 @@ pub struct RefinementStats {
     pub shadow_marked: usize,
     /// Vertices whose view of the dominant shooters was gathered for that test.
     pub visibility_points: usize,
+    /// Leaves whose probe error exceeded the threshold but was held as the
+    /// visibility sampling's noise (not over [`NOISE_MARGIN`] × it); a shadow
+    /// boundary may still have split them.
+    pub noise_held: usize,
     /// New vertices given gathered values (probed centres reused).
     pub regathered_vertices: usize,
     /// Shadow rays of the re-gathers.
@@ -146,6 +159,7 @@ pub fn solve(
         probes: 0,
         shadow_marked: 0,
         visibility_points: 0,
+        noise_held: 0,
         regathered_vertices: 0,
         regather_rays: 0,
         regather_seconds: 0.0,
@@ -199,12 +213,14 @@ pub fn solve(
                 );
                 stats.probes += probed.probes;
                 stats.shadow_marked += probed.shadow_marked;
+                stats.noise_held += probed.noise_held;
                 stats.visibility_points += probed.visibility_points;
                 stats.regather_rays += probed.rays;
                 // A replay would have each shot's part of a vertex for free: the
                 // visibility gathers count against the re-gather.
                 stats.regather_cells += gatherer.cells_per_point() * probed.probes as u64
-                    + gatherer.dominant_cells() * probed.visibility_points as u64;
+                    + gatherer.dominant_cells()
+                        * (probed.visibility_points + probed.resampled_points) as u64;
                 stats.replay_cells += shot_cells * probed.probes as u64;
                 caster.count_rays(probed.rays);
                 for &e in &probed.within {
@@ -292,6 +308,11 @@ struct Probed {
     shadow_marked: usize,
     /// Vertices whose view of the dominant shooters was gathered.
     visibility_points: usize,
+    /// Leaves whose probe error exceeded the threshold but not
+    /// [`NOISE_MARGIN`] × the visibility sampling's noise.
+    noise_held: usize,
+    /// Probes where a dominant shooter's visibility was sampled again.
+    resampled_points: usize,
 }
 
 /// A lower bound on the interpolation error a shadow boundary crossing a leaf
@@ -407,10 +428,14 @@ fn probe_leaves(
             }
         }
     }
-    let gathered: Vec<(Vec3, u64, Seen)> = wanted
+    // Each probe: its irradiance, rays, view of the dominant shooters, and the
+    // resampled difference of their part.
+    let gathered: Vec<(Vec3, u64, Seen, Vec3, bool)> = wanted
         .par_iter()
         .map_init(EdgeCache::default, |cache, &(piece, _, p)| {
-            gatherer.at_seeing(piece, p, cache)
+            let (e, rays, seen) = gatherer.at_seeing(piece, p, cache);
+            let (difference, more) = gatherer.resampled_difference(piece, p, &seen, cache);
+            (e, rays + more, seen, difference, more > 0)
         })
         .collect();
     // What the vertices among the candidates' corners and split nodes see of
@@ -450,11 +475,13 @@ fn probe_leaves(
             + watched_seen.iter().map(|w| w.1).sum::<u64>(),
         shadow_marked: 0,
         visibility_points: watched.len(),
+        noise_held: 0,
+        resampled_points: gathered.iter().filter(|g| g.4).count(),
     };
-    let mut node_seen: HashMap<(u32, u64), Seen> = HashMap::with_capacity(wanted.len());
-    for (&(piece, key, _), &(e, _, seen)) in wanted.iter().zip(&gathered) {
+    let mut node_seen: HashMap<(u32, u64), (Seen, Vec3)> = HashMap::with_capacity(wanted.len());
+    for (&(piece, key, _), &(e, _, seen, difference, _)) in wanted.iter().zip(&gathered) {
         probed.values.insert((piece, key), e);
-        node_seen.insert((piece, key), seen);
+        node_seen.insert((piece, key), (seen, difference));
     }
     let mut ranked = Vec::new();
     for (&e, list) in candidates.iter().zip(&nodes) {
@@ -471,6 +498,20 @@ fn probe_leaves(
                 luminance(rho * (value - interpolated)).abs()
             })
             .fold(0.0, f32::max);
+        // The visibility sampling's noise at the new nodes: a probe error no
+        // larger than a few times it is the estimator's staircase, which
+        // splitting only follows.
+        let noise = list
+            .iter()
+            .filter_map(|&(key, _, _)| node_seen.get(&(el.piece, key)))
+            .map(|&(_, difference)| luminance(rho * difference).abs())
+            .fold(0.0, f32::max);
+        let interpolation_error = if interpolation_error > NOISE_MARGIN * noise {
+            interpolation_error
+        } else {
+            probed.noise_held += (interpolation_error > threshold) as usize;
+            0.0
+        };
         let shadow_error = if gatherer.dominant.is_empty() {
             0.0
         } else {
@@ -482,7 +523,7 @@ fn probe_leaves(
                     list.iter()
                         .map(|&(key, _, _)| match existing.get(&(el.piece, key)) {
                             Some(v) => &vertex_seen[v],
-                            None => &node_seen[&(el.piece, key)],
+                            None => &node_seen[&(el.piece, key)].0,
                         }),
                 );
             shadow_boundary_error(points, gatherer.dominant.len(), rho)
@@ -559,6 +600,9 @@ struct Gatherer<'a> {
     /// least [`DOMINANT_SHARE`] of the strongest one's power, at most
     /// [`MAX_DOMINANT`].
     dominant: Vec<usize>,
+    /// The dominant shooters' shots again with other jitter: their visibility
+    /// sampled anew, to measure its noise.
+    resampled: Vec<Shot>,
 }
 
 /// What a gather at a point saw of each dominant shooter: the irradiance it
@@ -631,6 +675,21 @@ impl<'a> Gatherer<'a> {
                 .then(a.cmp(&b))
         });
         dominant.truncate(MAX_DOMINANT);
+        let resampled = dominant
+            .iter()
+            .map(|&k| {
+                let j = shots[k].patch;
+                Shot::new(
+                    mesh,
+                    j,
+                    &shot_irradiance,
+                    !solver.emission_pending[j as usize],
+                    settings.shooter_cells,
+                    settings.source_radiosity,
+                    random::hash(shots[k].seed, &[0x5245_5341, round]),
+                )
+            })
+            .collect();
         Self {
             mesh,
             caster,
@@ -640,6 +699,7 @@ impl<'a> Gatherer<'a> {
             shots,
             reachable,
             dominant,
+            resampled,
         }
     }
 
@@ -702,6 +762,44 @@ impl<'a> Gatherer<'a> {
     /// Source cells one gather evaluates (before near-field subdivision).
     fn cells_per_point(&self) -> u64 {
         self.shots.iter().map(|s| s.cells.len() as u64).sum()
+    }
+
+    /// What the dominant shooters partly visible from `p` deliver there with
+    /// their visibility sampled afresh, subtracted from what `seen` (the
+    /// gather's) says, W·m⁻² (RGB), and the rays taken.
+    ///
+    /// A penumbra is sampled by one shadow ray per source cell, so the
+    /// gathered field there is a staircase about the true one, a step where
+    /// each cell's sample goes behind the occluder; the difference of two
+    /// independent samplings is √2 times that error's spread. Wholly seen or
+    /// wholly hidden shooters add nothing: their cells' factors are exact.
+    fn resampled_difference(
+        &self,
+        piece: u32,
+        p: Vec3,
+        seen: &Seen,
+        cache: &mut EdgeCache,
+    ) -> (Vec3, u64) {
+        let mut difference = Vec3::ZERO;
+        let mut rays = 0;
+        for (d, &k) in self.dominant.iter().enumerate() {
+            let (visible, unoccluded) = seen[d];
+            let partly = luminance(visible) > 0.0 && luminance(visible) < luminance(unoccluded);
+            if partly {
+                let (e, r) = self.estimator.point_irradiance(
+                    &self.resampled[d],
+                    self.mesh,
+                    self.caster,
+                    &self.reachable[k],
+                    piece,
+                    p,
+                    cache,
+                );
+                difference += visible - e;
+                rays += r;
+            }
+        }
+        (difference, rays)
     }
 
     /// Source cells of the dominant shooters (one [`Gatherer::seeing`]).
@@ -815,6 +913,37 @@ mod tests {
             let p = Vec3::new(0.2, 0.0, 0.4);
             let (seen, _) = gatherer.seeing(floor, p, &mut cache);
             assert_eq!(seen[0], gatherer.at_seeing(floor, p, &mut cache).2[0]);
+        });
+    }
+
+    #[test]
+    fn resampling_adds_nothing_where_the_lamp_is_wholly_seen_or_hidden() {
+        with_solved_room(|mesh, _, gatherer| {
+            let floor = mesh
+                .pieces
+                .iter()
+                .position(|p| p.normal.y > 0.99 && p.corners[0].y.abs() < 1e-6)
+                .unwrap() as u32;
+            let mut cache = EdgeCache::default();
+            let mut difference = |p: Vec3| {
+                let (_, _, seen) = gatherer.at_seeing(floor, p, &mut cache);
+                gatherer.resampled_difference(floor, p, &seen, &mut cache)
+            };
+            // Open floor and umbra (as in the test above): every cell's factor
+            // is exact and every shadow ray agrees, whatever the jitter.
+            assert_eq!(difference(Vec3::new(0.9, 0.0, 0.9)), (Vec3::ZERO, 0));
+            assert_eq!(difference(Vec3::new(0.28, 0.0, 0.4)), (Vec3::ZERO, 0));
+            // Along a line out of the umbra into the open, the lamp is sampled
+            // again where it is partly seen, and there the two samplings of
+            // its visibility disagree somewhere, by whole cells: one brings
+            // 1/64 of the unoccluded E, π·Le·F ≈ 0.033 W/m² for the 0.2 m lamp
+            // 1 m away, so 5e-4 W/m², well over the 1e-4 asked.
+            let across: Vec<(Vec3, u64)> = (0..24)
+                .map(|k| difference(Vec3::new(0.28 - 0.005 * k as f32, 0.0, 0.4)))
+                .collect();
+            let resampled = across.iter().filter(|d| d.1 > 0).count();
+            assert!(resampled >= 8, "{across:?}");
+            assert!(across.iter().any(|d| d.0.x.abs() > 1e-4), "{across:?}");
         });
     }
 
