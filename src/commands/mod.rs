@@ -38,8 +38,9 @@ pub struct SolveArgs {
     /// mesh.meshing).
     #[arg(long, value_parser = ["uniform", "adaptive"])]
     pub meshing: Option<String>,
-    /// Adaptive split tolerance: largest variation of reflected radiosity across
-    /// an element, as a fraction of the scene's mean (overrides mesh.tolerance).
+    /// Adaptive split tolerance: largest interpolation error of reflected light
+    /// allowed in an element, as a fraction of the scene's mean irradiance
+    /// (overrides mesh.tolerance).
     #[arg(long, value_name = "FRACTION")]
     pub mesh_tolerance: Option<f32>,
     /// Adaptive: smallest element edge, metres (overrides mesh.min_element_size).

@@ -156,8 +156,10 @@ pub struct MeshDesc {
     /// Uniform elements, or elements refined where the light changes.
     #[serde(default)]
     pub meshing: MeshingMode,
-    /// Adaptive: an element is split when its reflected radiosity ρE varies
-    /// across it by more than this fraction of the scene's mean (luminance).
+    /// Adaptive: an element is split when the reflected light ρE at a node its
+    /// split would add differs from what it interpolates there by more than
+    /// this fraction of the scene's mean irradiance (luminance), or a shadow
+    /// edge across it makes a step that large (docs/meshing.md).
     #[serde(default)]
     pub tolerance: Option<f32>,
     /// Adaptive: no element edge is split below this length, metres. Default:
