@@ -8,6 +8,7 @@ use diffusor::pipeline;
 use diffusor::scene::Scene;
 use diffusor::scene::desc::MeshingMode;
 use glam::{Vec2, Vec3};
+use support::bits;
 
 /// The Cornell box, adaptive from 50 mm elements.
 fn adaptive_cornell() -> Scene {
@@ -176,21 +177,12 @@ const CLOSED_ROOM: &str = r#"(
 #[test]
 fn adaptive_results_do_not_depend_on_the_thread_count() {
     let scene = support::scene(CLOSED_ROOM);
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| pipeline::render(&scene, |_| true).unwrap())
-    };
-    let (a, b) = (run(1), run(2));
+    let (a, b) = (
+        support::render_with_threads(&scene, 1),
+        support::render_with_threads(&scene, 2),
+    );
     assert!(a.solution.stats.refinement.as_ref().unwrap().splits > 0);
     assert_eq!(a.mesh.elements.len(), b.mesh.elements.len());
-    let bits = |v: &[Vec3]| {
-        v.iter()
-            .flat_map(|e| e.to_array().map(f32::to_bits))
-            .collect::<Vec<_>>()
-    };
     assert_eq!(bits(&a.solution.irradiance), bits(&b.solution.irradiance));
     assert_eq!(bits(&a.image.pixels), bits(&b.image.pixels));
     assert_eq!(a.solution.stats.rays, b.solution.stats.rays);

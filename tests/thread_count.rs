@@ -2,7 +2,7 @@
 
 mod support;
 
-use diffusor::pipeline;
+use support::bits;
 
 #[test]
 fn one_and_two_threads_give_identical_results() {
@@ -10,21 +10,12 @@ fn one_and_two_threads_give_identical_results() {
     scene.element_size = 0.05;
     scene.camera.width = 96;
     scene.camera.height = 96;
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| pipeline::render(&scene, |_| true).unwrap())
-    };
-    let (a, b) = (run(1), run(2));
+    let (a, b) = (
+        support::render_with_threads(&scene, 1),
+        support::render_with_threads(&scene, 2),
+    );
     assert_eq!(a.solution.stats.shots, b.solution.stats.shots);
     assert_eq!(a.solution.stats.rays, b.solution.stats.rays);
-    let bits = |v: &[glam::Vec3]| {
-        v.iter()
-            .flat_map(|e| e.to_array().map(f32::to_bits))
-            .collect::<Vec<_>>()
-    };
     assert_eq!(bits(&a.solution.irradiance), bits(&b.solution.irradiance));
     assert_eq!(bits(&a.image.pixels), bits(&b.image.pixels));
     assert_eq!(a.metering.scale.to_bits(), b.metering.scale.to_bits());

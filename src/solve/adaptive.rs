@@ -625,6 +625,18 @@ impl<'a> Gatherer<'a> {
             .zip(&solver.unshot)
             .map(|(e, de)| *e - *de)
             .collect();
+        // Patch j's already-shot radiosity as a shot of `cells` cells.
+        let shot_of = |j: u32, cells: usize, seed: u64| {
+            Shot::new(
+                mesh,
+                j,
+                &shot_irradiance,
+                !solver.emission_pending[j as usize],
+                cells,
+                settings.source_radiosity,
+                seed,
+            )
+        };
         let shots: Vec<Shot> = (0..mesh.patches.len() as u32)
             .filter_map(|j| {
                 // An emitter is sampled as its emission shot was, so new
@@ -642,15 +654,7 @@ impl<'a> Gatherer<'a> {
                 } else {
                     settings.shooter_cells * GATHER_CELLS_FACTOR
                 };
-                let shot = Shot::new(
-                    mesh,
-                    j,
-                    &shot_irradiance,
-                    !solver.emission_pending[j as usize],
-                    cells,
-                    settings.source_radiosity,
-                    seed,
-                );
+                let shot = shot_of(j, cells, seed);
                 shot.vertex_radiosity
                     .iter()
                     .any(|b| *b != Vec3::ZERO)
@@ -678,16 +682,8 @@ impl<'a> Gatherer<'a> {
         let resampled = dominant
             .iter()
             .map(|&k| {
-                let j = shots[k].patch;
-                Shot::new(
-                    mesh,
-                    j,
-                    &shot_irradiance,
-                    !solver.emission_pending[j as usize],
-                    settings.shooter_cells,
-                    settings.source_radiosity,
-                    random::hash(shots[k].seed, &[0x5245_5341, round]),
-                )
+                let seed = random::hash(shots[k].seed, &[0x5245_5341, round]);
+                shot_of(shots[k].patch, settings.shooter_cells, seed)
             })
             .collect();
         Self {
@@ -742,21 +738,8 @@ impl<'a> Gatherer<'a> {
 
     /// Irradiance at surface point `p` of `piece`, W·m⁻², and the rays taken.
     fn at(&self, piece: u32, p: Vec3, cache: &mut EdgeCache) -> (Vec3, u64) {
-        self.shots
-            .iter()
-            .zip(&self.reachable)
-            .fold((Vec3::ZERO, 0), |(e, r), (shot, reach)| {
-                let (de, rays) = self.estimator.point_irradiance(
-                    shot,
-                    self.mesh,
-                    self.caster,
-                    reach,
-                    piece,
-                    p,
-                    cache,
-                );
-                (e + de, r + rays)
-            })
+        let (e, rays, _) = self.at_seeing(piece, p, cache);
+        (e, rays)
     }
 
     /// Source cells one gather evaluates (before near-field subdivision).
@@ -855,6 +838,14 @@ mod tests {
         mesh: (element_size: 0.125),
     )"#;
 
+    /// The ROOM's floor: the up-facing piece at y = 0.
+    fn floor_piece(mesh: &Mesh) -> u32 {
+        mesh.pieces
+            .iter()
+            .position(|p| p.normal.y > 0.99 && p.corners[0].y.abs() < 1e-6)
+            .unwrap() as u32
+    }
+
     /// Runs `check` with the solved ROOM, its solver and a gatherer over it.
     fn with_solved_room(check: impl FnOnce(&Mesh, &ProgressiveSolver, &Gatherer)) {
         let s = scene(ROOM);
@@ -888,11 +879,7 @@ mod tests {
     fn the_lamp_is_seen_whole_in_the_open_and_not_at_all_in_the_umbra() {
         with_solved_room(|mesh, _, gatherer| {
             assert_eq!(gatherer.dominant.len(), 1, "one lamp");
-            let floor = mesh
-                .pieces
-                .iter()
-                .position(|p| p.normal.y > 0.99 && p.corners[0].y.abs() < 1e-6)
-                .unwrap() as u32;
+            let floor = floor_piece(mesh);
             let mut cache = EdgeCache::default();
             let fraction = |p: Vec3, cache: &mut EdgeCache| {
                 let (e, _, seen) = gatherer.at_seeing(floor, p, cache);
@@ -919,11 +906,7 @@ mod tests {
     #[test]
     fn resampling_adds_nothing_where_the_lamp_is_wholly_seen_or_hidden() {
         with_solved_room(|mesh, _, gatherer| {
-            let floor = mesh
-                .pieces
-                .iter()
-                .position(|p| p.normal.y > 0.99 && p.corners[0].y.abs() < 1e-6)
-                .unwrap() as u32;
+            let floor = floor_piece(mesh);
             let mut cache = EdgeCache::default();
             let mut difference = |p: Vec3| {
                 let (_, _, seen) = gatherer.at_seeing(floor, p, &mut cache);

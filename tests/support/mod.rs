@@ -59,3 +59,19 @@ pub fn patch_mean(mesh: &Mesh, values: &[Vec3], patches: &[u32]) -> Vec3 {
     }
     sum / area
 }
+
+/// The scene rendered on a pool of `threads` worker threads.
+pub fn render_with_threads(scene: &Scene, threads: usize) -> diffusor::pipeline::Rendered {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| diffusor::pipeline::render(scene, |_| true).unwrap())
+}
+
+/// The bit patterns of `v`, to compare results exactly.
+pub fn bits(v: &[Vec3]) -> Vec<u32> {
+    v.iter()
+        .flat_map(|e| e.to_array().map(f32::to_bits))
+        .collect()
+}
