@@ -215,7 +215,7 @@ pub fn draw(path: &Path, runs: &[Run], title: &str, width: u32, height: u32) -> 
             .map_err(|e| fail(e.to_string()))?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    write_png(path, &buf, width, height)
+    crate::view::write_png_pixels(path, width, height, &buf)
 }
 
 /// A log axis' tick value to three significant digits, without trailing zeros
@@ -231,23 +231,6 @@ fn tick(v: f64) -> String {
     } else {
         s
     }
-}
-
-/// Encodes an RGB8 canvas as PNG and writes it atomically.
-fn write_png(path: &Path, buf: &[u8], width: u32, height: u32) -> Result<()> {
-    let mut bytes = Vec::new();
-    image::ImageEncoder::write_image(
-        image::codecs::png::PngEncoder::new(&mut bytes),
-        buf,
-        width,
-        height,
-        image::ExtendedColorType::Rgb8,
-    )
-    .map_err(|e| Error::Encode {
-        path: path.to_owned(),
-        message: e.to_string(),
-    })?;
-    crate::output_file::write_atomically(path, &bytes)
 }
 
 /// A point of a [`Series`] with the text written beside it.
@@ -386,7 +369,7 @@ pub fn draw_panels(
         }
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    write_png(path, &buf, width, height)
+    crate::view::write_png_pixels(path, width, height, &buf)
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 //! Display value = clip(c·m·L, 0, 1), then the sRGB transfer function to 8 bits.
 //! The raw image is the linear radiance itself, unscaled, for HDR files.
 
+mod projection;
 pub mod raster;
 pub mod wireframe;
 

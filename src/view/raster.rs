@@ -1,6 +1,7 @@
 //! A software rasterizer: z-buffer, near-plane clipping and perspective-correct
 //! interpolation of per-vertex radiance over the elements' triangles.
 
+use super::projection::{faces_camera, near_crossing, near_plane, to_image};
 use crate::camera::Camera;
 use crate::mesh::Mesh;
 use glam::{Vec2, Vec3};
@@ -43,11 +44,7 @@ struct ScreenTriangle {
 /// Rasterizes every element with the given per-vertex radiance. Back faces are
 /// drawn black: Lambertian surfaces here are one-sided.
 pub fn rasterize(camera: &Camera, mesh: &Mesh, vertex_radiance: &[Vec3]) -> RadianceImage {
-    let (lo, hi) = mesh.vertices.iter().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(a, b), v| (a.min(v.position), b.max(v.position)),
-    );
-    let near = 1e-5 * (hi - lo).length().max(1e-12);
+    let near = near_plane(mesh);
     let cam: Vec<Vec3> = mesh
         .vertices
         .iter()
@@ -55,10 +52,7 @@ pub fn rasterize(camera: &Camera, mesh: &Mesh, vertex_radiance: &[Vec3]) -> Radi
         .collect();
     let mut triangles = Vec::new();
     for e in &mesh.elements {
-        let front = mesh.pieces[e.piece as usize]
-            .normal
-            .dot(camera.eye - mesh.vertices[e.vertices[0] as usize].position)
-            > 0.0;
+        let front = faces_camera(camera, mesh, e);
         // The element's own triangles, T-vertices included: no cracks.
         for tri in e.triangles().as_slice() {
             let corners = tri.map(|k| (cam[k as usize], vertex_radiance[k as usize]));
@@ -114,17 +108,14 @@ fn clip_and_project(
             n += 1;
         }
         if ina != inb {
-            let t = (near - a.0.z) / (b.0.z - a.0.z);
+            let t = near_crossing(a.0, b.0, near);
             poly[n] = (a.0.lerp(b.0, t), a.1.lerp(b.1, t));
             n += 1;
         }
     }
     for k in 1..n.saturating_sub(1) {
         let tri = [poly[0], poly[k], poly[k + 1]];
-        let p = tri.map(|(c, _)| {
-            let (x, y) = camera.project(c);
-            Vec2::new(x, y)
-        });
+        let p = tri.map(|(c, _)| to_image(camera, c));
         let inv_z = tri.map(|(c, _)| 1.0 / c.z);
         let attr_over_z = [
             tri[0].1 * inv_z[0],

@@ -9,6 +9,7 @@
 //! the result does not depend on the order of the edges.
 
 use super::RadianceImage;
+use super::projection::{faces_camera, near_crossing, near_plane, to_image};
 use crate::camera::Camera;
 use crate::mesh::Mesh;
 use glam::{Vec2, Vec3};
@@ -79,13 +80,8 @@ pub fn edge_mask(image: &RadianceImage, camera: &Camera, mesh: &Mesh) -> Vec<boo
         "camera and image sizes differ"
     );
     assert_eq!(image.depth.len(), w * h, "image without a z-buffer");
-    // The same near plane as the rasterizer's, so edges are cut where their
-    // surfaces are.
-    let (lo, hi) = mesh.vertices.iter().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(a, b), v| (a.min(v.position), b.max(v.position)),
-    );
-    let near = 1e-5 * (hi - lo).length().max(1e-12);
+    // The rasterizer's near plane, so edges are cut where their surfaces are.
+    let near = near_plane(mesh);
     let pixel_angle = 2.0 * camera.tan_half_fov() / camera.height as f32;
     let tolerance = (DEPTH_TOLERANCE_PIXELS * pixel_angle).max(DEPTH_TOLERANCE_FLOOR);
 
@@ -126,12 +122,8 @@ fn front_facing_edges(camera: &Camera, mesh: &Mesh) -> Vec<(u32, u32)> {
     let mut edges = Vec::with_capacity(4 * mesh.elements.len());
     for e in &mesh.elements {
         let v = e.vertices;
-        // The rasterizer's test: back faces are drawn black, their edges not.
-        let front = mesh.pieces[e.piece as usize]
-            .normal
-            .dot(camera.eye - mesh.vertices[v[0] as usize].position)
-            > 0.0;
-        if !front {
+        // Back faces are drawn black, their edges not.
+        if !faces_camera(camera, mesh, e) {
             continue;
         }
         for i in 0..4 {
@@ -161,15 +153,11 @@ fn clip_and_project(
         return None;
     }
     if a.z < near {
-        a = a.lerp(b, (near - a.z) / (b.z - a.z));
+        a = a.lerp(b, near_crossing(a, b, near));
     } else if b.z < near {
-        b = b.lerp(a, (near - b.z) / (a.z - b.z));
+        b = b.lerp(a, near_crossing(b, a, near));
     }
-    let project = |c: Vec3| {
-        let (x, y) = camera.project(c);
-        Vec2::new(x, y)
-    };
-    let (p0, p1) = (project(a), project(b));
+    let (p0, p1) = (to_image(camera, a), to_image(camera, b));
     let (iz0, iz1) = (1.0 / a.z, 1.0 / b.z);
     if !(p0.is_finite() && p1.is_finite()) {
         return None;
