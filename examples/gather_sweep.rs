@@ -14,12 +14,13 @@
 
 use diffusor::chart;
 use diffusor::color::luminance;
-use diffusor::final_gather::{FinalGather, GatherSettings};
+use diffusor::final_gather::FinalGather;
 use diffusor::mesh::Mesh;
 use diffusor::meter::irradiance_at;
 use diffusor::random;
 use diffusor::ray_caster::RayCaster;
 use diffusor::reference::Reference;
+use diffusor::scene::GatherSettings;
 use diffusor::scene::Scene;
 use diffusor::solve::{Solution, solve};
 use glam::Vec3;

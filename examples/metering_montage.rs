@@ -6,7 +6,7 @@
 //!     cargo run --release --example metering_montage -- docs/metering.png
 
 use diffusor::color::srgb_u8;
-use diffusor::display_mapping::MeteringMode;
+use diffusor::scene::MeteringMode;
 use diffusor::{pipeline, scene::Scene};
 use std::path::{Path, PathBuf};
 

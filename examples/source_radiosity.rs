@@ -12,7 +12,7 @@ use diffusor::color::luminance;
 use diffusor::mesh::Mesh;
 use diffusor::meter::irradiance_at;
 use diffusor::ray_caster::RayCaster;
-use diffusor::scene::{Scene, desc::SourceRadiosity};
+use diffusor::scene::{Scene, SourceRadiosity};
 use diffusor::solve::{Solution, solve};
 use std::path::Path;
 use std::time::Instant;

@@ -16,9 +16,10 @@
 //! (the background is not part of the scene).
 
 use crate::color::luminance;
+use crate::scene::MeteringMode;
 use crate::view::RadianceImage;
 use glam::Vec3;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// Luminous efficacy assumed for Ward's absolute units, lm/W.
 pub const LUMENS_PER_WATT: f32 = 683.0;
@@ -26,42 +27,6 @@ pub const LUMENS_PER_WATT: f32 = 683.0;
 pub const WARD_DISPLAY_MAX: f32 = 100.0;
 /// Reinhard's key value.
 pub const REINHARD_KEY: f32 = 0.18;
-
-/// Which metering turns radiance into display values.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq)]
-pub enum MeteringMode {
-    /// Incident light metering with white diffusors.
-    #[default]
-    Incident,
-    /// Reflected light: the mean pixel luminance maps to 0.5.
-    Mean,
-    /// Reflected light: Reinhard et al.'s log-average with key 0.18.
-    LogAverage,
-    /// Reflected light: Ward's contrast-based scale factor.
-    Ward,
-    /// A fixed scale M (sr·m²·W⁻¹): display = clip(M·L).
-    Fixed(f32),
-}
-
-impl std::str::FromStr for MeteringMode {
-    type Err = String;
-
-    /// `incident`, `mean`, `log-average`, `ward` or `fixed:M`.
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "incident" => Ok(Self::Incident),
-            "mean" => Ok(Self::Mean),
-            "log-average" => Ok(Self::LogAverage),
-            "ward" => Ok(Self::Ward),
-            _ => match s.strip_prefix("fixed:").map(str::parse::<f32>) {
-                Some(Ok(m)) if m.is_finite() && m > 0.0 => Ok(Self::Fixed(m)),
-                _ => Err(format!(
-                    "'{s}': expected incident, mean, log-average, ward or fixed:M with M > 0"
-                )),
-            },
-        }
-    }
-}
 
 /// A display mapping fixed for one image.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
@@ -155,17 +120,6 @@ mod tests {
             covered: values.len(),
             depth: vec![0.0; values.len()],
         }
-    }
-
-    #[test]
-    fn modes_parse_and_refuse_nonsense() {
-        assert_eq!("ward".parse::<MeteringMode>(), Ok(MeteringMode::Ward));
-        assert_eq!(
-            "fixed:2.5".parse::<MeteringMode>(),
-            Ok(MeteringMode::Fixed(2.5))
-        );
-        assert!("fixed:-1".parse::<MeteringMode>().is_err());
-        assert!("median".parse::<MeteringMode>().is_err());
     }
 
     #[test]

@@ -22,50 +22,11 @@ use crate::mesh::Mesh;
 use crate::meter::irradiance_at;
 use crate::random;
 use crate::ray_caster::RayCaster;
+use crate::scene::GatherSettings;
 use crate::solve::Solution;
 use glam::{Vec2, Vec3};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::f32::consts::PI;
-
-/// How many rays a gather spends.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct GatherSettings {
-    /// Shadow rays per emitter piece for an emitter subtending up to 0.1π sr; more
-    /// (up to 16×) for emitters that look larger.
-    #[serde(default = "default_direct")]
-    pub direct_samples: u32,
-    /// Cosine-distributed rays for the indirect part (rounded to a square).
-    #[serde(default = "default_indirect")]
-    pub indirect_samples: u32,
-}
-
-fn default_direct() -> u32 {
-    16
-}
-fn default_indirect() -> u32 {
-    256
-}
-
-impl GatherSettings {
-    /// `indirect` cosine rays and a sixteenth as many shadow rays per emitter
-    /// (at least 16): the split the command line's `--gather N` uses.
-    pub fn with_indirect(indirect: u32) -> Self {
-        Self {
-            direct_samples: (indirect / 16).max(16),
-            indirect_samples: indirect,
-        }
-    }
-}
-
-impl Default for GatherSettings {
-    fn default() -> Self {
-        Self {
-            direct_samples: default_direct(),
-            indirect_samples: default_indirect(),
-        }
-    }
-}
 
 /// A gathered irradiance with its parts and its standard error (W·m⁻², RGB).
 #[derive(Clone, Copy, Debug, Default, Serialize)]

@@ -9,12 +9,12 @@
 
 use crate::camera::Camera;
 use crate::color::luminance;
-use crate::display_mapping::{Mapping, MeteringMode};
+use crate::display_mapping::Mapping;
 use crate::error::{Error, Result};
 use crate::final_gather::FinalGather;
 use crate::mesh::Mesh;
 use crate::ray_caster::RayCaster;
-use crate::scene::desc::{MeterScalar, MeteringDesc};
+use crate::scene::{MeterScalar, MeteringMode, MeteringSettings};
 use crate::solve::Solution;
 use crate::view::RadianceImage;
 use glam::Vec3;
@@ -97,7 +97,7 @@ pub fn irradiance_at(mesh: &Mesh, solution: &Solution, piece: u32, p: Vec3) -> V
 
 /// Places the diffusors and computes m.
 pub fn meter(
-    settings: &MeteringDesc,
+    settings: &MeteringSettings,
     camera: &Camera,
     mesh: &Mesh,
     caster: &RayCaster,

@@ -4,14 +4,13 @@
 //! scene-level tests both go through here, so what is tested is what runs.
 
 use crate::error::Result;
-use crate::final_gather::{FinalGather, GatherSettings};
+use crate::final_gather::FinalGather;
 use crate::mesh::Mesh;
 use crate::meter::{Metering, meter};
 use crate::ray_caster::RayCaster;
 use crate::report::{PhaseTimes, Report};
-use crate::scene::Scene;
-use crate::scene::desc::MeshingMode;
-use crate::solve::{Progress, ProgressiveSolver, Solution, StopReason, adaptive};
+use crate::scene::{GatherSettings, MeshingMode, Scene};
+use crate::solve::{Progress, ProgressiveSolver, Solution, adaptive};
 use crate::view::{RadianceImage, rasterize};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -241,42 +240,12 @@ pub fn gathered_radiance(
 impl Rendered {
     /// The run's report.
     pub fn report(&self, scene: &Scene) -> Report {
-        let s = &self.solution.stats;
-        let mut notes = Vec::new();
-        if s.stop_reason == StopReason::Interrupted {
-            notes.push(format!(
-                "interrupted after {} shots: this is the anytime solution with {:.3} % of the emitted power unshot",
-                s.shots,
-                100.0 * s.unshot_fraction
-            ));
-        }
-        if s.stop_reason == StopReason::ShotLimit {
-            notes.push(format!(
-                "stopped at the shot limit ({}) before the residual {}",
-                scene.solver.max_shots, scene.solver.residual
-            ));
-        }
-        Report {
-            version: env!("CARGO_PKG_VERSION"),
-            scene: scene.source.display().to_string(),
-            patches: self.mesh.patches.len(),
-            elements: self.mesh.elements.len(),
-            vertices: self.mesh.vertices.len(),
-            element_size: self.mesh.element_size,
-            skipped_faces: self.mesh.skipped_faces,
-            shots: s.shots,
-            rays: s.rays,
-            unshot_fraction: s.unshot_fraction,
-            solve: s.clone(),
-            diffusor_count: self.metering.diffusors.len(),
-            median_irradiance: self.metering.median_irradiance,
-            m: self.metering.scale,
-            metering: self.metering.clone(),
-            ambient: self.solution.ambient.to_array(),
-            seconds: self.times.clone(),
-            peak_memory_bytes: crate::report::peak_memory_bytes(),
-            warnings: self.mesh.warnings.clone(),
-            notes,
-        }
+        Report::new(
+            scene,
+            &self.mesh,
+            &self.solution,
+            Some(&self.metering),
+            self.times.clone(),
+        )
     }
 }

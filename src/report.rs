@@ -1,7 +1,9 @@
 //! The machine-readable record of a run (`--report report.json`).
 
+use crate::mesh::Mesh;
 use crate::meter::Metering;
-use crate::solve::SolveStats;
+use crate::scene::Scene;
+use crate::solve::{Solution, SolveStats, StopReason};
 use serde::Serialize;
 
 /// Seconds spent in each phase.
@@ -48,14 +50,15 @@ pub struct Report {
     pub unshot_fraction: f64,
     /// Solver details, energy bookkeeping included.
     pub solve: SolveStats,
-    /// Number of diffusors used.
-    pub diffusor_count: usize,
-    /// Median diffusor irradiance (scalar), W·m⁻².
-    pub median_irradiance: f32,
-    /// Scale factor m = π / median.
-    pub m: f32,
-    /// Metering details.
-    pub metering: Metering,
+    /// Number of diffusors used; `null` when the run did not meter (`solve`
+    /// without display colours).
+    pub diffusor_count: Option<usize>,
+    /// Median diffusor irradiance (scalar), W·m⁻²; `null` without metering.
+    pub median_irradiance: Option<f32>,
+    /// Scale factor m = π / median; `null` without metering.
+    pub m: Option<f32>,
+    /// Metering details; `null` without metering.
+    pub metering: Option<Metering>,
     /// Ambient irradiance added for display, W·m⁻².
     pub ambient: [f32; 3],
     /// Seconds per phase.
@@ -67,6 +70,56 @@ pub struct Report {
     pub warnings: Vec<String>,
     /// Remarks about this run (e.g. an interrupted solve).
     pub notes: Vec<String>,
+}
+
+impl Report {
+    /// The report of a run that solved `scene` into `mesh` and `solution`, and
+    /// metered it if `metering` is given.
+    pub fn new(
+        scene: &Scene,
+        mesh: &Mesh,
+        solution: &Solution,
+        metering: Option<&Metering>,
+        seconds: PhaseTimes,
+    ) -> Self {
+        let s = &solution.stats;
+        let mut notes = Vec::new();
+        if s.stop_reason == StopReason::Interrupted {
+            notes.push(format!(
+                "interrupted after {} shots: this is the anytime solution with {:.3} % of the emitted power unshot",
+                s.shots,
+                100.0 * s.unshot_fraction
+            ));
+        }
+        if s.stop_reason == StopReason::ShotLimit {
+            notes.push(format!(
+                "stopped at the shot limit ({}) before the residual {}",
+                scene.solver.max_shots, scene.solver.residual
+            ));
+        }
+        Report {
+            version: env!("CARGO_PKG_VERSION"),
+            scene: scene.source.display().to_string(),
+            patches: mesh.patches.len(),
+            elements: mesh.elements.len(),
+            vertices: mesh.vertices.len(),
+            element_size: mesh.element_size,
+            skipped_faces: mesh.skipped_faces,
+            shots: s.shots,
+            rays: s.rays,
+            unshot_fraction: s.unshot_fraction,
+            solve: s.clone(),
+            diffusor_count: metering.map(|m| m.diffusors.len()),
+            median_irradiance: metering.map(|m| m.median_irradiance),
+            m: metering.map(|m| m.scale),
+            metering: metering.cloned(),
+            ambient: solution.ambient.to_array(),
+            seconds,
+            peak_memory_bytes: peak_memory_bytes(),
+            warnings: mesh.warnings.clone(),
+            notes,
+        }
+    }
 }
 
 /// Peak resident set size of this process so far ("high water mark"), bytes:

@@ -5,8 +5,8 @@ mod support;
 
 use diffusor::mesh::Mesh;
 use diffusor::pipeline;
+use diffusor::scene::MeshingMode;
 use diffusor::scene::Scene;
-use diffusor::scene::desc::MeshingMode;
 use glam::{Vec2, Vec3};
 use support::bits;
 

@@ -642,7 +642,7 @@ fn furnace_box() {
 
 #[test]
 fn shooting_estimator_conserves_power_and_is_deterministic() {
-    use diffusor::scene::desc::EstimatorKind;
+    use diffusor::scene::EstimatorKind;
     // The CIE room with ρ = 0.5 solved by Monte Carlo shooting: in a closed room
     // every ray delivers its power, so the mean is Φ/(S_T(1 − ρ)) up to the noise
     // of the rays' origin sampling (stratified, 16384 rays per shot: < 0.1 %).

@@ -2,8 +2,9 @@
 
 mod support;
 
-use diffusor::final_gather::{FinalGather, GatherSettings};
+use diffusor::final_gather::FinalGather;
 use diffusor::meter::irradiance_at;
+use diffusor::scene::GatherSettings;
 use diffusor::solve::{ProgressiveSolver, Solution};
 use glam::Vec3;
 use std::f32::consts::PI;

@@ -6,8 +6,8 @@
 mod support;
 
 use diffusor::color::luminance;
-use diffusor::display_mapping::MeteringMode;
 use diffusor::pipeline;
+use diffusor::scene::MeteringMode;
 
 fn room(rho: f32, mode: &str) -> String {
     format!(

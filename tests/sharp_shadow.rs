@@ -16,7 +16,7 @@ use diffusor::meter::irradiance_at;
 use diffusor::pipeline::{self, Solved};
 use diffusor::probe;
 use diffusor::random;
-use diffusor::scene::desc::MeshingMode;
+use diffusor::scene::MeshingMode;
 use glam::Vec3;
 use support::scene_file;
 

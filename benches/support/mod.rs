@@ -9,8 +9,8 @@ use diffusor::camera::Camera;
 use diffusor::form_factor::{Shot, receiver_point};
 use diffusor::mesh::Mesh;
 use diffusor::random;
-use diffusor::scene::desc::{MeteringDesc, SolverDesc};
 use diffusor::scene::{Face, Material, Scene, SceneObject};
+use diffusor::scene::{MeteringSettings, SolverSettings};
 use glam::Vec3;
 use std::path::PathBuf;
 
@@ -159,8 +159,8 @@ pub fn big_room(wall_cuts: u32, objects: u32) -> Scene {
         element_size: 1.0,
         meshing: diffusor::scene::Meshing::checked(&Default::default(), (hi - lo).length())
             .expect("default meshing settings are valid"),
-        solver: SolverDesc::default(),
-        metering: MeteringDesc::default(),
+        solver: SolverSettings::default(),
+        metering: MeteringSettings::default(),
     }
 }
 

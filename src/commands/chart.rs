@@ -1,11 +1,12 @@
 //! `diffusor chart`: the speed-versus-accuracy sweep and its chart.
 
-use super::{SolveArgs, load};
+use super::{CameraArgs, SolveArgs, load_with};
 use clap::Args;
 use diffusor::mesh::Mesh;
 use diffusor::probe::{self, ProbePoint};
 use diffusor::ray_caster::RayCaster;
 use diffusor::reference::Reference;
+use diffusor::scene::MeshingMode;
 use diffusor::{Error, chart, output_file};
 use std::path::PathBuf;
 
@@ -14,6 +15,9 @@ use std::path::PathBuf;
 pub struct ChartArgs {
     #[command(flatten)]
     pub solve: SolveArgs,
+    /// The camera whose 10 × 10 grid of rays places the default points.
+    #[command(flatten)]
+    pub camera: CameraArgs,
     /// Output PNG.
     #[arg(short, long)]
     pub output: PathBuf,
@@ -33,13 +37,13 @@ pub struct ChartArgs {
 pub fn run(args: ChartArgs) -> Result<(), Error> {
     // The sweep compares the estimators on uniform meshes of 2h, h and h/2 (the
     // shooting estimator cannot refine); a silently ignored flag would mislead.
-    if args.solve.meshing.as_deref() == Some("adaptive") {
+    if args.solve.mesh.meshing == Some(MeshingMode::Adaptive) {
         return Err(Error::invalid(
             "--meshing",
             "chart sweeps the estimators on uniform meshes; the uniform-against-adaptive chart is `cargo run --release --example meshing_sweep` (docs/meshing.md)",
         ));
     }
-    let scene = load(&args.solve)?;
+    let scene = load_with(&args.solve, &args.camera.add_to(args.solve.overrides()))?;
     let mesh = Mesh::build(&scene, scene.element_size)?;
     let caster = RayCaster::new(&mesh);
     let points: Vec<ProbePoint> = match &args.points {

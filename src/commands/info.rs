@@ -1,7 +1,7 @@
 //! `diffusor info`: what a scene contains, without solving it.
 
 use clap::Args;
-use diffusor::scene::desc::MeshingMode;
+use diffusor::scene::MeshingMode;
 use diffusor::{Error, mesh::Mesh, scene::Scene};
 use std::f64::consts::PI;
 use std::path::PathBuf;
@@ -11,9 +11,8 @@ use std::path::PathBuf;
 pub struct InfoArgs {
     /// Scene file (.ron) or a bare .obj.
     pub scene: PathBuf,
-    /// Target element edge length, metres (overrides mesh.element_size).
-    #[arg(long)]
-    pub element_size: Option<f32>,
+    #[command(flatten)]
+    pub mesh: super::MeshArgs,
     /// List every object (by default the first 20).
     #[arg(short, long)]
     pub verbose: bool,
@@ -24,11 +23,7 @@ const LISTED: usize = 20;
 
 /// Runs `diffusor info`: prints to stdout, so it can be piped.
 pub fn run(args: InfoArgs) -> Result<(), Error> {
-    let mut scene = Scene::load(&args.scene)?;
-    if let Some(size) = args.element_size {
-        super::check_element_size(size)?;
-        scene.element_size = size;
-    }
+    let scene = Scene::load_with(&args.scene, &args.mesh.overrides())?;
     let mesh = Mesh::build(&scene, scene.element_size).map_err(|e| e.in_file(&scene.source))?;
     print!("{}", describe(&scene, &mesh, args.verbose));
     Ok(())

@@ -13,11 +13,49 @@ use diffusor::{
     Error,
     mesh::Mesh,
     meter::Metering,
-    scene::Scene,
-    scene::desc::{EstimatorKind, MeshingMode},
+    scene::{EstimatorKind, MeshingMode, Overrides, Scene},
     solve::SolveStats,
 };
 use std::path::PathBuf;
+
+/// The mesh flags, shared by every command that meshes; they override the
+/// scene file's `mesh` settings.
+#[derive(Args)]
+pub struct MeshArgs {
+    /// Target element edge length, metres: the uniform size, or the adaptive
+    /// starting size (overrides mesh.element_size).
+    #[arg(long, value_name = "METRES")]
+    pub element_size: Option<f32>,
+    /// Uniform elements, or elements refined where the light changes (overrides
+    /// mesh.meshing).
+    #[arg(long, value_enum)]
+    pub meshing: Option<MeshingMode>,
+    /// Adaptive split tolerance: largest interpolation error of reflected light
+    /// allowed in an element, as a fraction of the scene's mean irradiance
+    /// (overrides mesh.tolerance).
+    #[arg(long, value_name = "FRACTION")]
+    pub mesh_tolerance: Option<f32>,
+    /// Adaptive: smallest element edge, metres (overrides mesh.min_element_size).
+    #[arg(long, value_name = "METRES")]
+    pub min_element_size: Option<f32>,
+    /// Adaptive: element count refinement stays under (overrides mesh.max_elements).
+    #[arg(long)]
+    pub max_elements: Option<usize>,
+}
+
+impl MeshArgs {
+    /// The flags as overrides of the scene file.
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            element_size: self.element_size,
+            meshing: self.meshing,
+            mesh_tolerance: self.mesh_tolerance,
+            min_element_size: self.min_element_size,
+            max_elements: self.max_elements,
+            ..Overrides::default()
+        }
+    }
+}
 
 /// Settings shared by every command that solves; they override the scene file.
 #[derive(Args)]
@@ -30,35 +68,17 @@ pub struct SolveArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Target element edge length, metres: the uniform size, or the adaptive
-    /// starting size (overrides mesh.element_size).
-    #[arg(long, value_name = "METRES")]
-    pub element_size: Option<f32>,
-    /// Uniform elements, or elements refined where the light changes (overrides
-    /// mesh.meshing).
-    #[arg(long, value_parser = ["uniform", "adaptive"])]
-    pub meshing: Option<String>,
-    /// Adaptive split tolerance: largest interpolation error of reflected light
-    /// allowed in an element, as a fraction of the scene's mean irradiance
-    /// (overrides mesh.tolerance).
-    #[arg(long, value_name = "FRACTION")]
-    pub mesh_tolerance: Option<f32>,
-    /// Adaptive: smallest element edge, metres (overrides mesh.min_element_size).
-    #[arg(long, value_name = "METRES")]
-    pub min_element_size: Option<f32>,
-    /// Adaptive: element count refinement stays under (overrides mesh.max_elements).
-    #[arg(long)]
-    pub max_elements: Option<usize>,
+    #[command(flatten)]
+    pub mesh: MeshArgs,
     /// Stop when unshot power / emitted power is below this (overrides solver.residual).
     #[arg(long)]
     pub residual: Option<f64>,
     /// Shot limit (overrides solver.max_shots).
     #[arg(long)]
     pub max_shots: Option<usize>,
-    /// Form-factor estimator: vertex (source-to-vertex) or shooting (Monte
-    /// Carlo; overrides solver.estimator).
-    #[arg(long, value_parser = ["vertex", "shooting"])]
-    pub estimator: Option<String>,
+    /// Form-factor estimator (overrides solver.estimator).
+    #[arg(long, value_enum)]
+    pub estimator: Option<EstimatorKind>,
     /// Rays per shot of the shooting estimator (overrides solver.shooting_rays).
     #[arg(long)]
     pub shooting_rays: Option<usize>,
@@ -79,82 +99,81 @@ impl SolveArgs {
             (false, false) => progress::Verbosity::Normal,
         }
     }
+
+    /// The mesh and solver flags as overrides of the scene file.
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            seed: self.seed,
+            residual: self.residual,
+            max_shots: self.max_shots,
+            estimator: self.estimator,
+            shooting_rays: self.shooting_rays,
+            ..self.mesh.overrides()
+        }
+    }
 }
 
-/// Reads the scene and applies the command-line overrides.
+/// The view's flags, for every command whose output depends on the camera
+/// (the image, the automatic diffusors); they override the scene file's
+/// `camera` (or, without one, the framing camera).
+#[derive(Args)]
+pub struct CameraArgs {
+    /// Image width, pixels (overrides camera.width).
+    #[arg(long, value_name = "PIXELS")]
+    pub width: Option<u32>,
+    /// Image height, pixels (overrides camera.height).
+    #[arg(long, value_name = "PIXELS")]
+    pub height: Option<u32>,
+    /// Eye position, metres (overrides camera.eye).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
+    pub eye: Option<[f32; 3]>,
+    /// Point looked at, metres (overrides camera.target).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
+    pub target: Option<[f32; 3]>,
+    /// Vertical field of view, degrees (overrides camera.fov_y_degrees).
+    #[arg(long, value_name = "DEGREES")]
+    pub fov: Option<f32>,
+}
+
+impl CameraArgs {
+    /// `overrides` with the camera flags added.
+    pub fn add_to(&self, overrides: Overrides) -> Overrides {
+        Overrides {
+            width: self.width,
+            height: self.height,
+            eye: self.eye,
+            target: self.target,
+            fov_y_degrees: self.fov,
+            ..overrides
+        }
+    }
+}
+
+/// `X,Y,Z`: three numbers (their range is the scene's to check).
+fn parse_point(s: &str) -> Result<[f32; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let numbers: Result<Vec<f32>, _> = parts.iter().map(|p| p.parse::<f32>()).collect();
+    match numbers.as_deref() {
+        Ok(&[x, y, z]) => Ok([x, y, z]),
+        _ => Err(format!("'{s}': expected three numbers X,Y,Z")),
+    }
+}
+
+/// Reads the scene with the mesh and solver flags.
 pub fn load(args: &SolveArgs) -> Result<Scene, Error> {
+    load_with(args, &args.overrides())
+}
+
+/// Reads the scene with `overrides` (which should include `args.overrides()`),
+/// on the thread pool `--threads` asks for.
+pub fn load_with(args: &SolveArgs, overrides: &Overrides) -> Result<Scene, Error> {
     if let Some(n) = args.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build_global()
             .map_err(|e| Error::invalid("--threads", e.to_string()))?;
     }
-    let mut scene = Scene::load(&args.scene)?;
-    if let Some(seed) = args.seed {
-        scene.solver.seed = seed;
-    }
-    if let Some(size) = args.element_size {
-        check_element_size(size)?;
-        scene.element_size = size;
-    }
-    if let Some(m) = &args.meshing {
-        scene.meshing.mode = match m.as_str() {
-            "adaptive" => MeshingMode::Adaptive,
-            _ => MeshingMode::Uniform,
-        };
-    }
-    if let Some(t) = args.mesh_tolerance {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(Error::invalid(
-                "--mesh-tolerance",
-                format!("{t} must be a positive fraction"),
-            ));
-        }
-        scene.meshing.tolerance = t;
-    }
-    if let Some(size) = args.min_element_size {
-        if !(size.is_finite() && size > 0.0) {
-            return Err(Error::invalid(
-                "--min-element-size",
-                format!("{size} must be a positive length in metres"),
-            ));
-        }
-        scene.meshing.min_element_size = size;
-    }
-    if let Some(n) = args.max_elements {
-        if n == 0 {
-            return Err(Error::invalid("--max-elements", "0 must be at least 1"));
-        }
-        scene.meshing.max_elements = Some(n);
-    }
-    if let Some(r) = args.residual {
-        if !(r > 0.0 && r < 1.0) {
-            return Err(Error::invalid(
-                "--residual",
-                format!("{r} must be in (0, 1)"),
-            ));
-        }
-        scene.solver.residual = r;
-    }
-    if let Some(n) = args.max_shots {
-        scene.solver.max_shots = n;
-    }
-    if let Some(e) = &args.estimator {
-        scene.solver.estimator = match e.as_str() {
-            "shooting" => EstimatorKind::Shooting,
-            _ => EstimatorKind::Vertex,
-        };
-    }
-    if let Some(n) = args.shooting_rays {
-        if n == 0 || n > 1 << 26 {
-            return Err(Error::invalid(
-                "--shooting-rays",
-                format!("{n} must be between 1 and 67108864"),
-            ));
-        }
-        scene.solver.shooting_rays = n;
-    }
-    Ok(scene)
+    Scene::load_with(&args.scene, overrides)
 }
 
 /// Prints the mesh's warnings and what the solve did (`render` and `solve` alike).
@@ -238,16 +257,4 @@ pub fn solve_with_progress(
         scene.solver.max_shots,
     );
     diffusor::pipeline::solve(scene, |p| progress.observe(p))
-}
-
-/// Checks an `--element-size` value.
-pub fn check_element_size(size: f32) -> Result<(), Error> {
-    if size.is_finite() && size > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::invalid(
-            "--element-size",
-            format!("{size} must be a positive length in metres"),
-        ))
-    }
 }

@@ -3,12 +3,12 @@
 
 use super::{SolveArgs, load};
 use clap::Args;
-use diffusor::final_gather::{FinalGather, GatherSettings};
+use diffusor::final_gather::FinalGather;
 use diffusor::mesh::Mesh;
 use diffusor::probe::{self, Status};
 use diffusor::ray_caster::RayCaster;
 use diffusor::reference::Reference;
-use diffusor::scene::desc::MeshingMode;
+use diffusor::scene::{GatherSettings, MeshingMode};
 use diffusor::solve::{ProgressiveSolver, SolveStats, adaptive};
 use diffusor::{Error, error_metrics, output_file};
 use serde::Serialize;

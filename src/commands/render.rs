@@ -1,9 +1,10 @@
 //! `diffusor render`: solve (or load a saved solution), meter, rasterize, write.
 
 use super::progress::Verbosity;
-use super::{SolveArgs, load};
+use super::{CameraArgs, SolveArgs, load_with};
 use clap::Args;
-use diffusor::{Error, final_gather::GatherSettings, pipeline, view};
+use diffusor::scene::{MeteringMode, Overrides};
+use diffusor::{Error, pipeline, scene::GatherSettings, view};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -12,6 +13,8 @@ use std::time::Instant;
 pub struct RenderArgs {
     #[command(flatten)]
     pub solve: SolveArgs,
+    #[command(flatten)]
+    pub camera: CameraArgs,
     /// Output PNG (8-bit sRGB, metered).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -33,7 +36,7 @@ pub struct RenderArgs {
     /// Metering: incident (default), or a reflected-light baseline for
     /// comparison: mean, log-average, ward, fixed:M (overrides metering.mode).
     #[arg(long, value_name = "MODE")]
-    pub metering: Option<diffusor::display_mapping::MeteringMode>,
+    pub metering: Option<MeteringMode>,
     /// Draw the element mesh's visible edges over the PNG (not over --hdr).
     #[arg(long)]
     pub wireframe: bool,
@@ -42,10 +45,11 @@ pub struct RenderArgs {
 /// Runs `diffusor render`.
 pub fn run(args: RenderArgs) -> Result<(), Error> {
     let t = Instant::now();
-    let mut scene = load(&args.solve)?;
-    if let Some(mode) = args.metering {
-        scene.metering.mode = mode;
-    }
+    let overrides = Overrides {
+        metering: args.metering,
+        ..args.camera.add_to(args.solve.overrides())
+    };
+    let scene = load_with(&args.solve, &overrides)?;
     let load_time = t.elapsed().as_secs_f64();
     let solved = match &args.solution {
         Some(path) => {

@@ -2,28 +2,22 @@
 //! solution for `render --solution`.
 
 use super::progress::Verbosity;
-use super::{SolveArgs, load, print_energy, print_metering, print_solve};
-use clap::{Args, ValueEnum};
+use super::{CameraArgs, SolveArgs, load_with, print_energy, print_metering, print_solve};
+use clap::Args;
 use diffusor::export::{ColorMode, ExportMesh, Format};
+use diffusor::report::Report;
 use diffusor::{Error, solution_file};
 use std::path::PathBuf;
-
-/// What exported vertex colours carry (see `diffusor::export::ColorMode`).
-#[derive(Clone, Copy, ValueEnum)]
-pub enum Colors {
-    /// Metered display value clip(c·m·L, 0, 1), m from the scene's camera.
-    Display,
-    /// Raw outgoing radiance, W·sr⁻¹·m⁻².
-    Radiance,
-    /// Raw irradiance, W·m⁻².
-    Irradiance,
-}
+use std::time::Instant;
 
 /// Arguments of `diffusor solve`.
 #[derive(Args)]
 pub struct SolveCommandArgs {
     #[command(flatten)]
     pub solve: SolveArgs,
+    /// The camera that places the automatic diffusors of the display colours.
+    #[command(flatten)]
+    pub camera: CameraArgs,
     /// Write the lit element mesh: .glb, .gltf (+ .bin), .ply or .obj (+ .mtl).
     /// May be given more than once.
     #[arg(long, value_name = "FILE")]
@@ -31,11 +25,15 @@ pub struct SolveCommandArgs {
     /// What the exported vertex colours carry. glTF and PLY keep the display
     /// colour as their colour and add radiance or irradiance as extra
     /// attributes (`_RADIANCE`, `radiance_red`, ...); OBJ writes the raw values.
-    #[arg(long, value_enum, default_value_t = Colors::Display)]
-    pub colors: Colors,
+    #[arg(long, value_enum, default_value_t = ColorMode::Display)]
+    pub colors: ColorMode,
     /// Save the solution, to render it later with `diffusor render --solution`.
     #[arg(long, value_name = "FILE")]
     pub save: Option<PathBuf>,
+    /// Write a JSON report of the run (as `render --report` does; the metering
+    /// fields are null unless the export metered).
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
 }
 
 /// Runs `diffusor solve`.
@@ -46,13 +44,13 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
         .iter()
         .map(|p| Format::from_path(p))
         .collect::<Result<Vec<_>, _>>()?;
-    let mode = match args.colors {
-        Colors::Display => ColorMode::Display,
-        Colors::Radiance => ColorMode::Radiance,
-        Colors::Irradiance => ColorMode::Irradiance,
-    };
-    let scene = load(&args.solve)?;
+    let mode = args.colors;
+    let t = Instant::now();
+    let scene = load_with(&args.solve, &args.camera.add_to(args.solve.overrides()))?;
+    let load_time = t.elapsed().as_secs_f64();
     let solved = super::solve_with_progress(&scene, &args.solve)?;
+    let mut times = solved.times.clone();
+    times.load = load_time;
     let quiet = args.solve.verbosity() == Verbosity::Quiet;
     if !quiet {
         print_solve(&solved.mesh, &solved.solution.stats);
@@ -66,11 +64,12 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
             eprintln!("wrote {}", path.display());
         }
     }
-    if args.export.is_empty() {
-        return Ok(());
-    }
-    let metering = if mode == ColorMode::Display || formats.iter().any(|f| f.needs_display()) {
+    let metering = if args.export.is_empty() {
+        None
+    } else if mode == ColorMode::Display || formats.iter().any(|f| f.needs_display()) {
+        let t = Instant::now();
         let metering = solved.meter(&scene)?;
+        times.meter = t.elapsed().as_secs_f64();
         if !quiet {
             print_metering(&metering);
         }
@@ -78,18 +77,35 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
     } else {
         None
     };
-    let lit = ExportMesh::new(
-        &scene,
-        &solved.mesh,
-        &solved.solution,
-        mode,
-        metering.as_ref(),
-    )?;
-    for path in &args.export {
-        for written in lit.write(path)? {
-            if !quiet {
-                eprintln!("wrote {}", written.display());
+    let t = Instant::now();
+    if !args.export.is_empty() {
+        let lit = ExportMesh::new(
+            &scene,
+            &solved.mesh,
+            &solved.solution,
+            mode,
+            metering.as_ref(),
+        )?;
+        for path in &args.export {
+            for written in lit.write(path)? {
+                if !quiet {
+                    eprintln!("wrote {}", written.display());
+                }
             }
+        }
+    }
+    if let Some(path) = &args.report {
+        times.write = t.elapsed().as_secs_f64();
+        let report = Report::new(
+            &scene,
+            &solved.mesh,
+            &solved.solution,
+            metering.as_ref(),
+            times,
+        );
+        super::write_json(path, &report)?;
+        if !quiet {
+            eprintln!("wrote {}", path.display());
         }
     }
     Ok(())

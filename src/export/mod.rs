@@ -28,7 +28,7 @@ use std::ops::Range;
 use std::path::Path;
 
 /// Which quantity the exported vertex colours carry.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum ColorMode {
     /// Metered display value clip(c·m·L, 0, 1), linear (not sRGB-encoded unless

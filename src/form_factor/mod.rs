@@ -16,7 +16,7 @@ pub use vertex::{EdgeCache, SourceToVertex, Tally, receiver_point};
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
-use crate::scene::desc::SourceRadiosity;
+use crate::scene::SourceRadiosity;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 

@@ -23,7 +23,7 @@ use super::{FormFactorEstimator, Shot, SourceCell, lambert};
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
-use crate::scene::desc::FarFieldRule;
+use crate::scene::FarFieldRule;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::f32::consts::PI;

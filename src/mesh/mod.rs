@@ -26,15 +26,11 @@ pub mod polygon;
 pub mod quadtree;
 
 use crate::error::{Error, Result};
-use crate::scene::Scene;
+use crate::scene::{MAX_ELEMENTS, Scene};
 use glam::{Vec2, Vec3};
 use polygon::PieceShape;
 use quadtree::{Cell, NO_VERTEX};
 use std::collections::HashMap;
-
-/// Hard limit on the number of elements, to turn an absurd `element_size` into a
-/// clear error instead of an out-of-memory kill.
-pub const MAX_ELEMENTS: usize = 20_000_000;
 
 /// Receivers are lifted off their surface by this fraction of the scene's diagonal.
 pub const RECEIVER_LIFT: f32 = 1e-6;
@@ -791,12 +787,11 @@ mod tests {
 #[cfg(test)]
 pub(crate) mod tests_support {
     use super::*;
-    use crate::scene::desc::SceneDesc;
     use std::path::Path;
 
     /// A scene from RON text (panics on error: for tests only).
     pub fn scene(text: &str) -> Scene {
-        let desc: SceneDesc = crate::scene::parse_ron(text, Path::new("t.ron")).unwrap();
+        let desc = crate::scene::parse_ron(text, Path::new("t.ron")).unwrap();
         Scene::from_desc(desc, Path::new("t.ron"), Path::new(".")).unwrap()
     }
 

@@ -1,10 +1,15 @@
 //! The scene file as written: plain serde structs that mirror the RON text.
 //!
 //! Nothing here is validated beyond its type; [`crate::scene::Scene::from_desc`]
-//! turns a [`SceneDesc`] into a checked [`crate::scene::Scene`]. Every struct denies
+//! turns a [`SceneDesc`] into a checked [`crate::scene::Scene`] (the settings
+//! through [`super::settings`], whose enums these structs share). Every struct denies
 //! unknown fields, so a misspelt setting is an error rather than silently ignored.
 //! `docs/scene-format.md` documents every field with its unit and default.
 
+use super::settings::{
+    EstimatorKind, FarFieldRule, GatherSettings, MeshingMode, MeterScalar, MeteringMode,
+    SourceRadiosity,
+};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -142,8 +147,11 @@ fn y_up() -> [f32; 3] {
 }
 
 fn default_size() -> u32 {
-    512
+    DEFAULT_IMAGE_SIZE
 }
+
+/// Image width and height when the scene file gives none, pixels.
+pub const DEFAULT_IMAGE_SIZE: u32 = 512;
 
 /// Meshing settings.
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -170,53 +178,6 @@ pub struct MeshDesc {
     /// Default: 16 × the starting element count, at least 20 000.
     #[serde(default)]
     pub max_elements: Option<usize>,
-}
-
-/// How surfaces are cut into elements.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
-pub enum MeshingMode {
-    /// A regular grid of `element_size` on every piece.
-    Uniform,
-    /// Start at `element_size`; split elements where the solution departs from
-    /// what they interpolate (see `src/solve/adaptive.rs`). The default: on
-    /// docs/meshing.md's chart it reaches the finest uniform mesh's error with
-    /// a fifth of its elements or fewer.
-    #[default]
-    Adaptive,
-}
-
-/// Form-factor rule for source cells far from the receiver.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
-pub enum FarFieldRule {
-    /// The exact point-to-polygon form factor of every source cell.
-    #[default]
-    Exact,
-    /// Wallace, Elmquist & Haines' disk estimate cosθs·cosθr·ΔA/(πr² + ΔA).
-    Disk,
-}
-
-/// The unshot radiosity a shooter's source sample carries.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
-pub enum SourceRadiosity {
-    /// Interpolated at the sample's own position: a wall shoots as it is lit.
-    #[default]
-    Interpolated,
-    /// The patch's area-weighted average (classic progressive refinement): right
-    /// only when patches are small enough that their radiosity is uniform.
-    PatchAverage,
-}
-
-/// Which form-factor estimator distributes each shot.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
-pub enum EstimatorKind {
-    /// Source-to-vertex ray casting with exact near-field form factors
-    /// ([`crate::form_factor::SourceToVertex`]).
-    #[default]
-    Vertex,
-    /// Monte Carlo shooting: `shooting_rays` cosine-distributed rays per shot,
-    /// each carrying its share of the power to the element it hits
-    /// ([`crate::form_factor::Shooting`]).
-    Shooting,
 }
 
 /// Progressive refinement settings.
@@ -292,18 +253,6 @@ impl Default for SolverDesc {
     }
 }
 
-/// The scalar taken of a diffusor's RGB irradiance before the median.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
-pub enum MeterScalar {
-    /// Rec. 709 luminance Y.
-    #[default]
-    Luminance,
-    /// (r + g + b) / 3.
-    Mean,
-    /// max(r, g, b).
-    Max,
-}
-
 /// A hand-placed diffusor.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -333,10 +282,10 @@ pub struct MeteringDesc {
     /// Measure each diffusor by a final gather (the thesis's metering patches)
     /// instead of reading the interpolated solution.
     #[serde(default)]
-    pub gather: Option<crate::final_gather::GatherSettings>,
+    pub gather: Option<GatherSettings>,
     /// Incident metering (default) or a reflected-light baseline to compare.
     #[serde(default)]
-    pub mode: crate::display_mapping::MeteringMode,
+    pub mode: MeteringMode,
 }
 
 fn default_grid() -> [u32; 2] {

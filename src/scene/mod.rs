@@ -1,18 +1,29 @@
 //! Scene: what the user described, checked and in world space.
 //!
-//! A RON file ([`desc::SceneDesc`]) or a bare OBJ is read, every reference is
-//! resolved (OBJ paths, material names), every number is checked (finite
-//! coordinates, reflectance in [0, 1), emission ≥ 0) and every face is moved into
-//! world space. What comes out, a [`Scene`], is plain data the mesher can trust.
+//! A RON file ([`desc::SceneDesc`]) or a bare OBJ is read, command-line
+//! [`Overrides`] are written into it, every reference is resolved (OBJ paths,
+//! material names), every number is checked (finite coordinates, reflectance in
+//! [0, 1), emission ≥ 0, the settings' ranges in [`settings`]) and every face is
+//! moved into world space. What comes out, a [`Scene`], is plain data the
+//! mesher can trust; the stages read its settings as the validated types
+//! re-exported here, never the description.
 
 pub mod desc;
 mod obj;
 mod obj_scan;
+mod overrides;
+pub mod settings;
 mod shapes;
+
+pub use overrides::Overrides;
+pub use settings::{
+    EstimatorKind, FarFieldRule, GatherSettings, MAX_ELEMENTS, Meshing, MeshingMode, MeterScalar,
+    MeteringMode, MeteringSettings, PlacedDiffusor, SolverSettings, SourceRadiosity,
+};
 
 use crate::camera::Camera;
 use crate::error::{Error, Result};
-use desc::{MeshDesc, MeshingMode, MeteringDesc, SceneDesc, ShapeDesc, SolverDesc, TransformDesc};
+use desc::{CameraDesc, MaterialDesc, ObjectDesc, SceneDesc, ShapeDesc, TransformDesc};
 use glam::{Mat4, Vec3};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -98,79 +109,24 @@ pub struct Scene {
     /// Uniform or adaptive meshing, and the adaptive limits.
     pub meshing: Meshing,
     /// Solver settings.
-    pub solver: SolverDesc,
+    pub solver: SolverSettings,
     /// Metering settings.
-    pub metering: MeteringDesc,
-}
-
-/// Meshing settings with their defaults resolved (`mesh` in the scene file).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Meshing {
-    /// Uniform or adaptive.
-    pub mode: MeshingMode,
-    /// Adaptive split tolerance: the largest variation of reflected radiosity
-    /// across an element, as a fraction of the scene's mean (> 0).
-    pub tolerance: f32,
-    /// No element edge is split below this length, metres (> 0).
-    pub min_element_size: f32,
-    /// Element count refinement stops before; `None`: 16 × the starting count,
-    /// at least [`Meshing::MIN_DEFAULT_MAX_ELEMENTS`].
-    pub max_elements: Option<usize>,
-}
-
-impl Meshing {
-    /// Default split tolerance.
-    pub const DEFAULT_TOLERANCE: f32 = 0.05;
-    /// Default minimum element size as a fraction of the scene's diagonal.
-    pub const DEFAULT_MIN_SIZE_FRACTION: f32 = 1.0 / 400.0;
-    /// The default element limit is never below this.
-    pub const MIN_DEFAULT_MAX_ELEMENTS: usize = 20_000;
-
-    /// Resolves and checks a scene file's `mesh` settings.
-    pub fn checked(desc: &MeshDesc, diagonal: f32) -> Result<Self> {
-        let tolerance = desc.tolerance.unwrap_or(Self::DEFAULT_TOLERANCE);
-        if !(tolerance.is_finite() && tolerance > 0.0) {
-            return Err(Error::invalid(
-                "mesh.tolerance",
-                format!("{tolerance} must be a positive fraction"),
-            ));
-        }
-        let min_element_size = desc
-            .min_element_size
-            .unwrap_or(diagonal * Self::DEFAULT_MIN_SIZE_FRACTION);
-        if !(min_element_size.is_finite() && min_element_size > 0.0) {
-            return Err(Error::invalid(
-                "mesh.min_element_size",
-                format!("{min_element_size} m must be a positive length"),
-            ));
-        }
-        if desc.max_elements == Some(0) {
-            return Err(Error::invalid("mesh.max_elements", "0 must be at least 1"));
-        }
-        Ok(Self {
-            mode: desc.meshing,
-            tolerance,
-            min_element_size,
-            max_elements: desc.max_elements,
-        })
-    }
-
-    /// The element limit for a mesh that starts with `initial` elements.
-    pub fn element_limit(&self, initial: usize) -> usize {
-        self.max_elements
-            .unwrap_or((16 * initial).max(Self::MIN_DEFAULT_MAX_ELEMENTS))
-            .min(crate::mesh::MAX_ELEMENTS)
-    }
+    pub metering: MeteringSettings,
 }
 
 impl Scene {
     /// Reads a scene from a `.ron` scene file or a bare `.obj`.
     pub fn load(path: &Path) -> Result<Self> {
+        Self::load_with(path, &Overrides::default())
+    }
+
+    /// [`Scene::load`] with settings that replace the file's, validated with them.
+    pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Self> {
         let is_obj = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
         if is_obj {
-            return Self::from_bare_obj(path);
+            return Self::from_desc_with(bare_obj(path), path, Path::new(""), overrides);
         }
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
             path: path.to_owned(),
@@ -178,160 +134,61 @@ impl Scene {
         })?;
         let desc = parse_ron(&text, path)?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Self::from_desc(desc, path, base)
-    }
-
-    /// A bare OBJ as a scene: MTL materials, default settings, a framing camera.
-    pub fn from_bare_obj(path: &Path) -> Result<Self> {
-        let name = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "model".into());
-        let desc = SceneDesc {
-            materials: BTreeMap::new(),
-            objects: vec![desc::ObjectDesc {
-                name,
-                shape: ShapeDesc::Obj(path.to_string_lossy().into_owned()),
-                transform: TransformDesc::default(),
-                material: None,
-                material_overrides: BTreeMap::new(),
-            }],
-            camera: None,
-            mesh: Default::default(),
-            solver: Default::default(),
-            metering: Default::default(),
-        };
-        Self::from_desc(desc, path, Path::new(""))
+        Self::from_desc_with(desc, path, base, overrides)
     }
 
     /// Validates a description. Relative OBJ paths are resolved against `base`;
     /// `source` names the scene in messages.
     pub fn from_desc(desc: SceneDesc, source: &Path, base: &Path) -> Result<Self> {
-        Self::checked(desc, source, base).map_err(|e| e.in_file(source))
+        Self::from_desc_with(desc, source, base, &Overrides::default())
     }
 
-    fn checked(desc: SceneDesc, source: &Path, base: &Path) -> Result<Self> {
-        let mut materials = Vec::new();
-        let mut by_name = BTreeMap::new();
-        for (name, m) in &desc.materials {
-            by_name.insert(name.clone(), materials.len());
-            materials.push(Material::checked(name, m.reflectance, m.emission)?);
-        }
-        let lookup = |name: &str, who: &str| -> Result<usize> {
-            by_name.get(name).copied().ok_or_else(|| {
-                Error::invalid(
-                    who,
-                    format!(
-                        "unknown material '{name}' (defined: {})",
-                        desc.materials
-                            .keys()
-                            .cloned()
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })
-        };
+    /// [`Scene::from_desc`] with settings that replace the description's.
+    pub fn from_desc_with(
+        mut desc: SceneDesc,
+        source: &Path,
+        base: &Path,
+        overrides: &Overrides,
+    ) -> Result<Self> {
+        overrides.apply(&mut desc);
+        Self::checked(desc, source, base, overrides)
+            .map_err(|e| overrides.name_flags(e).in_file(source))
+    }
 
-        let mut objects = Vec::new();
+    fn checked(desc: SceneDesc, source: &Path, base: &Path, overrides: &Overrides) -> Result<Self> {
+        let scene_error = |message| Error::invalid(source.display().to_string(), message);
+        let mut materials = Materials::checked(&desc.materials)?;
         if desc.objects.is_empty() {
-            return Err(Error::invalid(
-                source.display().to_string(),
-                "the scene has no objects",
-            ));
+            return Err(scene_error("the scene has no objects"));
         }
+        let mut objects = Vec::new();
         for o in &desc.objects {
-            let who = format!("object '{}'", o.name);
-            let transform = transform_matrix(&o.transform, &who)?;
-            let forced = o.material.as_deref().map(|m| lookup(m, &who)).transpose()?;
-            let mut produced = match &o.shape {
-                ShapeDesc::Obj(rel) => {
-                    let path = base.join(rel);
-                    let mut overrides = BTreeMap::new();
-                    for (mtl, scene_mat) in &o.material_overrides {
-                        overrides.insert(mtl.clone(), lookup(scene_mat, &who)?);
-                    }
-                    obj::load(&path, &o.name, forced, &overrides, &mut materials)?
-                }
-                other => {
-                    let material = forced.ok_or_else(|| {
-                        Error::invalid(&who, "a built-in shape needs `material: Some(\"name\")`")
-                    })?;
-                    if !o.material_overrides.is_empty() {
-                        return Err(Error::invalid(
-                            &who,
-                            "material_overrides apply to OBJ shapes only",
-                        ));
-                    }
-                    vec![SceneObject {
-                        name: o.name.clone(),
-                        faces: shapes::faces(other, material, &who)?,
-                    }]
-                }
-            };
-            for obj in &mut produced {
-                for (i, f) in obj.faces.iter_mut().enumerate() {
-                    for v in &mut f.vertices {
-                        if !v.is_finite() {
-                            return Err(Error::invalid(
-                                format!("object '{}' face {}", obj.name, i + 1),
-                                "vertex coordinate is NaN or infinite",
-                            ));
-                        }
-                        *v = transform.transform_point3(*v);
-                        if !v.is_finite() {
-                            return Err(Error::invalid(
-                                format!("object '{}' face {}", obj.name, i + 1),
-                                "vertex coordinate overflows after the transform",
-                            ));
-                        }
-                    }
-                }
-            }
-            objects.extend(produced);
+            objects.extend(object(o, base, &mut materials)?);
         }
-
-        let (min, max) = bounds(&objects).ok_or_else(|| {
-            Error::invalid(source.display().to_string(), "the scene has no faces")
-        })?;
+        let (min, max) = bounds(&objects).ok_or_else(|| scene_error("the scene has no faces"))?;
         let diagonal = (max - min).length();
         if !(diagonal.is_finite() && diagonal > 0.0) {
-            return Err(Error::invalid(
-                source.display().to_string(),
-                "the scene's bounding box is empty or infinite",
-            ));
+            return Err(scene_error("the scene's bounding box is empty or infinite"));
         }
-
-        let camera = match &desc.camera {
-            Some(c) => Camera::look_at(
-                c.eye.into(),
-                c.target.into(),
-                c.up.into(),
-                c.fov_y_degrees,
-                c.width,
-                c.height,
-            )?,
-            None => Camera::framing(min, max, 512, 512)?,
-        };
-        let element_size = desc.mesh.element_size.unwrap_or(diagonal / 40.0);
-        if !(element_size.is_finite() && element_size > 0.0) {
-            return Err(Error::invalid(
-                "mesh.element_size",
-                format!("{element_size} m must be a positive length"),
-            ));
-        }
+        let camera = camera(desc.camera.as_ref(), overrides, min, max)?;
+        let element_size = settings::element_size(&desc.mesh, diagonal)?;
         let meshing = Meshing::checked(&desc.mesh, diagonal)?;
-        check_solver(&desc.solver)?;
-        check_metering(&desc.metering)?;
+        let solver = SolverSettings::checked(&desc.solver)?;
+        if meshing.mode == MeshingMode::Adaptive && solver.estimator != EstimatorKind::Vertex {
+            return Err(Error::invalid(
+                "solver.estimator",
+                "adaptive meshing (mesh.meshing Adaptive, the default) re-gathers new vertices with the Vertex estimator: use it, or Uniform meshing (--meshing uniform)",
+            ));
+        }
         Ok(Self {
             source: source.to_owned(),
-            materials,
+            materials: materials.list,
             objects,
             camera,
             element_size,
             meshing,
-            solver: desc.solver,
-            metering: desc.metering,
+            solver,
+            metering: MeteringSettings::checked(&desc.metering)?,
         })
     }
 
@@ -339,6 +196,164 @@ impl Scene {
     pub fn bounds(&self) -> (Vec3, Vec3) {
         bounds(&self.objects).expect("a validated scene has faces")
     }
+}
+
+/// A bare OBJ as a scene description: its MTL materials, default settings, no
+/// camera (so a framing one).
+fn bare_obj(path: &Path) -> SceneDesc {
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "model".into());
+    SceneDesc {
+        materials: BTreeMap::new(),
+        objects: vec![ObjectDesc {
+            name,
+            shape: ShapeDesc::Obj(path.to_string_lossy().into_owned()),
+            transform: TransformDesc::default(),
+            material: None,
+            material_overrides: BTreeMap::new(),
+        }],
+        camera: None,
+        mesh: Default::default(),
+        solver: Default::default(),
+        metering: Default::default(),
+    }
+}
+
+/// The scene file's materials, checked, and the index of each name; OBJ
+/// loading appends its MTL materials.
+struct Materials {
+    list: Vec<Material>,
+    by_name: BTreeMap<String, usize>,
+}
+
+impl Materials {
+    fn checked(descs: &BTreeMap<String, MaterialDesc>) -> Result<Self> {
+        let mut list = Vec::new();
+        let mut by_name = BTreeMap::new();
+        for (name, m) in descs {
+            by_name.insert(name.clone(), list.len());
+            list.push(Material::checked(name, m.reflectance, m.emission)?);
+        }
+        Ok(Self { list, by_name })
+    }
+
+    /// The index of the scene material `name`, which `who` refers to.
+    fn index(&self, name: &str, who: &str) -> Result<usize> {
+        self.by_name.get(name).copied().ok_or_else(|| {
+            Error::invalid(
+                who,
+                format!(
+                    "unknown material '{name}' (defined: {})",
+                    self.by_name.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            )
+        })
+    }
+}
+
+/// The objects one scene-file object makes (several for an OBJ with groups),
+/// in world space.
+fn object(o: &ObjectDesc, base: &Path, materials: &mut Materials) -> Result<Vec<SceneObject>> {
+    let who = format!("object '{}'", o.name);
+    let transform = transform_matrix(&o.transform, &who)?;
+    let forced = o
+        .material
+        .as_deref()
+        .map(|m| materials.index(m, &who))
+        .transpose()?;
+    let mut produced = match &o.shape {
+        ShapeDesc::Obj(rel) => {
+            let path = base.join(rel);
+            let mut overrides = BTreeMap::new();
+            for (mtl, scene_mat) in &o.material_overrides {
+                overrides.insert(mtl.clone(), materials.index(scene_mat, &who)?);
+            }
+            obj::load(&path, &o.name, forced, &overrides, &mut materials.list)?
+        }
+        other => {
+            let material = forced.ok_or_else(|| {
+                Error::invalid(&who, "a built-in shape needs `material: Some(\"name\")`")
+            })?;
+            if !o.material_overrides.is_empty() {
+                return Err(Error::invalid(
+                    &who,
+                    "material_overrides apply to OBJ shapes only",
+                ));
+            }
+            vec![SceneObject {
+                name: o.name.clone(),
+                faces: shapes::faces(other, material, &who)?,
+            }]
+        }
+    };
+    for obj in &mut produced {
+        to_world(obj, transform)?;
+    }
+    Ok(produced)
+}
+
+/// Moves an object's faces into world space, refusing non-finite coordinates
+/// before and after.
+fn to_world(obj: &mut SceneObject, transform: Mat4) -> Result<()> {
+    for (i, f) in obj.faces.iter_mut().enumerate() {
+        for v in &mut f.vertices {
+            let problem = if !v.is_finite() {
+                "vertex coordinate is NaN or infinite"
+            } else {
+                *v = transform.transform_point3(*v);
+                if v.is_finite() {
+                    continue;
+                }
+                "vertex coordinate overflows after the transform"
+            };
+            return Err(Error::invalid(
+                format!("object '{}' face {}", obj.name, i + 1),
+                problem,
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The scene file's camera with the command line's values in it; without one,
+/// the 40° camera framing the scene's bounds (`min`, `max`), from which the
+/// command line may move the eye, the target or the field of view.
+fn camera(
+    file: Option<&CameraDesc>,
+    overrides: &Overrides,
+    min: Vec3,
+    max: Vec3,
+) -> Result<Camera> {
+    let mut desc = match file {
+        Some(c) => c.clone(),
+        None => {
+            let width = overrides.width.unwrap_or(desc::DEFAULT_IMAGE_SIZE);
+            let height = overrides.height.unwrap_or(desc::DEFAULT_IMAGE_SIZE);
+            let framing = Camera::framing(min, max, width, height)?;
+            if !overrides.moves_camera() {
+                return Ok(framing);
+            }
+            CameraDesc {
+                eye: framing.eye.into(),
+                target: (0.5 * (min + max)).into(),
+                up: Vec3::Y.into(),
+                fov_y_degrees: framing.fov_y_degrees,
+                width,
+                height,
+            }
+        }
+    };
+    overrides.apply_to_camera(&mut desc);
+    Camera::look_at(
+        desc.eye.into(),
+        desc.target.into(),
+        desc.up.into(),
+        desc.fov_y_degrees,
+        desc.width,
+        desc.height,
+    )
 }
 
 /// Parses RON text, mapping errors to file:line:column.
@@ -380,53 +395,6 @@ fn bounds(objects: &[SceneObject]) -> Option<(Vec3, Vec3)> {
         .flat_map(|f| &f.vertices);
     let first = *it.next()?;
     Some(it.fold((first, first), |(lo, hi), &v| (lo.min(v), hi.max(v))))
-}
-
-fn check_solver(s: &SolverDesc) -> Result<()> {
-    if !(s.residual.is_finite() && s.residual > 0.0 && s.residual < 1.0) {
-        return Err(Error::invalid(
-            "solver.residual",
-            format!("{} must be in (0, 1)", s.residual),
-        ));
-    }
-    if s.shooter_cells == 0 || s.shooter_cells > 1 << 16 {
-        return Err(Error::invalid(
-            "solver.shooter_cells",
-            format!("{} must be between 1 and 65536", s.shooter_cells),
-        ));
-    }
-    if s.shooting_rays == 0 || s.shooting_rays > 1 << 26 {
-        return Err(Error::invalid(
-            "solver.shooting_rays",
-            format!("{} must be between 1 and 67108864", s.shooting_rays),
-        ));
-    }
-    Ok(())
-}
-
-fn check_metering(m: &MeteringDesc) -> Result<()> {
-    if m.grid[0] == 0 || m.grid[1] == 0 || m.grid[0] > 1024 || m.grid[1] > 1024 {
-        return Err(Error::invalid(
-            "metering.grid",
-            format!("{:?} must have 1 to 1024 columns and rows", m.grid),
-        ));
-    }
-    if !(m.exposure_bias.is_finite() && m.exposure_bias > 0.0) {
-        return Err(Error::invalid(
-            "metering.exposure_bias",
-            format!("{} must be finite and > 0", m.exposure_bias),
-        ));
-    }
-    for (i, d) in m.diffusors.iter().flatten().enumerate() {
-        let n = Vec3::from(d.normal);
-        if !Vec3::from(d.position).is_finite() || !n.is_finite() || n.length_squared() == 0.0 {
-            return Err(Error::invalid(
-                format!("metering.diffusors[{i}]"),
-                "position must be finite and normal finite and non-zero",
-            ));
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]

@@ -44,7 +44,7 @@ use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
 use crate::scene::Meshing;
-use crate::scene::desc::{EstimatorKind, SolverDesc};
+use crate::scene::{EstimatorKind, SolverSettings};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -138,7 +138,7 @@ pub struct RefinementStats {
 pub fn solve(
     mesh: Mesh,
     caster: &RayCaster,
-    settings: &SolverDesc,
+    settings: &SolverSettings,
     meshing: &Meshing,
     mut observer: impl FnMut(&Progress) -> bool,
 ) -> Result<(Mesh, Solution)> {
@@ -613,7 +613,7 @@ impl<'a> Gatherer<'a> {
     fn new(
         mesh: &'a Mesh,
         caster: &'a RayCaster,
-        settings: &SolverDesc,
+        settings: &SolverSettings,
         solver: &ProgressiveSolver,
         round: u64,
     ) -> Self {

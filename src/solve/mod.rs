@@ -19,7 +19,7 @@ use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex};
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
-use crate::scene::desc::{EstimatorKind, SolverDesc};
+use crate::scene::{EstimatorKind, SolverSettings};
 use glam::{DVec3, Vec3};
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -131,7 +131,7 @@ pub struct ProgressiveSolver<'a> {
     mesh: &'a Mesh,
     caster: &'a RayCaster,
     estimator: Box<dyn FormFactorEstimator + 'a>,
-    settings: SolverDesc,
+    settings: SolverSettings,
     irradiance: Vec<Vec3>,
     unshot: Vec<Vec3>,
     emission_pending: Vec<bool>,
@@ -152,7 +152,7 @@ pub struct ProgressiveSolver<'a> {
 impl<'a> ProgressiveSolver<'a> {
     /// A solver with the estimator the settings name (`solver.estimator`).
     /// Fails when nothing in the scene emits.
-    pub fn new(mesh: &'a Mesh, caster: &'a RayCaster, settings: &SolverDesc) -> Result<Self> {
+    pub fn new(mesh: &'a Mesh, caster: &'a RayCaster, settings: &SolverSettings) -> Result<Self> {
         let estimator: Box<dyn FormFactorEstimator> = match settings.estimator {
             EstimatorKind::Vertex => Box::new(SourceToVertex {
                 far_field: settings.far_field,
@@ -168,7 +168,7 @@ impl<'a> ProgressiveSolver<'a> {
     pub fn with_estimator(
         mesh: &'a Mesh,
         caster: &'a RayCaster,
-        settings: &SolverDesc,
+        settings: &SolverSettings,
         estimator: Box<dyn FormFactorEstimator + 'a>,
     ) -> Result<Self> {
         let patch_power: Vec<DVec3> = mesh
@@ -212,7 +212,7 @@ impl<'a> ProgressiveSolver<'a> {
     pub fn resume(
         mesh: &'a Mesh,
         caster: &'a RayCaster,
-        settings: &SolverDesc,
+        settings: &SolverSettings,
         state: SolverState,
     ) -> Result<Self> {
         let mut solver = Self::new(mesh, caster, settings)?;
@@ -462,6 +462,6 @@ pub fn ambient_irradiance(mesh: &Mesh, unshot: DVec3) -> Vec3 {
 }
 
 /// Solves a mesh with the scene's settings, without progress reporting.
-pub fn solve(mesh: &Mesh, caster: &RayCaster, settings: &SolverDesc) -> Result<Solution> {
+pub fn solve(mesh: &Mesh, caster: &RayCaster, settings: &SolverSettings) -> Result<Solution> {
     Ok(ProgressiveSolver::new(mesh, caster, settings)?.run(|_| true))
 }

@@ -1,0 +1,163 @@
+//! Settings given on the command line in place of the scene file's.
+//!
+//! They are written into the description before it is validated, so a value
+//! from a flag passes the very checks a value from the file does, and an error
+//! names both: `solver.residual (--residual): 2 must be in (0, 1)`.
+
+use super::desc::{CameraDesc, SceneDesc};
+use super::settings::{EstimatorKind, MeshingMode, MeteringMode};
+use crate::error::Error;
+
+/// Values that replace the scene file's settings; `None` keeps the file's.
+/// Each field's doc names its flag and the setting it replaces.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// `--element-size`: `mesh.element_size`, metres.
+    pub element_size: Option<f32>,
+    /// `--meshing`: `mesh.meshing`.
+    pub meshing: Option<MeshingMode>,
+    /// `--mesh-tolerance`: `mesh.tolerance`, a fraction of the mean irradiance.
+    pub mesh_tolerance: Option<f32>,
+    /// `--min-element-size`: `mesh.min_element_size`, metres.
+    pub min_element_size: Option<f32>,
+    /// `--max-elements`: `mesh.max_elements`.
+    pub max_elements: Option<usize>,
+    /// `--residual`: `solver.residual`.
+    pub residual: Option<f64>,
+    /// `--max-shots`: `solver.max_shots`.
+    pub max_shots: Option<usize>,
+    /// `--seed`: `solver.seed`.
+    pub seed: Option<u64>,
+    /// `--estimator`: `solver.estimator`.
+    pub estimator: Option<EstimatorKind>,
+    /// `--shooting-rays`: `solver.shooting_rays`.
+    pub shooting_rays: Option<usize>,
+    /// `--metering`: `metering.mode`.
+    pub metering: Option<MeteringMode>,
+    /// `--width`: `camera.width`, pixels.
+    pub width: Option<u32>,
+    /// `--height`: `camera.height`, pixels.
+    pub height: Option<u32>,
+    /// `--eye`: `camera.eye`, metres.
+    pub eye: Option<[f32; 3]>,
+    /// `--target`: `camera.target`, metres.
+    pub target: Option<[f32; 3]>,
+    /// `--fov`: `camera.fov_y_degrees`.
+    pub fov_y_degrees: Option<f32>,
+}
+
+impl Overrides {
+    /// Writes the mesh, solver and metering values into `desc` (the camera's
+    /// are applied by [`Overrides::apply_to_camera`], as a scene without a
+    /// camera gets its framing camera only once its bounds are known).
+    pub(super) fn apply(&self, desc: &mut SceneDesc) {
+        let mesh = &mut desc.mesh;
+        set_some(&mut mesh.element_size, self.element_size);
+        set(&mut mesh.meshing, self.meshing);
+        set_some(&mut mesh.tolerance, self.mesh_tolerance);
+        set_some(&mut mesh.min_element_size, self.min_element_size);
+        set_some(&mut mesh.max_elements, self.max_elements);
+        let solver = &mut desc.solver;
+        set(&mut solver.residual, self.residual);
+        set(&mut solver.max_shots, self.max_shots);
+        set(&mut solver.seed, self.seed);
+        set(&mut solver.estimator, self.estimator);
+        set(&mut solver.shooting_rays, self.shooting_rays);
+        set(&mut desc.metering.mode, self.metering);
+    }
+
+    /// Writes the camera values into `camera`.
+    pub(super) fn apply_to_camera(&self, camera: &mut CameraDesc) {
+        set(&mut camera.width, self.width);
+        set(&mut camera.height, self.height);
+        set(&mut camera.eye, self.eye);
+        set(&mut camera.target, self.target);
+        set(&mut camera.fov_y_degrees, self.fov_y_degrees);
+    }
+
+    /// Whether the view itself (not only the image size) is overridden.
+    pub(super) fn moves_camera(&self) -> bool {
+        self.eye.is_some() || self.target.is_some() || self.fov_y_degrees.is_some()
+    }
+
+    /// (setting, flag) of every value given. The camera's checks name the
+    /// camera as a whole, so its flags all answer to `camera`.
+    fn given(&self) -> Vec<(&'static str, &'static str)> {
+        [
+            (
+                self.element_size.is_some(),
+                "mesh.element_size",
+                "--element-size",
+            ),
+            (self.meshing.is_some(), "mesh.meshing", "--meshing"),
+            (
+                self.mesh_tolerance.is_some(),
+                "mesh.tolerance",
+                "--mesh-tolerance",
+            ),
+            (
+                self.min_element_size.is_some(),
+                "mesh.min_element_size",
+                "--min-element-size",
+            ),
+            (
+                self.max_elements.is_some(),
+                "mesh.max_elements",
+                "--max-elements",
+            ),
+            (self.residual.is_some(), "solver.residual", "--residual"),
+            (self.max_shots.is_some(), "solver.max_shots", "--max-shots"),
+            (self.seed.is_some(), "solver.seed", "--seed"),
+            (self.estimator.is_some(), "solver.estimator", "--estimator"),
+            (
+                self.shooting_rays.is_some(),
+                "solver.shooting_rays",
+                "--shooting-rays",
+            ),
+            (self.metering.is_some(), "metering.mode", "--metering"),
+            (self.width.is_some(), "camera", "--width"),
+            (self.height.is_some(), "camera", "--height"),
+            (self.eye.is_some(), "camera", "--eye"),
+            (self.target.is_some(), "camera", "--target"),
+            (self.fov_y_degrees.is_some(), "camera", "--fov"),
+        ]
+        .into_iter()
+        .filter(|&(given, _, _)| given)
+        .map(|(_, setting, flag)| (setting, flag))
+        .collect()
+    }
+
+    /// Adds the flags that set the setting an error is about:
+    /// `solver.residual: …` becomes `solver.residual (--residual): …`.
+    pub(super) fn name_flags(&self, error: Error) -> Error {
+        match error {
+            Error::InvalidScene { context, message } => {
+                let flags: Vec<&str> = self
+                    .given()
+                    .into_iter()
+                    .filter(|&(setting, _)| setting == context)
+                    .map(|(_, flag)| flag)
+                    .collect();
+                let context = if flags.is_empty() {
+                    context
+                } else {
+                    format!("{context} ({})", flags.join(", "))
+                };
+                Error::InvalidScene { context, message }
+            }
+            other => other,
+        }
+    }
+}
+
+fn set<T>(setting: &mut T, value: Option<T>) {
+    if let Some(v) = value {
+        *setting = v;
+    }
+}
+
+fn set_some<T>(setting: &mut Option<T>, value: Option<T>) {
+    if value.is_some() {
+        *setting = value;
+    }
+}

@@ -1,0 +1,426 @@
+//! The scene's settings as the stages read them: validated, defaults resolved.
+//!
+//! The scene file's `mesh`, `solver` and `metering` sections ([`super::desc`])
+//! are checked here, once, into [`Meshing`], [`SolverSettings`] and
+//! [`MeteringSettings`]; every range check of a setting lives in this file. The
+//! enums are shared by the description (they parse from RON by their variant
+//! names) and the command line (they parse as `clap::ValueEnum`s, in kebab
+//! case), so that a setting has one type wherever it is written.
+//!
+//! Every error names the setting as the scene file spells it (`solver.residual`);
+//! [`super::Overrides`] adds the flag when a command-line value was at fault.
+
+use super::desc::{MeshDesc, MeteringDesc, SolverDesc};
+use crate::error::{Error, Result};
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// Hard limit on the number of elements, to turn an absurd `element_size` into a
+/// clear error instead of an out-of-memory kill.
+pub const MAX_ELEMENTS: usize = 20_000_000;
+
+/// How surfaces are cut into elements.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, clap::ValueEnum)]
+pub enum MeshingMode {
+    /// A regular grid of `element_size` on every piece.
+    Uniform,
+    /// Start at `element_size`; split elements where the solution departs from
+    /// what they interpolate (docs/meshing.md). The default: on docs/meshing.md's
+    /// chart it reaches the finest uniform mesh's error with a fifth of its
+    /// elements or fewer.
+    #[default]
+    Adaptive,
+}
+
+/// Form-factor rule for source cells far from the receiver.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, clap::ValueEnum)]
+pub enum FarFieldRule {
+    /// The exact point-to-polygon form factor of every source cell.
+    #[default]
+    Exact,
+    /// Wallace, Elmquist & Haines' disk estimate cosθs·cosθr·ΔA/(πr² + ΔA).
+    Disk,
+}
+
+/// The unshot radiosity a shooter's source sample carries.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, clap::ValueEnum)]
+pub enum SourceRadiosity {
+    /// Interpolated at the sample's own position: a wall shoots as it is lit.
+    #[default]
+    Interpolated,
+    /// The patch's area-weighted average (classic progressive refinement): right
+    /// only when patches are small enough that their radiosity is uniform.
+    PatchAverage,
+}
+
+/// Which form-factor estimator distributes each shot.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, clap::ValueEnum)]
+pub enum EstimatorKind {
+    /// Source-to-vertex ray casting with exact near-field form factors
+    /// (`form_factor::SourceToVertex`).
+    #[default]
+    Vertex,
+    /// Monte Carlo shooting: `shooting_rays` cosine-distributed rays per shot,
+    /// each carrying its share of the power to the element it hits
+    /// (`form_factor::Shooting`).
+    Shooting,
+}
+
+/// The scalar taken of a diffusor's RGB irradiance before the median.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, clap::ValueEnum)]
+pub enum MeterScalar {
+    /// Rec. 709 luminance Y.
+    #[default]
+    Luminance,
+    /// (r + g + b) / 3.
+    Mean,
+    /// max(r, g, b).
+    Max,
+}
+
+/// Which metering turns radiance into display values (the formulas are in
+/// `display_mapping`).
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq)]
+pub enum MeteringMode {
+    /// Incident light metering with white diffusors.
+    #[default]
+    Incident,
+    /// Reflected light: the mean pixel luminance maps to 0.5.
+    Mean,
+    /// Reflected light: Reinhard et al.'s log-average with key 0.18.
+    LogAverage,
+    /// Reflected light: Ward's contrast-based scale factor.
+    Ward,
+    /// A fixed scale M (sr·m²·W⁻¹, finite and > 0): display = clip(M·L).
+    Fixed(f32),
+}
+
+/// The command line's spelling: `incident`, `mean`, `log-average`, `ward` or
+/// `fixed:M`. `Fixed` carries a number, so this is the one enum that is not a
+/// `clap::ValueEnum`. Only the syntax is checked here; M's range is checked
+/// with the scene's other settings ([`MeteringSettings::checked`]).
+impl std::str::FromStr for MeteringMode {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "incident" => Ok(Self::Incident),
+            "mean" => Ok(Self::Mean),
+            "log-average" => Ok(Self::LogAverage),
+            "ward" => Ok(Self::Ward),
+            _ => match s.strip_prefix("fixed:").map(str::parse::<f32>) {
+                Some(Ok(m)) => Ok(Self::Fixed(m)),
+                _ => Err(format!(
+                    "'{s}': expected incident, mean, log-average, ward or fixed:M"
+                )),
+            },
+        }
+    }
+}
+
+/// How many rays a final gather spends.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GatherSettings {
+    /// Shadow rays per emitter piece for an emitter subtending up to 0.1π sr; more
+    /// (up to 16×) for emitters that look larger.
+    #[serde(default = "default_direct")]
+    pub direct_samples: u32,
+    /// Cosine-distributed rays for the indirect part (rounded to a square).
+    #[serde(default = "default_indirect")]
+    pub indirect_samples: u32,
+}
+
+fn default_direct() -> u32 {
+    16
+}
+fn default_indirect() -> u32 {
+    256
+}
+
+impl GatherSettings {
+    /// `indirect` cosine rays and a sixteenth as many shadow rays per emitter
+    /// (at least 16): the split the command line's `--gather N` uses.
+    pub fn with_indirect(indirect: u32) -> Self {
+        Self {
+            direct_samples: (indirect / 16).max(16),
+            indirect_samples: indirect,
+        }
+    }
+}
+
+impl Default for GatherSettings {
+    fn default() -> Self {
+        Self {
+            direct_samples: default_direct(),
+            indirect_samples: default_indirect(),
+        }
+    }
+}
+
+/// Meshing settings with their defaults resolved (`mesh` in the scene file).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Meshing {
+    /// Uniform or adaptive.
+    pub mode: MeshingMode,
+    /// Adaptive split tolerance: the largest variation of reflected radiosity
+    /// across an element, as a fraction of the scene's mean (> 0).
+    pub tolerance: f32,
+    /// No element edge is split below this length, metres (> 0).
+    pub min_element_size: f32,
+    /// Element count refinement stops before; `None`: 16 × the starting count,
+    /// at least [`Meshing::MIN_DEFAULT_MAX_ELEMENTS`].
+    pub max_elements: Option<usize>,
+}
+
+impl Meshing {
+    /// Default split tolerance.
+    pub const DEFAULT_TOLERANCE: f32 = 0.05;
+    /// Default minimum element size as a fraction of the scene's diagonal.
+    pub const DEFAULT_MIN_SIZE_FRACTION: f32 = 1.0 / 400.0;
+    /// The default element limit is never below this.
+    pub const MIN_DEFAULT_MAX_ELEMENTS: usize = 20_000;
+
+    /// Resolves and checks a scene file's `mesh` settings for a scene whose
+    /// bounding box has this diagonal (metres).
+    pub fn checked(desc: &MeshDesc, diagonal: f32) -> Result<Self> {
+        let tolerance = desc.tolerance.unwrap_or(Self::DEFAULT_TOLERANCE);
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            return Err(Error::invalid(
+                "mesh.tolerance",
+                format!("{tolerance} must be a positive fraction"),
+            ));
+        }
+        let min_element_size = desc
+            .min_element_size
+            .unwrap_or(diagonal * Self::DEFAULT_MIN_SIZE_FRACTION);
+        if !(min_element_size.is_finite() && min_element_size > 0.0) {
+            return Err(Error::invalid(
+                "mesh.min_element_size",
+                format!("{min_element_size} m must be a positive length"),
+            ));
+        }
+        if desc.max_elements == Some(0) {
+            return Err(Error::invalid("mesh.max_elements", "0 must be at least 1"));
+        }
+        Ok(Self {
+            mode: desc.meshing,
+            tolerance,
+            min_element_size,
+            max_elements: desc.max_elements,
+        })
+    }
+
+    /// The element limit for a mesh that starts with `initial` elements.
+    pub fn element_limit(&self, initial: usize) -> usize {
+        self.max_elements
+            .unwrap_or((16 * initial).max(Self::MIN_DEFAULT_MAX_ELEMENTS))
+            .min(MAX_ELEMENTS)
+    }
+}
+
+/// The scene file's `mesh.element_size` with its default (the diagonal / 40)
+/// resolved: metres, finite and > 0.
+pub fn element_size(desc: &MeshDesc, diagonal: f32) -> Result<f32> {
+    let size = desc.element_size.unwrap_or(diagonal / 40.0);
+    if size.is_finite() && size > 0.0 {
+        Ok(size)
+    } else {
+        Err(Error::invalid(
+            "mesh.element_size",
+            format!("{size} m must be a positive length"),
+        ))
+    }
+}
+
+/// Progressive refinement settings, checked (`solver` in the scene file).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverSettings {
+    /// Stop when the unshot power is below this fraction of the emitted power,
+    /// in (0, 1).
+    pub residual: f64,
+    /// Stop after this many shots even if the residual is not reached.
+    pub max_shots: usize,
+    /// Source cells (shadow-ray targets) per shot before near-field
+    /// subdivision, 1 … 65 536.
+    pub shooter_cells: usize,
+    /// Rule for far source cells.
+    pub far_field: FarFieldRule,
+    /// What unshot radiosity a source sample carries.
+    pub source_radiosity: SourceRadiosity,
+    /// Add the ambient term (the estimated effect of unshot power) to what is
+    /// displayed and metered.
+    pub ambient: bool,
+    /// Seed of every random choice (sample jitter).
+    pub seed: u64,
+    /// Overshooting: each shot also sends the shooter's estimated share of the
+    /// ambient light, leaving it a negative unshot that later shots correct.
+    pub overshoot: bool,
+    /// Form-factor estimator.
+    pub estimator: EstimatorKind,
+    /// Rays per shot of the `Shooting` estimator, 1 … 2²⁶.
+    pub shooting_rays: usize,
+}
+
+impl SolverSettings {
+    /// Checks a scene file's `solver` settings.
+    pub fn checked(s: &SolverDesc) -> Result<Self> {
+        if !(s.residual.is_finite() && s.residual > 0.0 && s.residual < 1.0) {
+            return Err(Error::invalid(
+                "solver.residual",
+                format!("{} must be in (0, 1)", s.residual),
+            ));
+        }
+        if s.shooter_cells == 0 || s.shooter_cells > 1 << 16 {
+            return Err(Error::invalid(
+                "solver.shooter_cells",
+                format!("{} must be between 1 and 65536", s.shooter_cells),
+            ));
+        }
+        if s.shooting_rays == 0 || s.shooting_rays > 1 << 26 {
+            return Err(Error::invalid(
+                "solver.shooting_rays",
+                format!("{} must be between 1 and 67108864", s.shooting_rays),
+            ));
+        }
+        Ok(Self {
+            residual: s.residual,
+            max_shots: s.max_shots,
+            shooter_cells: s.shooter_cells,
+            far_field: s.far_field,
+            source_radiosity: s.source_radiosity,
+            ambient: s.ambient,
+            seed: s.seed,
+            overshoot: s.overshoot,
+            estimator: s.estimator,
+            shooting_rays: s.shooting_rays,
+        })
+    }
+}
+
+impl Default for SolverSettings {
+    /// The scene file's defaults.
+    fn default() -> Self {
+        Self::checked(&SolverDesc::default()).expect("the default solver settings are valid")
+    }
+}
+
+/// A hand-placed diffusor, checked: finite position and a finite, non-zero
+/// (not necessarily unit) normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlacedDiffusor {
+    /// Position, metres; it should lie on (or within a few millimetres of) a surface.
+    pub position: [f32; 3],
+    /// Normal of the white diffusing surface.
+    pub normal: [f32; 3],
+}
+
+/// Incident light metering settings, checked (`metering` in the scene file).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeteringSettings {
+    /// Automatic diffusor grid on the image plane, columns × rows, each 1 … 1024.
+    pub grid: [u32; 2],
+    /// Exposure bias c (finite, > 0): the display value is clip(c·m·L).
+    pub exposure_bias: f32,
+    /// Scalar of the RGB irradiance used for the median.
+    pub scalar: MeterScalar,
+    /// Hand-placed diffusors; when given they replace the automatic grid.
+    pub diffusors: Option<Vec<PlacedDiffusor>>,
+    /// Measure each diffusor by a final gather instead of reading the
+    /// interpolated solution.
+    pub gather: Option<GatherSettings>,
+    /// Incident metering, or a reflected-light baseline to compare.
+    pub mode: MeteringMode,
+}
+
+impl MeteringSettings {
+    /// Checks a scene file's `metering` settings.
+    pub fn checked(m: &MeteringDesc) -> Result<Self> {
+        if m.grid[0] == 0 || m.grid[1] == 0 || m.grid[0] > 1024 || m.grid[1] > 1024 {
+            return Err(Error::invalid(
+                "metering.grid",
+                format!("{:?} must have 1 to 1024 columns and rows", m.grid),
+            ));
+        }
+        if !(m.exposure_bias.is_finite() && m.exposure_bias > 0.0) {
+            return Err(Error::invalid(
+                "metering.exposure_bias",
+                format!("{} must be finite and > 0", m.exposure_bias),
+            ));
+        }
+        if let MeteringMode::Fixed(scale) = m.mode
+            && !(scale.is_finite() && scale > 0.0)
+        {
+            return Err(Error::invalid(
+                "metering.mode",
+                format!("Fixed({scale}): the scale M must be finite and > 0"),
+            ));
+        }
+        let diffusors = match &m.diffusors {
+            None => None,
+            Some(list) => Some(
+                list.iter()
+                    .enumerate()
+                    .map(|(i, d)| {
+                        let n = Vec3::from(d.normal);
+                        if !Vec3::from(d.position).is_finite()
+                            || !n.is_finite()
+                            || n.length_squared() == 0.0
+                        {
+                            return Err(Error::invalid(
+                                format!("metering.diffusors[{i}]"),
+                                "position must be finite and normal finite and non-zero",
+                            ));
+                        }
+                        Ok(PlacedDiffusor {
+                            position: d.position,
+                            normal: d.normal,
+                        })
+                    })
+                    .collect::<Result<Vec<_>>>()?,
+            ),
+        };
+        Ok(Self {
+            grid: m.grid,
+            exposure_bias: m.exposure_bias,
+            scalar: m.scalar,
+            diffusors,
+            gather: m.gather,
+            mode: m.mode,
+        })
+    }
+}
+
+impl Default for MeteringSettings {
+    /// The scene file's defaults.
+    fn default() -> Self {
+        Self::checked(&MeteringDesc::default()).expect("the default metering settings are valid")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid() {
+        assert_eq!(SolverSettings::default().residual, 1e-3);
+        assert_eq!(MeteringSettings::default().grid, [10, 10]);
+    }
+
+    #[test]
+    fn metering_modes_parse_and_the_scale_is_checked_with_the_settings() {
+        assert_eq!("ward".parse::<MeteringMode>(), Ok(MeteringMode::Ward));
+        assert_eq!(
+            "fixed:2.5".parse::<MeteringMode>(),
+            Ok(MeteringMode::Fixed(2.5))
+        );
+        assert!("median".parse::<MeteringMode>().is_err());
+        let desc = MeteringDesc {
+            mode: "fixed:-1".parse().unwrap(),
+            ..Default::default()
+        };
+        let err = MeteringSettings::checked(&desc).unwrap_err().to_string();
+        assert!(err.starts_with("metering.mode: Fixed(-1)"), "{err}");
+    }
+}
