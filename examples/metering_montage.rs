@@ -37,18 +37,21 @@ fn main() -> Result<(), diffusor::Error> {
         }
         let rendered = pipeline::render(&scene, |_| true)?;
         for (row, &mode) in modes.iter().enumerate() {
-            let mut metering = rendered.metering.clone();
-            metering.use_baseline(mode, &rendered.image);
+            let (mapping, _) = diffusor::display_mapping::Mapping::choose(
+                mode,
+                &rendered.metering,
+                &rendered.image.pixels,
+            );
             let mean: f32 = rendered
                 .image
                 .pixels
                 .iter()
-                .map(|&p| diffusor::color::luminance(metering.display(p)))
+                .map(|&p| diffusor::color::luminance(mapping.display(p)))
                 .sum::<f32>()
                 / rendered.image.pixels.len() as f32;
             println!("{name:>6} | {mode:?}: mean display {mean:.3}");
             for (i, p) in rendered.image.pixels.iter().enumerate() {
-                let d = metering.display(*p).to_array().map(srgb_u8);
+                let d = mapping.display(*p).to_array().map(srgb_u8);
                 let (x, y) = (i as u32 % size, i as u32 / size);
                 canvas.put_pixel(col as u32 * size + x, row as u32 * size + y, image::Rgb(d));
             }

@@ -31,7 +31,7 @@ fn main() -> Result<(), diffusor::Error> {
         m.median_irradiance,
         m.scale
     );
-    view::write_png(&out, &rendered.image, m)?;
+    view::write_png(&out, &rendered.image, &rendered.mapping)?;
     println!("wrote {}", out.display());
     Ok(())
 }

@@ -12,12 +12,16 @@
 //! Ward's formula needs absolute luminance in cd/m²: the scene's radiance is
 //! taken as W·sr⁻¹·m⁻² of 555 nm light (683 lm/W, [`LUMENS_PER_WATT`]) and the
 //! display maximum is [`WARD_DISPLAY_MAX`] = 100 cd/m²; L_wa is the pixels'
-//! log-average luminance. The reflected-light modes use only covered pixels
-//! (the background is not part of the scene).
+//! log-average luminance. The reflected-light modes read only lit pixels
+//! (luminance > 0): the background, back faces and unlit surfaces are left out.
+//!
+//! The mapping is chosen after rasterizing ([`Mapping::choose`]): incident
+//! metering from the diffusors alone, the baselines from the raw pixels. The
+//! view then applies whichever was chosen.
 
 use crate::color::luminance;
+use crate::meter::Metering;
 use crate::scene::MeteringMode;
-use crate::view::RadianceImage;
 use glam::Vec3;
 use serde::Serialize;
 
@@ -63,11 +67,33 @@ impl Mapping {
         }
     }
 
-    /// The mapping of a reflected-light `mode` for an image; `None` for
-    /// `Incident`, which needs the diffusors, or an image with no lit pixel.
-    pub fn for_image(mode: MeteringMode, image: &RadianceImage, bias: f32) -> Option<Mapping> {
-        let ys: Vec<f32> = image
-            .pixels
+    /// Incident metering's clip(c·m·L), from the diffusors' m and the exposure
+    /// bias c.
+    pub fn incident(metering: &Metering) -> Mapping {
+        Mapping::Linear {
+            scale: metering.exposure_bias * metering.scale,
+        }
+    }
+
+    /// The mapping `mode` asks for: incident metering from `metering`, a
+    /// reflected-light baseline from the raw `pixels` (W·sr⁻¹·m⁻²). Returns the
+    /// mode actually used with it: a baseline falls back to incident metering
+    /// when no pixel is lit.
+    pub fn choose(
+        mode: MeteringMode,
+        metering: &Metering,
+        pixels: &[Vec3],
+    ) -> (Mapping, MeteringMode) {
+        match Self::for_pixels(mode, pixels, metering.exposure_bias) {
+            Some(mapping) => (mapping, mode),
+            None => (Self::incident(metering), MeteringMode::Incident),
+        }
+    }
+
+    /// The mapping of a reflected-light `mode` for raw pixels; `None` for
+    /// `Incident`, which needs the diffusors, or pixels with no light.
+    pub fn for_pixels(mode: MeteringMode, pixels: &[Vec3], bias: f32) -> Option<Mapping> {
+        let ys: Vec<f32> = pixels
             .iter()
             .map(|&p| luminance(p))
             .filter(|&y| y > 0.0)
@@ -112,21 +138,15 @@ impl Mapping {
 mod tests {
     use super::*;
 
-    fn image(values: &[f32]) -> RadianceImage {
-        RadianceImage {
-            width: values.len() as u32,
-            height: 1,
-            pixels: values.iter().map(|&v| Vec3::splat(v)).collect(),
-            covered: values.len(),
-            depth: vec![0.0; values.len()],
-        }
+    fn image(values: &[f32]) -> Vec<Vec3> {
+        values.iter().map(|&v| Vec3::splat(v)).collect()
     }
 
     #[test]
     fn mean_maps_the_mean_to_one_half_whatever_the_level() {
         for level in [0.01f32, 1.0, 300.0] {
             let img = image(&[level, 2.0 * level, 3.0 * level]);
-            let m = Mapping::for_image(MeteringMode::Mean, &img, 1.0).unwrap();
+            let m = Mapping::for_pixels(MeteringMode::Mean, &img, 1.0).unwrap();
             assert!((m.display(Vec3::splat(2.0 * level)).x - 0.5).abs() < 1e-5);
         }
     }
@@ -134,7 +154,7 @@ mod tests {
     #[test]
     fn reinhard_maps_the_log_average_near_the_key_and_the_brightest_to_white() {
         let img = image(&[0.5, 1.0, 2.0]);
-        let m = Mapping::for_image(MeteringMode::LogAverage, &img, 1.0).unwrap();
+        let m = Mapping::for_pixels(MeteringMode::LogAverage, &img, 1.0).unwrap();
         // Log-average 1.0 → L_s = 0.18, L_w = 0.36 → L_d = 0.18(1 + 0.18/0.36²)/1.18
         // = 0.3644.
         assert!((m.display(Vec3::ONE).x - 0.3644).abs() < 1e-3);
@@ -145,7 +165,7 @@ mod tests {
     fn ward_scale_is_one_at_half_the_display_maximum() {
         // World adaptation = L_dmax/2 gives s = 1: n = L / L_dmax in cd/m².
         let l = WARD_DISPLAY_MAX / 2.0 / LUMENS_PER_WATT;
-        let m = Mapping::for_image(MeteringMode::Ward, &image(&[l]), 1.0).unwrap();
+        let m = Mapping::for_pixels(MeteringMode::Ward, &image(&[l]), 1.0).unwrap();
         assert!((m.display(Vec3::splat(l)).x - 0.5).abs() < 1e-4);
     }
 }

@@ -9,14 +9,12 @@
 
 use crate::camera::Camera;
 use crate::color::luminance;
-use crate::display_mapping::Mapping;
 use crate::error::{Error, Result};
 use crate::final_gather::FinalGather;
 use crate::mesh::Mesh;
 use crate::ray_caster::RayCaster;
-use crate::scene::{MeterScalar, MeteringMode, MeteringSettings};
+use crate::scene::{MeterScalar, MeteringSettings};
 use crate::solve::Solution;
-use crate::view::RadianceImage;
 use glam::Vec3;
 use serde::Serialize;
 use std::f32::consts::PI;
@@ -48,31 +46,8 @@ pub struct Metering {
     pub median_irradiance: f32,
     /// Scale factor m = π / median, sr·W⁻¹·m² (radiance → display value).
     pub scale: f32,
-    /// Exposure bias c.
+    /// Exposure bias c: incident metering displays clip(c·m·L)
     pub exposure_bias: f32,
-    /// The mapping actually applied: clip(c·m·L) for incident metering, or the
-    /// reflected-light baseline set by [`Metering::use_baseline`].
-    pub mapping: Mapping,
-    /// Which mode chose `mapping`.
-    pub mode: MeteringMode,
-}
-
-impl Metering {
-    /// Replaces incident metering by a reflected-light baseline computed from
-    /// the raw image (no change for `Incident`, or for an image with no light).
-    pub fn use_baseline(&mut self, mode: MeteringMode, image: &RadianceImage) {
-        if let Some(mapping) = Mapping::for_image(mode, image, self.exposure_bias) {
-            self.mapping = mapping;
-            self.mode = mode;
-        }
-    }
-
-    /// Display value in [0, 1] of a raw radiance (W·sr⁻¹·m⁻²): clip(c·m·L) for
-    /// incident metering.
-    #[inline]
-    pub fn display(&self, radiance: Vec3) -> Vec3 {
-        self.mapping.display(radiance)
-    }
 }
 
 /// The scalar f(r, g, b) of a diffusor's irradiance.
@@ -187,10 +162,6 @@ pub fn meter(
         median_irradiance: median,
         scale: PI / median,
         exposure_bias: settings.exposure_bias,
-        mapping: Mapping::Linear {
-            scale: settings.exposure_bias * PI / median,
-        },
-        mode: MeteringMode::Incident,
     })
 }
 

@@ -3,13 +3,14 @@
 //! scene → mesh → BVH → solve → meter → raster. The command line and the
 //! scene-level tests both go through here, so what is tested is what runs.
 
+use crate::display_mapping::Mapping;
 use crate::error::Result;
 use crate::final_gather::FinalGather;
 use crate::mesh::Mesh;
 use crate::meter::{Metering, meter};
 use crate::ray_caster::RayCaster;
 use crate::report::{PhaseTimes, Report};
-use crate::scene::{GatherSettings, MeshingMode, Scene};
+use crate::scene::{GatherSettings, MeshingMode, MeteringMode, Scene};
 use crate::solve::{Progress, ProgressiveSolver, Solution, adaptive};
 use crate::view::{RadianceImage, rasterize};
 use glam::Vec3;
@@ -24,8 +25,14 @@ pub struct Rendered {
     pub caster: RayCaster,
     /// The radiosity solution.
     pub solution: Solution,
-    /// The metering result.
+    /// The diffusors and m.
     pub metering: Metering,
+    /// The display mapping applied to `image`: incident metering's clip(c·m·L)
+    /// or the reflected-light baseline the scene asks for.
+    pub mapping: Mapping,
+    /// The mode that chose `mapping` (a baseline falls back to `Incident` on
+    /// an image with no light).
+    pub metering_mode: MeteringMode,
     /// The raw radiance image.
     pub image: RadianceImage,
     /// Seconds per phase (load and write are filled in by the caller).
@@ -160,7 +167,7 @@ impl Solved {
     pub fn render_with(self, scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         let mut times = self.times.clone();
         let t = Instant::now();
-        let mut metering = self.meter(scene)?;
+        let metering = self.meter(scene)?;
         times.meter = t.elapsed().as_secs_f64();
 
         let t = Instant::now();
@@ -177,7 +184,8 @@ impl Solved {
             ),
         };
         let image = rasterize(&scene.camera, &self.mesh, &radiance);
-        metering.use_baseline(scene.metering.mode, &image);
+        let (mapping, metering_mode) =
+            Mapping::choose(scene.metering.mode, &metering, &image.pixels);
         times.raster = t.elapsed().as_secs_f64();
 
         Ok(Rendered {
@@ -185,6 +193,8 @@ impl Solved {
             caster: self.caster,
             solution: self.solution,
             metering,
+            mapping,
+            metering_mode,
             image,
             times,
         })
@@ -247,5 +257,6 @@ impl Rendered {
             Some(&self.metering),
             self.times.clone(),
         )
+        .with_display(self.mapping, self.metering_mode)
     }
 }

@@ -1,8 +1,9 @@
 //! The machine-readable record of a run (`--report report.json`).
 
+use crate::display_mapping::Mapping;
 use crate::mesh::Mesh;
 use crate::meter::Metering;
-use crate::scene::Scene;
+use crate::scene::{MeteringMode, Scene};
 use crate::solve::{Solution, SolveStats, StopReason};
 use serde::Serialize;
 
@@ -59,6 +60,11 @@ pub struct Report {
     pub m: Option<f32>,
     /// Metering details; `null` without metering.
     pub metering: Option<Metering>,
+    /// The display mapping the image was written with; `null` without an image.
+    pub display_mapping: Option<Mapping>,
+    /// The metering mode that chose it (`Incident`, or a reflected-light
+    /// baseline); `null` without an image.
+    pub metering_mode: Option<MeteringMode>,
     /// Ambient irradiance added for display, W·m⁻².
     pub ambient: [f32; 3],
     /// Seconds per phase.
@@ -113,12 +119,23 @@ impl Report {
             median_irradiance: metering.map(|m| m.median_irradiance),
             m: metering.map(|m| m.scale),
             metering: metering.cloned(),
+            display_mapping: None,
+            metering_mode: None,
             ambient: solution.ambient.to_array(),
             seconds,
             peak_memory_bytes: peak_memory_bytes(),
             warnings: mesh.warnings.clone(),
             notes,
         }
+    }
+}
+
+impl Report {
+    /// The report of a run that wrote an image with `mapping`, chosen by `mode`.
+    pub fn with_display(mut self, mapping: Mapping, mode: MeteringMode) -> Self {
+        self.display_mapping = Some(mapping);
+        self.metering_mode = Some(mode);
+        self
     }
 }
 

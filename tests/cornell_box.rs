@@ -23,7 +23,7 @@ fn cornell_box_renders_plausibly_without_leaks() {
     );
 
     // Red wall on the image's left, green on its right, in the displayed image.
-    let shown = |x: usize, y: usize| r.metering.display(r.image.pixels[y * w + x]);
+    let shown = |x: usize, y: usize| r.mapping.display(r.image.pixels[y * w + x]);
     let red = shown(w / 16, h / 2);
     let green = shown(w - w / 16, h / 2);
     println!("left wall {red}, right wall {green}");

@@ -7,6 +7,7 @@
 //! a value fails.
 
 use diffusor::color::srgb_encode;
+use diffusor::display_mapping::Mapping;
 use diffusor::export::{ColorMode, ExportMesh};
 use diffusor::mesh::Mesh;
 use diffusor::pipeline::{self, Solved};
@@ -178,7 +179,7 @@ fn glb_round_trips_through_the_gltf_crate() {
     let blob = gltf.blob.as_deref().unwrap();
     let meshes = read_gltf(&gltf.document, blob, None);
     let l = radiance(&solved.mesh, &solved);
-    let display = |v: usize| metering.display(l[v]);
+    let display = |v: usize| Mapping::incident(&metering).display(l[v]);
     check_gltf_meshes(&scene, &solved, &meshes, &display, &|_| unreachable!());
     // The metered colours are neither all black nor all clipped to white.
     let shades: std::collections::BTreeSet<_> =
@@ -234,7 +235,7 @@ fn gltf_with_bin_carries_raw_radiance_and_irradiance() {
             ColorMode::Radiance => l[v],
             _ => solved.solution.shown_irradiance(v),
         };
-        let display = |v: usize| metering.display(l[v]);
+        let display = |v: usize| Mapping::incident(&metering).display(l[v]);
         check_gltf_meshes(&scene, &solved, &meshes, &display, &expected);
         // Raw values are unclipped: the lamp's radiance (8 W·sr⁻¹·m⁻² red) is
         // far beyond display white.
@@ -342,7 +343,7 @@ fn ply_round_trips_display_bytes_and_raw_floats() {
         for (v, p) in ply.vertices.iter().enumerate() {
             let pos = mesh.vertices[v].position;
             assert_eq!([p["x"], p["y"], p["z"]], pos.as_dvec3().to_array());
-            let want = metering
+            let want = Mapping::incident(&metering)
                 .display(l[v])
                 .to_array()
                 .map(|c| srgb_encode(c) * 255.0);
@@ -435,7 +436,10 @@ fn obj_round_trips_through_tobj() {
             let v = by_key[&key(p, n)];
             assert!(!seen[v], "vertex {v} twice");
             seen[v] = true;
-            let want = metering.display(l[v]).to_array().map(srgb_encode);
+            let want = Mapping::incident(&metering)
+                .display(l[v])
+                .to_array()
+                .map(srgb_encode);
             let got = [0, 1, 2].map(|c| m.vertex_color[3 * k + c]);
             assert_eq!(got, want, "vertex {v}");
             let patch_material = {
@@ -484,8 +488,8 @@ fn a_saved_solution_renders_the_same_images_new_views_included() {
             dir.join(format!("{name}-a.png")),
             dir.join(format!("{name}-b.png")),
         );
-        view::write_png(&a, &expected.image, &expected.metering).unwrap();
-        view::write_png(&b, &again.image, &again.metering).unwrap();
+        view::write_png(&a, &expected.image, &expected.mapping).unwrap();
+        view::write_png(&b, &again.image, &again.mapping).unwrap();
         assert_eq!(
             std::fs::read(&a).unwrap(),
             std::fs::read(&b).unwrap(),

@@ -118,7 +118,7 @@ fn incident_metering_shows_albedo() {
         let shown = support::patch_mean(
             &r.mesh,
             &(0..r.mesh.vertices.len())
-                .map(|v| r.metering.display(r.solution.radiance(&r.mesh, v)))
+                .map(|v| r.mapping.display(r.solution.radiance(&r.mesh, v)))
                 .collect::<Vec<Vec3>>(),
             &[patch],
         );

@@ -37,7 +37,7 @@ fn mean_display(rho: f32, mode: &str) -> f32 {
         .pixels
         .iter()
         .filter(|p| p.max_element() > 0.0)
-        .map(|&p| luminance(r.metering.display(p)))
+        .map(|&p| luminance(r.mapping.display(p)))
         .collect();
     shown.iter().sum::<f32>() / shown.len() as f32
 }

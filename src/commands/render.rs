@@ -65,7 +65,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     rendered.times.load = load_time;
 
     let t = Instant::now();
-    let mut pixels = view::display_pixels(&rendered.image, &rendered.metering);
+    let mut pixels = view::display_pixels(&rendered.image, &rendered.mapping);
     if args.wireframe {
         // The raster used the scene's camera; the overlay must project the same.
         view::wireframe::draw_wireframe(

@@ -17,6 +17,7 @@ pub mod gltf;
 pub mod obj;
 pub mod ply;
 
+use crate::display_mapping::Mapping;
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::meter::Metering;
@@ -186,8 +187,10 @@ impl ExportMesh {
     ) -> Result<Self> {
         let n = mesh.vertices.len();
         let radiance: Vec<Vec3> = (0..n).map(|v| solution.radiance(mesh, v)).collect();
-        let display: Option<Vec<Vec3>> =
-            metering.map(|m| radiance.iter().map(|&l| m.display(l)).collect());
+        let display: Option<Vec<Vec3>> = metering.map(|m| {
+            let mapping = Mapping::incident(m);
+            radiance.iter().map(|&l| mapping.display(l)).collect()
+        });
         let colors = match mode {
             ColorMode::Display => display.clone().ok_or_else(|| {
                 Error::Metering("display colours need the metering scale m".into())

@@ -8,25 +8,25 @@ pub mod raster;
 pub mod wireframe;
 
 use crate::color::srgb_u8;
+use crate::display_mapping::Mapping;
 use crate::error::{Error, Result};
-use crate::meter::Metering;
 use crate::output_file;
 pub use raster::{RadianceImage, rasterize};
 use std::io::Cursor;
 use std::path::Path;
 
 /// 8-bit sRGB pixels (RGB, row-major) of a metered radiance image.
-pub fn display_pixels(image: &RadianceImage, metering: &Metering) -> Vec<u8> {
+pub fn display_pixels(image: &RadianceImage, mapping: &Mapping) -> Vec<u8> {
     image
         .pixels
         .iter()
-        .flat_map(|&l| metering.display(l).to_array().map(srgb_u8))
+        .flat_map(|&l| mapping.display(l).to_array().map(srgb_u8))
         .collect()
 }
 
 /// Writes the metered image as an 8-bit sRGB PNG (atomically).
-pub fn write_png(path: &Path, image: &RadianceImage, metering: &Metering) -> Result<()> {
-    let pixels = display_pixels(image, metering);
+pub fn write_png(path: &Path, image: &RadianceImage, mapping: &Mapping) -> Result<()> {
+    let pixels = display_pixels(image, mapping);
     write_png_pixels(path, image.width, image.height, &pixels)
 }
 
