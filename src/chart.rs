@@ -11,11 +11,9 @@
 
 use crate::error::{Error, Result};
 use crate::error_metrics::relative_rms;
-use crate::mesh::Mesh;
+use crate::pipeline::{self, Solved};
 use crate::probe::{ProbePoint, Status, probe_solution};
-use crate::ray_caster::RayCaster;
-use crate::scene::{EstimatorKind, Scene};
-use crate::solve::ProgressiveSolver;
+use crate::scene::{EstimatorKind, MeshingMode, Scene};
 use glam::Vec3;
 use plotters::prelude::*;
 use serde::Serialize;
@@ -69,10 +67,11 @@ pub fn sweep(
                         s.solver.shooting_rays = [16_384, 65_536, 262_144][level]
                     }
                 }
+                // The sweep compares estimators on uniform meshes.
+                s.element_size = size;
+                s.meshing.mode = MeshingMode::Uniform;
                 let t = Instant::now();
-                let mesh = Mesh::build(&s, size)?;
-                let caster = RayCaster::new(&mesh);
-                let solution = ProgressiveSolver::new(&mesh, &caster, &s.solver)?.run(|_| true);
+                let Solved { mesh, solution, .. } = pipeline::solve(&s, |_| true)?;
                 let seconds = t.elapsed().as_secs_f64();
                 let tol = crate::probe::DEFAULT_TOLERANCE * mesh.scene_diagonal;
                 let got = probe_solution(&mesh, &solution, points, tol);

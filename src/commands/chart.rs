@@ -2,12 +2,10 @@
 
 use super::{CameraArgs, SolveArgs, load_with};
 use clap::Args;
-use diffusor::mesh::Mesh;
 use diffusor::probe::{self, ProbePoint};
-use diffusor::ray_caster::RayCaster;
 use diffusor::reference::Reference;
 use diffusor::scene::MeshingMode;
-use diffusor::{Error, chart, output_file};
+use diffusor::{Error, chart, output_file, pipeline};
 use std::path::PathBuf;
 
 /// Arguments of `diffusor chart`.
@@ -44,8 +42,7 @@ pub fn run(args: ChartArgs) -> Result<(), Error> {
         ));
     }
     let scene = load_with(&args.solve, &args.camera.add_to(args.solve.overrides()))?;
-    let mesh = Mesh::build(&scene, scene.element_size)?;
-    let caster = RayCaster::new(&mesh);
+    let pipeline::Prepared { mesh, caster, .. } = pipeline::prepare(&scene)?;
     let points: Vec<ProbePoint> = match &args.points {
         Some(p) => probe::read_points(p)?,
         None => {

@@ -258,3 +258,17 @@ pub fn solve_with_progress(
     );
     diffusor::pipeline::solve(scene, |p| progress.observe(p))
 }
+
+/// [`solve_with_progress`] of a scene already meshed by [`diffusor::pipeline::prepare`].
+pub fn solve_prepared_with_progress(
+    prepared: diffusor::pipeline::Prepared,
+    scene: &Scene,
+    args: &SolveArgs,
+) -> Result<diffusor::pipeline::Solved, Error> {
+    let mut progress = progress::SolveProgress::new(
+        args.verbosity(),
+        scene.solver.residual,
+        scene.solver.max_shots,
+    );
+    prepared.solve(scene, |p| progress.observe(p))
+}

@@ -4,13 +4,11 @@
 use super::{SolveArgs, load};
 use clap::Args;
 use diffusor::final_gather::FinalGather;
-use diffusor::mesh::Mesh;
 use diffusor::probe::{self, Status};
-use diffusor::ray_caster::RayCaster;
 use diffusor::reference::Reference;
-use diffusor::scene::{GatherSettings, MeshingMode};
-use diffusor::solve::{ProgressiveSolver, SolveStats, adaptive};
-use diffusor::{Error, error_metrics, output_file};
+use diffusor::scene::GatherSettings;
+use diffusor::solve::SolveStats;
+use diffusor::{Error, error_metrics, output_file, pipeline};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -84,7 +82,20 @@ struct Seconds {
     write: f64,
 }
 
-/// Runs `diffusor probe`.
+/// What a probe run read at the points, and how.
+struct Probed {
+    results: Vec<probe::ProbeResult>,
+    /// The solve's statistics and ambient term (`None` for the reference).
+    solve: Option<(SolveStats, [f32; 3])>,
+    /// Where the values came from, for the report.
+    source: String,
+    /// Rays cast reading the points.
+    rays: u64,
+}
+
+/// Runs `diffusor probe`: the scene is meshed (and solved, unless the
+/// reference is asked for) by the pipeline, like every other subcommand, so it
+/// has the same progress, Ctrl-C and error messages.
 pub fn run(args: ProbeArgs) -> Result<(), Error> {
     let mut secs = Seconds::default();
     let t = Instant::now();
@@ -92,86 +103,38 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
     let points = probe::read_points(&args.points)?;
     secs.load = t.elapsed().as_secs_f64();
 
-    let t = Instant::now();
-    let mut mesh = Mesh::build(&scene, scene.element_size)?;
-    secs.mesh = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let caster = RayCaster::new(&mesh);
-    secs.bvh = t.elapsed().as_secs_f64();
-    let tolerance = match args.tolerance {
-        Some(t) if t.is_finite() && t > 0.0 => t,
-        Some(t) => {
-            return Err(Error::invalid(
-                "--tolerance",
-                format!("{t} must be a positive length in metres"),
-            ));
-        }
-        None => probe::DEFAULT_TOLERANCE * mesh.scene_diagonal,
-    };
-
-    let (results, stats, ambient, source, rays) = match args.reference {
+    let prepared = pipeline::prepare(&scene)?;
+    secs.mesh = prepared.times.mesh;
+    secs.bvh = prepared.times.bvh;
+    let tolerance = tolerance(args.tolerance, prepared.mesh.scene_diagonal)?;
+    let (probed, mesh) = match args.reference {
         Some(samples) => {
             if samples < 2 {
                 return Err(Error::invalid("--reference", "needs at least 2 samples"));
             }
             let t = Instant::now();
-            let reference = Reference::new(&mesh, &caster, scene.solver.seed);
-            caster.take_ray_count();
-            let r = probe::probe_reference(&reference, &points, tolerance, samples);
+            let probed = read_reference(&prepared, &scene, &points, tolerance, samples);
             secs.probe = t.elapsed().as_secs_f64();
-            (
-                r,
-                None,
-                None,
-                "reference".to_string(),
-                caster.take_ray_count(),
-            )
+            (probed, prepared.mesh)
         }
         None => {
+            let solved = super::solve_prepared_with_progress(prepared, &scene, &args.solve)?;
+            secs.solve = solved.times.solve;
             let t = Instant::now();
-            let solution = match scene.meshing.mode {
-                MeshingMode::Uniform => {
-                    ProgressiveSolver::new(&mesh, &caster, &scene.solver)?.run(|_| true)
-                }
-                MeshingMode::Adaptive => {
-                    let (refined, solution) = adaptive::solve(
-                        mesh.clone(),
-                        &caster,
-                        &scene.solver,
-                        &scene.meshing,
-                        |_| true,
-                    )?;
-                    mesh = refined;
-                    solution
-                }
-            };
-            secs.solve = t.elapsed().as_secs_f64();
-            let t = Instant::now();
-            caster.take_ray_count();
-            let (r, name) = match args.gather {
-                Some(n) => {
-                    let settings = GatherSettings::with_indirect(n);
-                    let gather =
-                        FinalGather::new(&mesh, &caster, &solution, settings, scene.solver.seed);
-                    (
-                        probe::probe_gather(&gather, &mesh, &points, tolerance),
-                        format!("final gather ({n} rays) from the solution"),
-                    )
-                }
-                None => (
-                    probe::probe_solution(&mesh, &solution, &points, tolerance),
-                    format!("solution ({:?})", scene.solver.estimator).to_lowercase(),
-                ),
-            };
+            let probed = read_solution(&solved, &scene, &points, tolerance, args.gather);
             secs.probe = t.elapsed().as_secs_f64();
-            (
-                r,
-                Some(solution.stats.clone()),
-                Some(solution.ambient.to_array()),
-                name,
-                caster.take_ray_count(),
-            )
+            (probed, solved.mesh)
         }
+    };
+    let Probed {
+        results,
+        solve,
+        source,
+        rays,
+    } = probed;
+    let (stats, ambient) = match solve {
+        Some((s, a)) => (Some(s), Some(a)),
+        None => (None, None),
     };
 
     let compare = match &args.compare {
@@ -252,4 +215,69 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
         eprintln!("wrote {}", args.output.display());
     }
     Ok(())
+}
+
+/// The largest point-to-surface distance: `--tolerance`, or
+/// [`probe::DEFAULT_TOLERANCE`] of the scene's diagonal.
+fn tolerance(flag: Option<f32>, diagonal: f32) -> Result<f32, Error> {
+    match flag {
+        Some(t) if t.is_finite() && t > 0.0 => Ok(t),
+        Some(t) => Err(Error::invalid(
+            "--tolerance",
+            format!("{t} must be a positive length in metres"),
+        )),
+        None => Ok(probe::DEFAULT_TOLERANCE * diagonal),
+    }
+}
+
+/// The points read by the Monte Carlo reference on the unsolved mesh.
+fn read_reference(
+    prepared: &pipeline::Prepared,
+    scene: &diffusor::scene::Scene,
+    points: &[probe::ProbePoint],
+    tolerance: f32,
+    samples: u32,
+) -> Probed {
+    let reference = Reference::new(&prepared.mesh, &prepared.caster, scene.solver.seed);
+    prepared.caster.take_ray_count();
+    let results = probe::probe_reference(&reference, points, tolerance, samples);
+    Probed {
+        results,
+        solve: None,
+        source: "reference".to_string(),
+        rays: prepared.caster.take_ray_count(),
+    }
+}
+
+/// The points read from a solution: interpolated, or by a final gather with
+/// `gather` indirect rays.
+fn read_solution(
+    solved: &pipeline::Solved,
+    scene: &diffusor::scene::Scene,
+    points: &[probe::ProbePoint],
+    tolerance: f32,
+    gather: Option<u32>,
+) -> Probed {
+    let (mesh, caster, solution) = (&solved.mesh, &solved.caster, &solved.solution);
+    caster.take_ray_count();
+    let (results, source) = match gather {
+        Some(n) => {
+            let settings = GatherSettings::with_indirect(n);
+            let gather = FinalGather::new(mesh, caster, solution, settings, scene.solver.seed);
+            (
+                probe::probe_gather(&gather, mesh, points, tolerance),
+                format!("final gather ({n} rays) from the solution"),
+            )
+        }
+        None => (
+            probe::probe_solution(mesh, solution, points, tolerance),
+            format!("solution ({:?})", scene.solver.estimator).to_lowercase(),
+        ),
+    };
+    Probed {
+        results,
+        solve: Some((solution.stats.clone(), solution.ambient.to_array())),
+        source,
+        rays: caster.take_ray_count(),
+    }
 }
