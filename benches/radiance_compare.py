@@ -86,16 +86,14 @@ SCENES = {
         "ron": "scenes/furnished-room.ron",
         "points": "docs/furnished-room-points.csv",
         "reference": "docs/furnished-room-reference.csv",
-        "rtrace_ad": [16, 32, 64, 128, 256, 512, 1024],
+        "rtrace_ad": [16, 32, 64, 128, 256, 512],
         "rtrace_ad_quick": [16, 64],
         "diffusor": [
             ("uniform h=0.4", ["--meshing", "uniform", "--element-size", "0.4"]),
             ("uniform h=0.2", ["--meshing", "uniform", "--element-size", "0.2"]),
             ("uniform h=0.1", ["--meshing", "uniform", "--element-size", "0.1"]),
-            ("uniform h=0.05", ["--meshing", "uniform", "--element-size", "0.05"]),
             ("adaptive tol=0.1", ["--meshing", "adaptive", "--mesh-tolerance", "0.1"]),
             ("adaptive tol=0.05 (default)", ["--meshing", "adaptive", "--mesh-tolerance", "0.05"]),
-            ("adaptive tol=0.02", ["--meshing", "adaptive", "--mesh-tolerance", "0.02"]),
         ],
         "diffusor_quick": [
             ("uniform h=0.4", ["--meshing", "uniform", "--element-size", "0.4"]),
@@ -418,6 +416,9 @@ def main():
     ap.add_argument("--write-points", action="store_true",
                     help="write the room's scene and stratified points (benches/furnished_room.py)")
     ap.add_argument("--out", default=None, help="CSV path (default docs/radiance-comparison.csv)")
+    ap.add_argument("--replot", nargs="+", metavar="CSV",
+                    help="no runs: merge these result CSVs into --out (default docs/radiance-comparison.csv), "
+                         "print the equal-error ratios and draw the chart")
     a = ap.parse_args()
     workdir = tempfile.mkdtemp(prefix="radiance-compare-")
 
@@ -443,6 +444,17 @@ def main():
         return
 
     scenes = ["cornell", "room"] if a.scene == "both" else [a.scene]
+    if a.replot:
+        rows = []
+        for path in a.replot:
+            for r in read_csv_rows(path):
+                for k in ("cpu_s", "wall_s", "rel_rms", "rel_rms_raw", "ref_noise", "rel_rms_channels"):
+                    r[k] = float(r[k])
+                rows.append(r)
+        scenes = [s for s in ("cornell", "room") if any(r["scene"] == s for r in rows)]
+        finish(rows, scenes, a.out or os.path.join(ROOT, "docs", "radiance-comparison.csv"), a,
+               "# merged by python3 benches/radiance_compare.py --replot " + " ".join(a.replot) + "\n")
+        return
     if not os.path.exists(a.diffusor):
         raise SystemExit(f"no diffusor binary at {a.diffusor}: cargo build --release")
     rows = []
@@ -450,15 +462,22 @@ def main():
         compare(scene, a.quick, a.diffusor, rows, workdir)
     base = a.out or (os.path.join(tempfile.gettempdir(), "radiance-comparison-quick.csv") if a.quick
                      else os.path.join(ROOT, "docs", "radiance-comparison.csv"))
+    finish(rows, scenes, base, a, "# written by python3 benches/radiance_compare.py"
+           + (" --quick" if a.quick else "") + (f" --scene {a.scene}" if a.scene != "both" else "") + "\n")
+
+
+def finish(rows, scenes, base, a, how):
     fields = ["scene", "tool", "settings", "cpu_s", "wall_s", "report_s", "elements", "rel_rms",
               "rel_rms_raw", "ref_noise", "rel_rms_channels", "missing", "command"]
     with open(base, "w", newline="") as f:
-        f.write(f"# {rtrace_version()}; diffusor {subprocess.run([a.diffusor, '--version'], capture_output=True, text=True).stdout.strip()}\n")
-        f.write("# written by python3 benches/radiance_compare.py" + (" --quick" if a.quick else "") + "\n")
+        ver = subprocess.run([a.diffusor, '--version'], capture_output=True, text=True).stdout.strip() \
+            if os.path.exists(a.diffusor) else "?"
+        f.write(f"# {rtrace_version()}; {ver}; times: CPU seconds (user + sys) of the one-thread child\n")
+        f.write(how)
         w = csv.DictWriter(f, fieldnames=fields)
         w.writeheader()
         for r in rows:
-            w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in fields})
+            w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r.get(k, "")) for k in fields})
     print(f"wrote {base}")
     for scene in scenes:
         print(f"{scene}: CPU seconds at equal error (rtrace / diffusor = ratio; > 1: diffusor faster)")
