@@ -34,9 +34,11 @@ enum Command {
         "  diffusor render scenes/cornell-box.ron -o cornell.png --hdr cornell.exr --report report.json\n",
         "  diffusor render model.obj -o quick.png --element-size 0.1 --residual 0.01 -q\n",
         "  diffusor render scenes/cornell-box.ron -o mesh.png --wireframe\n",
+        "  diffusor render scenes/cornell-box.ron -o wide.png --width 1024 --height 512 --eye 0.28,0.27,-0.6 --fov 50\n",
         "\n",
         "Flags override the scene file's settings of the same name \
-         (--element-size is mesh.element_size, --residual solver.residual, ...).\n",
+         (--element-size is mesh.element_size, --residual solver.residual, --width camera.width, ...) \
+         and are checked as the file's values are.\n",
         "Ctrl-C once stops shooting and writes the current result; twice quits without writing.\n\n",
         "Exit codes: 0 success, 1 bad input, 2 usage, 130 interrupted."
     ))]
@@ -45,7 +47,8 @@ enum Command {
     #[command(after_help = concat!(
         "Examples:\n",
         "  diffusor solve scenes/cornell-box.ron --export lit.glb --save cornell.solution\n",
-        "  diffusor solve scenes/cornell-box.ron --export lit.ply --export lit.obj --colors irradiance\n\n",
+        "  diffusor solve scenes/cornell-box.ron --export lit.ply --export lit.obj --colors irradiance\n",
+        "  diffusor solve scenes/cornell-box.ron --save cornell.solution --report report.json\n\n",
         "Exit codes: 0 success, 1 bad input, 2 usage, 130 interrupted."
     ))]
     Solve(commands::solve::SolveCommandArgs),
@@ -54,7 +57,8 @@ enum Command {
     #[command(after_help = concat!(
         "Examples:\n",
         "  diffusor info scenes/cornell-box.ron\n",
-        "  diffusor info model.obj --element-size 0.05 --verbose\n\n",
+        "  diffusor info model.obj --element-size 0.05 --verbose\n",
+        "  diffusor info scenes/cornell-box.ron --meshing adaptive --mesh-tolerance 0.1\n\n",
         "Exit codes: 0 success, 1 bad input, 2 usage."
     ))]
     Info(commands::info::InfoArgs),

@@ -1,6 +1,8 @@
 //! What the binary prints: timings and no progress bar when stderr is not a
 //! terminal, nothing with -q, the exit codes in --help, `info`, and what
-//! `render --wireframe` writes.
+//! `render --wireframe` writes; the flags every subcommand shares (a bad one is
+//! named with the setting it overrides, `--width`/`--height`, `solve --report`,
+//! `info`'s mesh flags).
 
 use diffusor::view::wireframe::{LINE_ALPHA, LINE_RGB};
 use std::process::{Command, Output};
@@ -188,4 +190,142 @@ fn wireframe_draws_over_the_png_only() {
         std::fs::read(out("wire.hdr")).unwrap()
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_bad_flag_is_named_with_the_setting_it_overrides() {
+    let dir = std::env::temp_dir().join(format!("diffusor-bad-flag-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("x.png");
+    let png = png.to_str().unwrap();
+    for (args, expected) in [
+        (
+            vec![
+                "render",
+                "scenes/cornell-box.ron",
+                "-o",
+                png,
+                "--residual",
+                "2",
+            ],
+            "scenes/cornell-box.ron: solver.residual (--residual): 2 must be in (0, 1)",
+        ),
+        // A bare OBJ takes the same flags, checked the same way.
+        (
+            vec![
+                "render",
+                "scenes/mcguire/CornellBox-Original.obj",
+                "-o",
+                png,
+                "--max-elements",
+                "0",
+            ],
+            "mesh.max_elements (--max-elements): 0 must be at least 1",
+        ),
+        (
+            vec!["solve", "scenes/cornell-box.ron", "--width", "0"],
+            "camera (--width): image size 0 × 512",
+        ),
+        (
+            vec!["info", "scenes/cornell-box.ron", "--element-size=-1"],
+            "mesh.element_size (--element-size): -1 m must be a positive length",
+        ),
+    ] {
+        let run = diffusor(&args);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    }
+    assert!(!dir.join("x.png").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn solve_writes_a_report_like_render() {
+    let dir = std::env::temp_dir().join(format!("diffusor-solve-report-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let report = dir.join("r.json");
+    let run = diffusor(&[
+        "solve",
+        "scenes/cornell-box.ron",
+        "--report",
+        report.to_str().unwrap(),
+        "--element-size",
+        "0.2",
+        "--max-shots",
+        "3",
+        "-q",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    assert_eq!(r["element_size"].as_f64().unwrap() as f32, 0.2);
+    assert_eq!(r["shots"], 3);
+    assert_eq!(r["solve"]["stop_reason"], "shot_limit");
+    assert!(r["seconds"]["solve"].as_f64().unwrap() > 0.0);
+    // Nothing was exported, so nothing was metered.
+    assert!(r["metering"].is_null() && r["m"].is_null(), "{r}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn width_and_height_set_the_image_size() {
+    let dir = std::env::temp_dir().join(format!("diffusor-size-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("small.png");
+    let run = diffusor(&[
+        "render",
+        "scenes/cornell-box.ron",
+        "-o",
+        png.to_str().unwrap(),
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--element-size",
+        "0.2",
+        "--max-shots",
+        "20",
+        "-q",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (64, 48));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn info_takes_the_mesh_flags() {
+    let info = |extra: &[&str]| {
+        let run = diffusor(&[&["info", "scenes/cornell-box.ron"], extra].concat());
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        String::from_utf8(run.stdout).unwrap()
+    };
+    let out = info(&["--element-size", "0.1", "--meshing", "uniform"]);
+    assert!(out.contains("(element size 0.1 m)"), "{out}");
+    assert!(out.contains("meshing:  uniform"), "{out}");
+    let out = info(&[
+        "--meshing",
+        "adaptive",
+        "--mesh-tolerance",
+        "0.2",
+        "--min-element-size",
+        "0.01",
+        "--max-elements",
+        "5000",
+    ]);
+    assert!(
+        out.contains("tolerance 0.2, smallest element 0.01 m, at most 5000 elements"),
+        "{out}"
+    );
 }

@@ -464,4 +464,136 @@ mod tests {
         let v = &s.objects[0].faces[0].vertices;
         assert!((v[1] - Vec3::new(1.001, 0.0, 0.0)).length() < 1e-6);
     }
+
+    fn with(overrides: Overrides) -> Result<Scene> {
+        let desc = parse_ron(QUAD, Path::new("t.ron"))?;
+        Scene::from_desc_with(desc, Path::new("t.ron"), Path::new("."), &overrides)
+    }
+
+    #[test]
+    fn a_bad_override_is_named_by_setting_and_flag() {
+        let err = with(Overrides {
+            residual: Some(2.0),
+            ..Default::default()
+        })
+        .unwrap_err()
+        .to_string();
+        assert_eq!(
+            err,
+            "t.ron: solver.residual (--residual): 2 must be in (0, 1)"
+        );
+        let o = Overrides::default;
+        for (overrides, named) in [
+            (
+                Overrides {
+                    element_size: Some(-1.0),
+                    ..o()
+                },
+                "mesh.element_size (--element-size)",
+            ),
+            (
+                Overrides {
+                    mesh_tolerance: Some(0.0),
+                    ..o()
+                },
+                "mesh.tolerance (--mesh-tolerance)",
+            ),
+            (
+                Overrides {
+                    min_element_size: Some(f32::NAN),
+                    ..o()
+                },
+                "mesh.min_element_size (--min-element-size)",
+            ),
+            (
+                Overrides {
+                    max_elements: Some(0),
+                    ..o()
+                },
+                "mesh.max_elements (--max-elements)",
+            ),
+            (
+                Overrides {
+                    shooting_rays: Some(0),
+                    ..o()
+                },
+                "solver.shooting_rays (--shooting-rays)",
+            ),
+            (
+                Overrides {
+                    estimator: Some(EstimatorKind::Shooting),
+                    ..o()
+                },
+                "solver.estimator (--estimator)",
+            ),
+            (
+                Overrides {
+                    metering: Some(MeteringMode::Fixed(-1.0)),
+                    ..o()
+                },
+                "metering.mode (--metering)",
+            ),
+            (
+                Overrides {
+                    width: Some(0),
+                    ..o()
+                },
+                "camera (--width)",
+            ),
+            (
+                Overrides {
+                    fov_y_degrees: Some(180.0),
+                    ..o()
+                },
+                "camera (--fov)",
+            ),
+            (
+                Overrides {
+                    eye: Some([1.0; 3]),
+                    target: Some([1.0; 3]),
+                    ..o()
+                },
+                "camera (--eye, --target)",
+            ),
+        ] {
+            let err = with(overrides.clone()).unwrap_err().to_string();
+            assert!(
+                err.starts_with(&format!("t.ron: {named}: ")),
+                "{overrides:?}: {err}"
+            );
+        }
+        // The same value from the file names only the setting.
+        let text = QUAD.replace("objects:", "solver: (residual: 2), objects:");
+        let err = parse(&text).unwrap_err().to_string();
+        assert!(err.starts_with("t.ron: solver.residual: 2"), "{err}");
+    }
+
+    #[test]
+    fn overrides_replace_the_file_and_the_framing_camera() {
+        let s = with(Overrides {
+            element_size: Some(0.5),
+            meshing: Some(MeshingMode::Uniform),
+            seed: Some(7),
+            width: Some(64),
+            height: Some(32),
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(
+            (s.element_size, s.meshing.mode, s.solver.seed),
+            (0.5, MeshingMode::Uniform, 7)
+        );
+        let framing = Camera::framing(Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0), 64, 32).unwrap();
+        assert_eq!(s.camera, framing);
+        // Without a camera in the file, a moved eye keeps the framing's target.
+        let s = with(Overrides {
+            eye: Some([0.5, 0.5, 3.0]),
+            fov_y_degrees: Some(30.0),
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(s.camera.eye, Vec3::new(0.5, 0.5, 3.0));
+        assert_eq!(s.camera.fov_y_degrees, 30.0);
+        assert!((s.camera.forward - Vec3::NEG_Z).length() < 1e-6);
+    }
 }
