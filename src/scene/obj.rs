@@ -31,14 +31,73 @@ pub(super) fn load(
         source,
     })?;
     let text = obj_scan::utf8(path, &bytes)?;
+    let parsed = parse(path, text)?;
+    let mtl_materials = match (&parsed.mtl, forced) {
+        (_, Some(_)) => Vec::new(),
+        (Ok(list), None) => list.clone(),
+        (Err(e), None) => {
+            // The MTL's own error names the MTL file (and line); say what it is for.
+            return Err(Error::invalid(
+                format!("{}: its MTL file", path.display()),
+                format!("{e}; fix it or give the object a `material`"),
+            ));
+        }
+    };
+    let mtl_index = add_mtl_materials(
+        path,
+        object_name,
+        &mtl_materials,
+        &parsed.mtl_files,
+        overrides,
+        materials,
+    )?;
+
+    let mut objects = Vec::new();
+    for model in &parsed.models {
+        // A group without faces (only vertices, points or lines) adds nothing.
+        if model.mesh.indices.is_empty() {
+            continue;
+        }
+        let material = match forced {
+            Some(m) => m,
+            None => model_material(path, text, model, &mtl_index, &mtl_materials)?,
+        };
+        let faces = model_faces(path, text, model, material)?;
+        let name = if model.name.is_empty() || model.name == "unnamed_object" {
+            format!("{object_name}#{}", objects.len())
+        } else {
+            format!("{object_name}/{}", model.name)
+        };
+        objects.push(SceneObject { name, faces });
+    }
+    if objects.iter().all(|o| o.faces.is_empty()) {
+        return Err(Error::Obj {
+            path: path.to_owned(),
+            message: "the file has no faces".into(),
+        });
+    }
+    Ok(objects)
+}
+
+/// What tobj made of an OBJ file and its MTL files.
+struct Parsed {
+    models: Vec<tobj::Model>,
+    /// The MTL materials, or the first problem with an MTL file.
+    mtl: Result<Vec<tobj::Material>>,
+    /// Every MTL file read, with its text (to name the line of a bad material).
+    mtl_files: Vec<(PathBuf, String)>,
+}
+
+/// Parses OBJ text with tobj. MTL files are read here rather than by tobj so
+/// that a problem can name the MTL file and line, and so that what would panic
+/// tobj never reaches it.
+fn parse(path: &Path, text: &str) -> Result<Parsed> {
     let options = tobj::LoadOptions {
         triangulate: false,
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
     };
-    // MTL files are read here rather than by tobj so that a problem can name
-    // the MTL file and line, and so that what would panic tobj never reaches it.
     let dir = path.parent().unwrap_or(Path::new("."));
     let mtl_files: RefCell<Vec<(PathBuf, String)>> = RefCell::new(Vec::new());
     let mtl_problem: RefCell<Option<Error>> = RefCell::new(None);
@@ -81,7 +140,6 @@ pub(super) fn load(
                 },
             }
         })?;
-    let mtl_files = mtl_files.into_inner();
     let mtl = match (mtl, mtl_problem.into_inner()) {
         (Err(_), Some(problem)) => Err(problem),
         (Err(e), None) => Err(Error::Obj {
@@ -90,21 +148,26 @@ pub(super) fn load(
         }),
         (Ok(list), _) => Ok(list),
     };
+    Ok(Parsed {
+        models,
+        mtl,
+        mtl_files: mtl_files.into_inner(),
+    })
+}
 
-    // MTL materials become scene materials named "<object>/<mtl name>".
+/// Makes the MTL materials scene materials named "<object>/<mtl name>" (or
+/// the scene materials `overrides` maps them to); returns the scene material
+/// index of each MTL material.
+fn add_mtl_materials(
+    path: &Path,
+    object_name: &str,
+    mtl_materials: &[tobj::Material],
+    mtl_files: &[(PathBuf, String)],
+    overrides: &BTreeMap<String, usize>,
+    materials: &mut Vec<Material>,
+) -> Result<Vec<usize>> {
     let mut mtl_index = Vec::new();
-    let mtl_materials = match (&mtl, forced) {
-        (_, Some(_)) => Vec::new(),
-        (Ok(list), None) => list.clone(),
-        (Err(e), None) => {
-            // The MTL's own error names the MTL file (and line); say what it is for.
-            return Err(Error::invalid(
-                format!("{}: its MTL file", path.display()),
-                format!("{e}; fix it or give the object a `material`"),
-            ));
-        }
-    };
-    for m in &mtl_materials {
+    for m in mtl_materials {
         if let Some(&scene_mat) = overrides.get(&m.name) {
             mtl_index.push(scene_mat);
             continue;
@@ -139,119 +202,110 @@ pub(super) fn load(
             ));
         }
     }
+    Ok(mtl_index)
+}
 
-    let mut objects = Vec::new();
-    for model in &models {
-        let mesh = &model.mesh;
-        // A group without faces (only vertices, points or lines) adds nothing.
-        if mesh.indices.is_empty() {
-            continue;
-        }
-        let who = format!("{}: object '{}'", path.display(), model.name);
-        let material = match (forced, mesh.material_id) {
-            (Some(m), _) => m,
-            (None, Some(id)) => *mtl_index.get(id).ok_or_else(|| Error::Obj {
-                path: path.to_owned(),
-                message: format!(
-                    "object '{}' uses material #{id}, which the MTL does not define",
-                    model.name
-                ),
-            })?,
-            (None, None) => {
-                let defined: Vec<&str> = mtl_materials.iter().map(|m| m.name.as_str()).collect();
-                if let Some((line, name)) = obj_scan::usemtl_names(text)
-                    .into_iter()
-                    .find(|(_, n)| !defined.contains(&n.as_str()))
-                {
-                    return Err(Error::ObjLine {
-                        path: path.to_owned(),
-                        line,
-                        message: format!(
-                            "`usemtl {name}`: no MTL file defines it (defined: {})",
-                            defined.join(", ")
-                        ),
-                    });
-                }
-                return Err(Error::invalid(
-                    who,
-                    "faces have no material (no `usemtl`); give the object a `material`",
-                ));
-            }
-        };
-        let positions: Vec<Vec3> = mesh
-            .positions
-            .chunks_exact(3)
-            .map(|p| Vec3::new(p[0], p[1], p[2]))
-            .collect();
-        let arities: Vec<u32> = if mesh.face_arities.is_empty() {
-            vec![3; mesh.indices.len() / 3]
-        } else {
-            mesh.face_arities.clone()
-        };
-        let mut faces = Vec::with_capacity(arities.len());
-        let mut next = 0usize;
-        for (fi, &n) in arities.iter().enumerate() {
-            let idx = mesh
-                .indices
-                .get(next..next + n as usize)
-                .ok_or_else(|| Error::Obj {
-                    path: path.to_owned(),
-                    message: format!(
-                        "object '{}' face {}: index list is truncated",
-                        model.name,
-                        fi + 1
-                    ),
-                })?;
-            next += n as usize;
-            let vertices = idx
-                .iter()
-                .map(|&i| {
-                    let p = positions.get(i as usize).copied();
-                    if p.is_some_and(|p| !p.is_finite()) {
-                        let what = "coordinate is NaN, infinite or beyond ±3.4e38";
-                        // A finite x y z divided by a tiny w can overflow too:
-                        // then no line shows a non-finite number.
-                        return Err(match obj_scan::first_nonfinite_vertex(text) {
-                            Some((line, statement)) => Error::ObjLine {
-                                path: path.to_owned(),
-                                line,
-                                message: format!("{statement}: {what}"),
-                            },
-                            None => Error::Obj {
-                                path: path.to_owned(),
-                                message: format!(
-                                    "object '{}' face {}: vertex {what}",
-                                    model.name,
-                                    fi + 1
-                                ),
-                            },
-                        });
-                    }
-                    p.ok_or_else(|| Error::Obj {
-                        path: path.to_owned(),
-                        message: format!(
-                            "object '{}' face {}: vertex index {} is out of range",
-                            model.name,
-                            fi + 1,
-                            i + 1
-                        ),
-                    })
-                })
-                .collect::<Result<Vec<_>>>()?;
-            faces.push(Face { vertices, material });
-        }
-        let name = if model.name.is_empty() || model.name == "unnamed_object" {
-            format!("{object_name}#{}", objects.len())
-        } else {
-            format!("{object_name}/{}", model.name)
-        };
-        objects.push(SceneObject { name, faces });
-    }
-    if objects.iter().all(|o| o.faces.is_empty()) {
-        return Err(Error::Obj {
+/// The scene material of a model's faces: its `usemtl` material's.
+fn model_material(
+    path: &Path,
+    text: &str,
+    model: &tobj::Model,
+    mtl_index: &[usize],
+    mtl_materials: &[tobj::Material],
+) -> Result<usize> {
+    if let Some(id) = model.mesh.material_id {
+        return mtl_index.get(id).copied().ok_or_else(|| Error::Obj {
             path: path.to_owned(),
-            message: "the file has no faces".into(),
+            message: format!(
+                "object '{}' uses material #{id}, which the MTL does not define",
+                model.name
+            ),
         });
     }
-    Ok(objects)
+    let defined: Vec<&str> = mtl_materials.iter().map(|m| m.name.as_str()).collect();
+    if let Some((line, name)) = obj_scan::usemtl_names(text)
+        .into_iter()
+        .find(|(_, n)| !defined.contains(&n.as_str()))
+    {
+        return Err(Error::ObjLine {
+            path: path.to_owned(),
+            line,
+            message: format!(
+                "`usemtl {name}`: no MTL file defines it (defined: {})",
+                defined.join(", ")
+            ),
+        });
+    }
+    Err(Error::invalid(
+        format!("{}: object '{}'", path.display(), model.name),
+        "faces have no material (no `usemtl`); give the object a `material`",
+    ))
+}
+
+/// A model's faces (polygons as written, not triangulated), all of `material`.
+fn model_faces(path: &Path, text: &str, model: &tobj::Model, material: usize) -> Result<Vec<Face>> {
+    let mesh = &model.mesh;
+    let positions: Vec<Vec3> = mesh
+        .positions
+        .chunks_exact(3)
+        .map(|p| Vec3::new(p[0], p[1], p[2]))
+        .collect();
+    let arities: Vec<u32> = if mesh.face_arities.is_empty() {
+        vec![3; mesh.indices.len() / 3]
+    } else {
+        mesh.face_arities.clone()
+    };
+    let mut faces = Vec::with_capacity(arities.len());
+    let mut next = 0usize;
+    for (fi, &n) in arities.iter().enumerate() {
+        let idx = mesh
+            .indices
+            .get(next..next + n as usize)
+            .ok_or_else(|| Error::Obj {
+                path: path.to_owned(),
+                message: format!(
+                    "object '{}' face {}: index list is truncated",
+                    model.name,
+                    fi + 1
+                ),
+            })?;
+        next += n as usize;
+        let vertices = idx
+            .iter()
+            .map(|&i| {
+                let p = positions.get(i as usize).copied();
+                if p.is_some_and(|p| !p.is_finite()) {
+                    let what = "coordinate is NaN, infinite or beyond ±3.4e38";
+                    // A finite x y z divided by a tiny w can overflow too:
+                    // then no line shows a non-finite number.
+                    return Err(match obj_scan::first_nonfinite_vertex(text) {
+                        Some((line, statement)) => Error::ObjLine {
+                            path: path.to_owned(),
+                            line,
+                            message: format!("{statement}: {what}"),
+                        },
+                        None => Error::Obj {
+                            path: path.to_owned(),
+                            message: format!(
+                                "object '{}' face {}: vertex {what}",
+                                model.name,
+                                fi + 1
+                            ),
+                        },
+                    });
+                }
+                p.ok_or_else(|| Error::Obj {
+                    path: path.to_owned(),
+                    message: format!(
+                        "object '{}' face {}: vertex index {} is out of range",
+                        model.name,
+                        fi + 1,
+                        i + 1
+                    ),
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        faces.push(Face { vertices, material });
+    }
+    Ok(faces)
 }
