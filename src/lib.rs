@@ -43,6 +43,7 @@ pub mod probe;
 pub mod random;
 pub mod ray_caster;
 pub mod reference;
+pub mod refine;
 pub mod report;
 pub mod scene;
 pub mod solution_file;

@@ -8,10 +8,11 @@ use crate::final_gather::{FinalGather, GatherSettings};
 use crate::mesh::Mesh;
 use crate::meter::{Metering, meter};
 use crate::ray_caster::RayCaster;
-use crate::report::{PhaseTimes, Report};
+use crate::refine::{self, RefinementStats};
+use crate::report::{PhaseTimes, Report, SolveRecord};
 use crate::scene::Scene;
 use crate::scene::desc::MeshingMode;
-use crate::solve::{Progress, ProgressiveSolver, Solution, StopReason, adaptive};
+use crate::solve::{Progress, ProgressiveSolver, Solution, StopReason};
 use crate::view::{RadianceImage, rasterize};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -25,6 +26,9 @@ pub struct Rendered {
     pub caster: RayCaster,
     /// The radiosity solution.
     pub solution: Solution,
+    /// What adaptive meshing did (`None` for a uniform mesh or a loaded
+    /// solution).
+    pub refinement: Option<RefinementStats>,
     /// The metering result.
     pub metering: Metering,
     /// The raw radiance image.
@@ -53,6 +57,9 @@ pub struct Solved {
     pub caster: RayCaster,
     /// The radiosity solution.
     pub solution: Solution,
+    /// What adaptive meshing did (`None` for a uniform mesh or a loaded
+    /// solution).
+    pub refinement: Option<RefinementStats>,
     /// Seconds per phase so far (mesh, bvh and solve).
     pub times: PhaseTimes,
 }
@@ -85,40 +92,33 @@ impl Prepared {
     pub fn solve(self, scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Solved> {
         let mut times = self.times;
         let t = Instant::now();
-        let (mesh, solution) = match scene.meshing.mode {
+        let (mesh, solution, refinement) = match scene.meshing.mode {
             MeshingMode::Uniform => {
                 let solution = ProgressiveSolver::new(&self.mesh, &self.caster, &scene.solver)
                     .map_err(|e| e.in_file(&scene.source))?
                     .run(observer);
-                (self.mesh, solution)
+                (self.mesh, solution, None)
             }
-            MeshingMode::Adaptive => adaptive::solve(
-                self.mesh,
-                &self.caster,
-                &scene.solver,
-                &scene.meshing,
-                observer,
-            )
-            .map_err(|e| e.in_file(&scene.source))?,
+            MeshingMode::Adaptive => {
+                let refined = refine::solve(
+                    self.mesh,
+                    &self.caster,
+                    &scene.solver,
+                    &scene.meshing,
+                    observer,
+                )
+                .map_err(|e| e.in_file(&scene.source))?;
+                (refined.mesh, refined.solution, Some(refined.stats))
+            }
         };
         times.solve = t.elapsed().as_secs_f64();
         Ok(Solved {
             mesh,
             caster: self.caster,
             solution,
+            refinement,
             times,
         })
-    }
-
-    /// Takes a solution made earlier on this same (unrefined) mesh, with the
-    /// mesh refined as it was for it.
-    pub fn with_solution(self, mesh: Mesh, solution: Solution) -> Solved {
-        Solved {
-            mesh,
-            caster: self.caster,
-            solution,
-            times: self.times,
-        }
     }
 
     /// Loads a solution saved by `solve --save` ([`crate::solution_file`]),
@@ -129,6 +129,7 @@ impl Prepared {
             mesh,
             caster: self.caster,
             solution,
+            refinement: None,
             times: self.times,
         })
     }
@@ -185,6 +186,7 @@ impl Solved {
             mesh: self.mesh,
             caster: self.caster,
             solution: self.solution,
+            refinement: self.refinement,
             metering,
             image,
             times,
@@ -267,7 +269,10 @@ impl Rendered {
             shots: s.shots,
             rays: s.rays,
             unshot_fraction: s.unshot_fraction,
-            solve: s.clone(),
+            solve: SolveRecord {
+                stats: s.clone(),
+                refinement: self.refinement.clone(),
+            },
             diffusor_count: self.metering.diffusors.len(),
             median_irradiance: self.metering.median_irradiance,
             m: self.metering.scale,

@@ -1,6 +1,7 @@
 //! The machine-readable record of a run (`--report report.json`).
 
 use crate::meter::Metering;
+use crate::refine::RefinementStats;
 use crate::solve::SolveStats;
 use serde::Serialize;
 
@@ -21,6 +22,17 @@ pub struct PhaseTimes {
     pub raster: f64,
     /// Encoding and writing files.
     pub write: f64,
+}
+
+/// What the solve did and, with adaptive meshing, what refinement did: one
+/// JSON object, the solve's fields followed by `refinement`.
+#[derive(Clone, Debug, Serialize)]
+pub struct SolveRecord {
+    /// The solve's statistics and energy bookkeeping.
+    #[serde(flatten)]
+    pub stats: SolveStats,
+    /// What adaptive meshing did (`null` for a uniform mesh).
+    pub refinement: Option<RefinementStats>,
 }
 
 /// Everything a run reports.
@@ -47,7 +59,7 @@ pub struct Report {
     /// Unshot power / emitted power at the stop.
     pub unshot_fraction: f64,
     /// Solver details, energy bookkeeping included.
-    pub solve: SolveStats,
+    pub solve: SolveRecord,
     /// Number of diffusors used.
     pub diffusor_count: usize,
     /// Median diffusor irradiance (scalar), W·m⁻².

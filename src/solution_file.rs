@@ -9,7 +9,7 @@
 //! file's fingerprint of the mesh it was solved on — vertex, element and patch
 //! counts, a hash of the vertex positions and one of the patches' materials —
 //! must match, or the values would land on the wrong vertices. Refinement
-//! statistics (`SolveStats::refinement`) are not kept.
+//! statistics ([`crate::refine::RefinementStats`]) are not kept.
 //!
 //! Layout, all little-endian:
 //!
@@ -375,7 +375,6 @@ pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)>
             unshot_power: power[2],
             lost_power: power[3],
             seconds,
-            refinement: None,
         },
     };
     Ok((mesh, solution))
@@ -485,7 +484,6 @@ mod tests {
                 unshot_power: [0.1, 0.2, 0.3],
                 lost_power: [0.0, -1e-6, 1e-6],
                 seconds: 0.5,
-                refinement: None,
             },
         }
     }

@@ -74,12 +74,7 @@ fn cornell_refines_along_the_block_contacts_and_not_on_the_open_back_wall() {
     let scene = adaptive_cornell();
     let solved = pipeline::solve(&scene, |_| true).unwrap();
     let mesh = &solved.mesh;
-    let stats = solved
-        .solution
-        .stats
-        .refinement
-        .as_ref()
-        .expect("adaptive stats");
+    let stats = solved.refinement.as_ref().expect("adaptive stats");
     eprintln!("{stats:?}");
     assert!(mesh.elements.len() > stats.initial_elements);
 
@@ -128,7 +123,7 @@ fn refinement_keeps_the_energy_books() {
     ] {
         let solved = pipeline::solve(&scene, |_| true).unwrap();
         let s = &solved.solution.stats;
-        let r = s.refinement.as_ref().unwrap();
+        let r = solved.refinement.as_ref().unwrap();
         assert!(r.splits > 0, "{name}: nothing was refined");
         for c in 0..3 {
             let books = s.absorbed_power[c] + s.unshot_power[c] + s.lost_power[c];
@@ -181,7 +176,7 @@ fn adaptive_results_do_not_depend_on_the_thread_count() {
         support::render_with_threads(&scene, 1),
         support::render_with_threads(&scene, 2),
     );
-    assert!(a.solution.stats.refinement.as_ref().unwrap().splits > 0);
+    assert!(a.refinement.as_ref().unwrap().splits > 0);
     assert_eq!(a.mesh.elements.len(), b.mesh.elements.len());
     assert_eq!(bits(&a.solution.irradiance), bits(&b.solution.irradiance));
     assert_eq!(bits(&a.image.pixels), bits(&b.image.pixels));
@@ -238,11 +233,11 @@ fn a_refined_wall_seen_face_on_has_no_cracks() {
 /// `RoundLimit`).
 #[test]
 fn refinement_does_not_chase_the_penumbra_sampling() {
-    use diffusor::solve::adaptive::{MAX_ROUNDS, RefinementStop};
+    use diffusor::refine::{MAX_ROUNDS, RefinementStop};
     let scene = support::scene_file("scenes/stability/box-on-floor.ron");
     assert_eq!(scene.meshing.mode, MeshingMode::Adaptive, "the default");
     let solved = pipeline::solve(&scene, |_| true).unwrap();
-    let r = solved.solution.stats.refinement.as_ref().unwrap();
+    let r = solved.refinement.as_ref().unwrap();
     eprintln!(
         "{} → {} elements in {} rounds; {} leaves held as noise; {:?}",
         r.initial_elements, r.elements, r.rounds, r.noise_held, r.stop

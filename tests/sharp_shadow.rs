@@ -198,7 +198,7 @@ fn adaptive_meshing_resolves_every_shadow_boundary_that_matters() {
     scene.meshing.mode = MeshingMode::Adaptive;
     scene.meshing.tolerance = 0.1;
     let s = pipeline::solve(&scene, |_| true).expect("solves");
-    let refinement = s.solution.stats.refinement.as_ref().expect("adaptive");
+    let refinement = s.refinement.as_ref().expect("adaptive");
     let mesh = &s.mesh;
     let (mut sum, mut area) = (0.0f64, 0.0f64);
     for (v, vertex) in mesh.vertices.iter().enumerate() {

@@ -13,6 +13,7 @@ use diffusor::{
     Error,
     mesh::Mesh,
     meter::Metering,
+    refine::RefinementStats,
     scene::Scene,
     scene::desc::{EstimatorKind, MeshingMode},
     solve::SolveStats,
@@ -158,7 +159,7 @@ pub fn load(args: &SolveArgs) -> Result<Scene, Error> {
 }
 
 /// Prints the mesh's warnings and what the solve did (`render` and `solve` alike).
-pub fn print_solve(mesh: &Mesh, stats: &SolveStats) {
+pub fn print_solve(mesh: &Mesh, stats: &SolveStats, refinement: Option<&RefinementStats>) {
     for w in &mesh.warnings {
         eprintln!("warning: {w}");
     }
@@ -172,7 +173,7 @@ pub fn print_solve(mesh: &Mesh, stats: &SolveStats) {
         100.0 * stats.unshot_fraction,
         stats.stop_reason
     );
-    if let Some(r) = &stats.refinement {
+    if let Some(r) = refinement {
         eprintln!(
             "adaptive meshing: {} → {} elements in {} rounds, tolerance {}; {} nodes probed, {} leaves marked for a shadow boundary alone, {} held as sampling noise, {} new vertices ({:.2} s); stopped: {:?}",
             r.initial_elements,

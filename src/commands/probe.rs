@@ -8,8 +8,10 @@ use diffusor::mesh::Mesh;
 use diffusor::probe::{self, Status};
 use diffusor::ray_caster::RayCaster;
 use diffusor::reference::Reference;
+use diffusor::refine;
+use diffusor::report::SolveRecord;
 use diffusor::scene::desc::MeshingMode;
-use diffusor::solve::{ProgressiveSolver, SolveStats, adaptive};
+use diffusor::solve::ProgressiveSolver;
 use diffusor::{Error, error_metrics, output_file};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -65,7 +67,7 @@ struct ProbeReport {
     elements: usize,
     vertices: usize,
     element_size: f32,
-    solve: Option<SolveStats>,
+    solve: Option<SolveRecord>,
     ambient: Option<[f32; 3]>,
     /// Rays cast by the reference gather or the final gather (0 when reading the solution).
     reference_rays: u64,
@@ -129,20 +131,21 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
         }
         None => {
             let t = Instant::now();
-            let solution = match scene.meshing.mode {
-                MeshingMode::Uniform => {
-                    ProgressiveSolver::new(&mesh, &caster, &scene.solver)?.run(|_| true)
-                }
+            let (solution, refinement) = match scene.meshing.mode {
+                MeshingMode::Uniform => (
+                    ProgressiveSolver::new(&mesh, &caster, &scene.solver)?.run(|_| true),
+                    None,
+                ),
                 MeshingMode::Adaptive => {
-                    let (refined, solution) = adaptive::solve(
+                    let refined = refine::solve(
                         mesh.clone(),
                         &caster,
                         &scene.solver,
                         &scene.meshing,
                         |_| true,
                     )?;
-                    mesh = refined;
-                    solution
+                    mesh = refined.mesh;
+                    (refined.solution, Some(refined.stats))
                 }
             };
             secs.solve = t.elapsed().as_secs_f64();
@@ -166,7 +169,10 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
             secs.probe = t.elapsed().as_secs_f64();
             (
                 r,
-                Some(solution.stats.clone()),
+                Some(SolveRecord {
+                    stats: solution.stats.clone(),
+                    refinement,
+                }),
                 Some(solution.ambient.to_array()),
                 name,
                 caster.take_ray_count(),
@@ -225,7 +231,7 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
         for w in &report.warnings {
             eprintln!("warning: {w}");
         }
-        if let Some(s) = &report.solve {
+        if let Some(SolveRecord { stats: s, .. }) = &report.solve {
             eprintln!(
                 "{} shots, {} rays, unshot {:.4} % ({:?})",
                 s.shots,

@@ -85,7 +85,11 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         if let Some(path) = &args.solution {
             eprintln!("solution from {} (not re-solved)", path.display());
         }
-        super::print_solve(&rendered.mesh, &rendered.solution.stats);
+        super::print_solve(
+            &rendered.mesh,
+            &rendered.solution.stats,
+            rendered.refinement.as_ref(),
+        );
         super::print_metering(&rendered.metering);
         let s = &report.seconds;
         eprintln!(
@@ -93,7 +97,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             s.load, s.mesh, s.bvh, s.solve, s.meter, s.raster, s.write
         );
         if args.solve.verbosity() >= Verbosity::Verbose {
-            super::print_energy(&report.solve);
+            super::print_energy(&report.solve.stats);
         }
         for note in &report.notes {
             eprintln!("note: {note}");

@@ -55,7 +55,11 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
     let solved = super::solve_with_progress(&scene, &args.solve)?;
     let quiet = args.solve.verbosity() == Verbosity::Quiet;
     if !quiet {
-        print_solve(&solved.mesh, &solved.solution.stats);
+        print_solve(
+            &solved.mesh,
+            &solved.solution.stats,
+            solved.refinement.as_ref(),
+        );
         if args.solve.verbosity() >= Verbosity::Verbose {
             print_energy(&solved.solution.stats);
         }

@@ -12,8 +12,6 @@
 //! through openings, plus the form factors' quadrature error (in a closed scene
 //! it is that error alone, and may have either sign).
 
-pub mod adaptive;
-
 use crate::error::{Error, Result};
 use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex};
 use crate::mesh::Mesh;
@@ -57,10 +55,8 @@ pub struct SolveStats {
     /// Power shot but received by no vertex, W per channel (see module docs).
     pub lost_power: [f64; 3],
     /// Wall time of the shooting loop, seconds (with adaptive meshing: of the
-    /// whole refinement, re-gathers included).
+    /// whole refinement, re-gathers included; see [`crate::refine`]).
     pub seconds: f64,
-    /// What adaptive meshing did (`None` for a uniform mesh).
-    pub refinement: Option<adaptive::RefinementStats>,
 }
 
 /// A (possibly unconverged) radiosity solution on a mesh's vertices.
@@ -108,6 +104,13 @@ pub struct Progress {
 
 /// What a solve carries over when its mesh is refined: everything per vertex
 /// and per patch that the solver cannot recompute from the mesh.
+///
+/// This is the solver's public face to mesh refinement ([`crate::refine`]):
+/// read it with [`ProgressiveSolver::state`], take it with
+/// [`ProgressiveSolver::into_state`], and continue from it, on the same or a
+/// refined mesh, with [`ProgressiveSolver::resume`]. Invariant: the per-vertex
+/// arrays have one entry per vertex of the mesh the solver runs on, the
+/// per-patch ones one per patch.
 #[derive(Clone, Debug)]
 pub struct SolverState {
     /// Irradiance E per vertex, W·m⁻².
@@ -120,9 +123,11 @@ pub struct SolverState {
     pub emitted: DVec3,
     /// Power shot but received by no vertex, W per channel.
     pub lost: DVec3,
-    /// Shots taken.
+    /// Shots taken since the solve began (over every mesh it ran on).
     pub shots: usize,
-    /// Per patch: the jitter seed of its first shot, if it has shot.
+    /// Per patch: the jitter seed of its first shot, if it has shot (a
+    /// re-gather of new vertices samples an emitter as its emission shot did,
+    /// so that new and old vertices see the same shadow samples and agree).
     pub first_shot_seeds: Vec<Option<u64>>,
 }
 
@@ -132,21 +137,13 @@ pub struct ProgressiveSolver<'a> {
     caster: &'a RayCaster,
     estimator: Box<dyn FormFactorEstimator + 'a>,
     settings: SolverDesc,
-    irradiance: Vec<Vec3>,
-    unshot: Vec<Vec3>,
-    emission_pending: Vec<bool>,
+    /// What a refinement carries over; the rest is recomputed from it.
+    state: SolverState,
     patch_power: Vec<DVec3>,
-    emitted: DVec3,
-    lost: DVec3,
-    shots: usize,
     total_area: f64,
     /// With overshooting: per patch, [πLe·A if pending] + ρ·∫|ΔE| dA. Signed
     /// unshot can cancel within a patch, so selection and stopping use this.
     patch_magnitude: Vec<DVec3>,
-    /// Per patch: the jitter seed of its first shot (a re-gather of new vertices
-    /// samples an emitter as its emission shot did, so that new and old
-    /// vertices see the same shadow samples and agree).
-    first_shot_seeds: Vec<Option<u64>>,
 }
 
 impl<'a> ProgressiveSolver<'a> {
@@ -189,20 +186,22 @@ impl<'a> ProgressiveSolver<'a> {
             caster,
             estimator,
             settings: settings.clone(),
-            irradiance: vec![Vec3::ZERO; n],
-            unshot: vec![Vec3::ZERO; n],
-            emission_pending: mesh
-                .patches
-                .iter()
-                .map(|p| p.emission.max_element() > 0.0)
-                .collect(),
-            emitted,
-            lost: DVec3::ZERO,
-            shots: 0,
+            state: SolverState {
+                irradiance: vec![Vec3::ZERO; n],
+                unshot: vec![Vec3::ZERO; n],
+                emission_pending: mesh
+                    .patches
+                    .iter()
+                    .map(|p| p.emission.max_element() > 0.0)
+                    .collect(),
+                emitted,
+                lost: DVec3::ZERO,
+                shots: 0,
+                first_shot_seeds: vec![None; mesh.patches.len()],
+            },
             total_area: mesh.patches.iter().map(|p| p.area as f64).sum(),
             patch_magnitude: patch_power.clone(),
             patch_power,
-            first_shot_seeds: vec![None; mesh.patches.len()],
         })
     }
 
@@ -247,32 +246,24 @@ impl<'a> ProgressiveSolver<'a> {
             solver.patch_power[j] = power;
             solver.patch_magnitude[j] = magnitude;
         }
-        solver.irradiance = state.irradiance;
-        solver.unshot = state.unshot;
-        solver.emission_pending = state.emission_pending;
-        solver.emitted = state.emitted;
-        solver.lost = state.lost;
-        solver.shots = state.shots;
-        solver.first_shot_seeds = state.first_shot_seeds;
+        solver.state = state;
         Ok(solver)
     }
 
     /// The state to carry over a refinement of the mesh.
     pub fn into_state(self) -> SolverState {
-        SolverState {
-            irradiance: self.irradiance,
-            unshot: self.unshot,
-            emission_pending: self.emission_pending,
-            emitted: self.emitted,
-            lost: self.lost,
-            shots: self.shots,
-            first_shot_seeds: self.first_shot_seeds,
-        }
+        self.state
+    }
+
+    /// The state as it stands (for reading, e.g. to gather from the shots so
+    /// far; [`ProgressiveSolver::resume`] is the way to change it).
+    pub fn state(&self) -> &SolverState {
+        &self.state
     }
 
     /// Irradiance E per vertex so far, W·m⁻² (no ambient).
     pub fn irradiance(&self) -> &[Vec3] {
-        &self.irradiance
+        &self.state.irradiance
     }
 
     /// The ambient irradiance the current unshot power gives (zero when the
@@ -292,7 +283,7 @@ impl<'a> ProgressiveSolver<'a> {
             .iter()
             .map(|p| p.abs().element_sum())
             .sum::<f64>()
-            / self.emitted.element_sum()
+            / self.state.emitted.element_sum()
     }
 
     /// What shooter selection and stopping look at: the unshot power, or with
@@ -331,17 +322,17 @@ impl<'a> ProgressiveSolver<'a> {
         };
         let over_power = patch.reflectance.as_dvec3() * over.as_dvec3() * patch.area as f64;
         if over != Vec3::ZERO {
-            for u in &mut self.unshot[first..end] {
+            for u in &mut self.state.unshot[first..end] {
                 *u += over;
             }
         }
-        let seed = random::hash(self.settings.seed, &[self.shots as u64]);
-        self.first_shot_seeds[j].get_or_insert(seed);
+        let seed = random::hash(self.settings.seed, &[self.state.shots as u64]);
+        self.state.first_shot_seeds[j].get_or_insert(seed);
         let shot = Shot::new(
             mesh,
             j as u32,
-            &self.unshot,
-            self.emission_pending[j],
+            &self.state.unshot,
+            self.state.emission_pending[j],
             self.settings.shooter_cells,
             self.settings.source_radiosity,
             seed,
@@ -349,8 +340,8 @@ impl<'a> ProgressiveSolver<'a> {
         let removed = self.patch_power[j] + over_power;
         self.patch_power[j] = -over_power;
         self.patch_magnitude[j] = over_power.abs();
-        self.emission_pending[j] = false;
-        self.unshot[first..end].fill(Vec3::ZERO - over);
+        self.state.emission_pending[j] = false;
+        self.state.unshot[first..end].fill(Vec3::ZERO - over);
 
         self.estimator.distribute(&shot, mesh, self.caster, delta);
 
@@ -361,20 +352,20 @@ impl<'a> ProgressiveSolver<'a> {
             }
             let vertex = &mesh.vertices[v];
             let patch = mesh.pieces[vertex.piece as usize].patch as usize;
-            self.irradiance[v] += *d;
-            let before = self.unshot[v];
-            self.unshot[v] += *d;
+            self.state.irradiance[v] += *d;
+            let before = self.state.unshot[v];
+            self.state.unshot[v] += *d;
             let power = d.as_dvec3() * vertex.area_weight as f64;
             received += power;
             let rho = mesh.patches[patch].reflectance.as_dvec3();
             self.patch_power[patch] += rho * power;
             if self.settings.overshoot {
-                let change = self.unshot[v].abs().as_dvec3() - before.abs().as_dvec3();
+                let change = self.state.unshot[v].abs().as_dvec3() - before.abs().as_dvec3();
                 self.patch_magnitude[patch] += rho * change * vertex.area_weight as f64;
             }
         }
-        self.lost += removed - received;
-        self.shots += 1;
+        self.state.lost += removed - received;
+        self.state.shots += 1;
     }
 
     /// Shoots until the residual, the shot limit, or until `observer` returns
@@ -395,12 +386,12 @@ impl<'a> ProgressiveSolver<'a> {
             if self.unshot_fraction() < self.settings.residual {
                 return StopReason::Converged;
             }
-            if self.shots >= self.settings.max_shots {
+            if self.state.shots >= self.settings.max_shots {
                 return StopReason::ShotLimit;
             }
             self.shoot_once(&mut delta);
             let progress = Progress {
-                shots: self.shots,
+                shots: self.state.shots,
                 unshot_fraction: self.unshot_fraction(),
                 residual: self.settings.residual,
             };
@@ -414,7 +405,7 @@ impl<'a> ProgressiveSolver<'a> {
     pub fn finish(self, stop_reason: StopReason, rays: u64, seconds: f64) -> Solution {
         let mesh = self.mesh;
         let mut absorbed = DVec3::ZERO;
-        for (v, e) in self.irradiance.iter().enumerate() {
+        for (v, e) in self.state.irradiance.iter().enumerate() {
             let vertex = &mesh.vertices[v];
             let rho = mesh.patches[mesh.pieces[vertex.piece as usize].patch as usize].reflectance;
             absorbed += ((Vec3::ONE - rho) * *e).as_dvec3() * vertex.area_weight as f64;
@@ -427,21 +418,20 @@ impl<'a> ProgressiveSolver<'a> {
             Vec3::ZERO
         };
         Solution {
-            irradiance: self.irradiance,
-            unshot: self.unshot,
-            emission_pending: self.emission_pending,
+            irradiance: self.state.irradiance,
+            unshot: self.state.unshot,
+            emission_pending: self.state.emission_pending,
             ambient,
             stats: SolveStats {
-                shots: self.shots,
+                shots: self.state.shots,
                 rays,
                 unshot_fraction,
                 stop_reason,
-                emitted_power: self.emitted.to_array(),
+                emitted_power: self.state.emitted.to_array(),
                 absorbed_power: absorbed.to_array(),
                 unshot_power: unshot.to_array(),
-                lost_power: self.lost.to_array(),
+                lost_power: self.state.lost.to_array(),
                 seconds,
-                refinement: None,
             },
         }
     }
