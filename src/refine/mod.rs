@@ -6,10 +6,10 @@
 //! A round: progressive refinement to the residual on the current mesh
 //! ([`crate::solve`]); then the leaves are probed and those where the
 //! interpolation misses the light, or a shadow boundary crosses, are marked
-//! ([`split_decision`]); they are split, largest error first, while the element
+//! (`split_decision`); they are split, largest error first, while the element
 //! limit allows and their halves stay at least `min_element_size` long; the
 //! solution is carried over to the refined mesh and its new vertices take what
-//! a gather from the shots so far finds there ([`gatherer`], [`carry_over`]),
+//! a gather from the shots so far finds there (`gatherer`, `carry_over`),
 //! so that emitted = absorbed + unshot + lost still holds; and the solve goes
 //! on from that state.
 //!

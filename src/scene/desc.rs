@@ -178,7 +178,7 @@ pub enum MeshingMode {
     /// A regular grid of `element_size` on every piece.
     Uniform,
     /// Start at `element_size`; split elements where the solution departs from
-    /// what they interpolate (see `src/solve/adaptive.rs`). The default: on
+    /// what they interpolate (see `src/refine/`). The default: on
     /// docs/meshing.md's chart it reaches the finest uniform mesh's error with
     /// a fifth of its elements or fewer.
     #[default]
