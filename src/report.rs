@@ -3,6 +3,7 @@
 use crate::display_mapping::Mapping;
 use crate::mesh::Mesh;
 use crate::meter::Metering;
+use crate::refine::RefinementStats;
 use crate::scene::{MeteringMode, Scene};
 use crate::solve::{Solution, SolveStats, StopReason};
 use serde::Serialize;
@@ -24,6 +25,17 @@ pub struct PhaseTimes {
     pub raster: f64,
     /// Encoding and writing files.
     pub write: f64,
+}
+
+/// What the solve did and, with adaptive meshing, what refinement did: one
+/// JSON object, the solve's fields followed by `refinement`.
+#[derive(Clone, Debug, Serialize)]
+pub struct SolveRecord {
+    /// The solve's statistics and energy bookkeeping.
+    #[serde(flatten)]
+    pub stats: SolveStats,
+    /// What adaptive meshing did (`null` for a uniform mesh).
+    pub refinement: Option<RefinementStats>,
 }
 
 /// Everything a run reports.
@@ -50,7 +62,7 @@ pub struct Report {
     /// Unshot power / emitted power at the stop.
     pub unshot_fraction: f64,
     /// Solver details, energy bookkeeping included.
-    pub solve: SolveStats,
+    pub solve: SolveRecord,
     /// Number of diffusors used; `null` when the run did not meter (`solve`
     /// without display colours).
     pub diffusor_count: Option<usize>,
@@ -85,6 +97,7 @@ impl Report {
         scene: &Scene,
         mesh: &Mesh,
         solution: &Solution,
+        refinement: Option<&RefinementStats>,
         metering: Option<&Metering>,
         seconds: PhaseTimes,
     ) -> Self {
@@ -114,7 +127,10 @@ impl Report {
             shots: s.shots,
             rays: s.rays,
             unshot_fraction: s.unshot_fraction,
-            solve: s.clone(),
+            solve: SolveRecord {
+                stats: s.clone(),
+                refinement: refinement.cloned(),
+            },
             diffusor_count: metering.map(|m| m.diffusors.len()),
             median_irradiance: metering.map(|m| m.median_irradiance),
             m: metering.map(|m| m.scale),

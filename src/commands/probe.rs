@@ -6,8 +6,8 @@ use clap::Args;
 use diffusor::final_gather::FinalGather;
 use diffusor::probe::{self, Status};
 use diffusor::reference::Reference;
+use diffusor::report::SolveRecord;
 use diffusor::scene::GatherSettings;
-use diffusor::solve::SolveStats;
 use diffusor::{Error, error_metrics, output_file, pipeline};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -63,7 +63,7 @@ struct ProbeReport {
     elements: usize,
     vertices: usize,
     element_size: f32,
-    solve: Option<SolveStats>,
+    solve: Option<SolveRecord>,
     ambient: Option<[f32; 3]>,
     /// Rays cast by the reference gather or the final gather (0 when reading the solution).
     reference_rays: u64,
@@ -86,7 +86,7 @@ struct Seconds {
 struct Probed {
     results: Vec<probe::ProbeResult>,
     /// The solve's statistics and ambient term (`None` for the reference).
-    solve: Option<(SolveStats, [f32; 3])>,
+    solve: Option<(SolveRecord, [f32; 3])>,
     /// Where the values came from, for the report.
     source: String,
     /// Rays cast reading the points.
@@ -188,7 +188,7 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
         for w in &report.warnings {
             eprintln!("warning: {w}");
         }
-        if let Some(s) = &report.solve {
+        if let Some(SolveRecord { stats: s, .. }) = &report.solve {
             eprintln!(
                 "{} shots, {} rays, unshot {:.4} % ({:?})",
                 s.shots,
@@ -276,7 +276,13 @@ fn read_solution(
     };
     Probed {
         results,
-        solve: Some((solution.stats.clone(), solution.ambient.to_array())),
+        solve: Some((
+            SolveRecord {
+                stats: solution.stats.clone(),
+                refinement: solved.refinement.clone(),
+            },
+            solution.ambient.to_array(),
+        )),
         source,
         rays: caster.take_ray_count(),
     }

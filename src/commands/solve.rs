@@ -53,7 +53,11 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
     times.load = load_time;
     let quiet = args.solve.verbosity() == Verbosity::Quiet;
     if !quiet {
-        print_solve(&solved.mesh, &solved.solution.stats);
+        print_solve(
+            &solved.mesh,
+            &solved.solution.stats,
+            solved.refinement.as_ref(),
+        );
         if args.solve.verbosity() >= Verbosity::Verbose {
             print_energy(&solved.solution.stats);
         }
@@ -100,6 +104,7 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
             &scene,
             &solved.mesh,
             &solved.solution,
+            solved.refinement.as_ref(),
             metering.as_ref(),
             times,
         );
