@@ -1,18 +1,14 @@
-//! Error metrics against a reference: relative RMS of irradiance over points and
-//! of luminance over image pixels.
+//! Error metrics against a reference: relative RMS of irradiance over points.
 //!
-//! Both are the *normalised* RMS: ‖value − reference‖₂ / ‖reference‖₂ over the
-//! set, i.e. √(Σ (v − r)² / Σ r²). Unlike the mean of per-point relative errors
-//! it stays finite where the reference is zero (a shadowed point) and weighs
-//! each point by how much light is there. For irradiance the sum runs over the
-//! three channels of every point; for images over the Rec. 709 luminance of
-//! every pixel.
+//! It is the *normalised* RMS: ‖value − reference‖₂ / ‖reference‖₂ over the
+//! set, i.e. √(Σ (v − r)² / Σ r²), the sum running over the three channels of
+//! every point. Unlike the mean of per-point relative errors it stays finite
+//! where the reference is zero (a shadowed point) and weighs each point by how
+//! much light is there.
 //!
-//! References come from analytic values, the Monte Carlo gather, or files: a CSV
-//! with columns `x,y,z,…,E_r,E_g,E_b` (what `diffusor probe` writes), or a raw
-//! `.hdr`/`.exr` radiance image (what `diffusor render --hdr` writes).
+//! References come from analytic values, the Monte Carlo gather, or a CSV file
+//! with columns `x,y,z,…,E_r,E_g,E_b` (what `diffusor probe` writes).
 
-use crate::color::luminance;
 use crate::csv_columns;
 use crate::error::{Error, Result};
 use glam::Vec3;
@@ -28,21 +24,6 @@ pub fn relative_rms(values: &[Vec3], reference: &[Vec3]) -> Option<f64> {
     for (v, r) in values.iter().zip(reference) {
         num += (*v - *r).as_dvec3().length_squared();
         den += r.as_dvec3().length_squared();
-    }
-    (den > 0.0).then(|| (num / den).sqrt())
-}
-
-/// Relative RMS of luminance over two images of equal size (RGB radiance per
-/// pixel).
-pub fn image_relative_rms(values: &[Vec3], reference: &[Vec3]) -> Option<f64> {
-    if values.len() != reference.len() || values.is_empty() {
-        return None;
-    }
-    let (mut num, mut den) = (0.0f64, 0.0f64);
-    for (v, r) in values.iter().zip(reference) {
-        let (lv, lr) = (luminance(*v) as f64, luminance(*r) as f64);
-        num += (lv - lr) * (lv - lr);
-        den += lr * lr;
     }
     (den > 0.0).then(|| (num / den).sqrt())
 }
@@ -158,38 +139,9 @@ pub fn relative_rms_against_csv(
     Ok((relative_rms(&a, &b), a.len()))
 }
 
-/// Reads a linear RGB image (`.hdr` or `.exr`): width, height, pixels row-major.
-pub fn read_image(path: &Path) -> Result<(u32, u32, Vec<Vec3>)> {
-    let img =
-        image::open(path).map_err(|e| Error::invalid(path.display().to_string(), e.to_string()))?;
-    let rgb = img.into_rgb32f();
-    let (w, h) = rgb.dimensions();
-    let px = rgb.pixels().map(|p| Vec3::from(p.0)).collect();
-    Ok((w, h, px))
-}
-
-/// Relative RMS of luminance between two image files of equal size.
-pub fn image_files_relative_rms(value: &Path, reference: &Path) -> Result<f64> {
-    let (w, h, a) = read_image(value)?;
-    let (rw, rh, b) = read_image(reference)?;
-    if (w, h) != (rw, rh) {
-        return Err(Error::invalid(
-            reference.display().to_string(),
-            format!("{rw}×{rh} pixels, but {} is {w}×{h}", value.display()),
-        ));
-    }
-    image_relative_rms(&a, &b).ok_or_else(|| {
-        Error::invalid(
-            reference.display().to_string(),
-            "the reference image is black",
-        )
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::view::{RadianceImage, write_raw};
 
     #[test]
     fn relative_rms_of_known_errors() {
@@ -219,27 +171,5 @@ mod tests {
         assert_eq!((e, n), (Some(0.0), 1));
         let bad = parse_reference_csv("x,y,z,E_r,E_g,E_b\n0,0,0,1,x,3\n", Path::new("r.csv"));
         assert!(bad.unwrap_err().to_string().starts_with("r.csv:2"));
-    }
-
-    #[test]
-    fn image_files_compare_by_luminance() {
-        let dir = std::env::temp_dir().join(format!("diffusor-metrics-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let img = |v: f32| RadianceImage {
-            width: 4,
-            height: 2,
-            pixels: vec![Vec3::splat(v); 8],
-            covered: 8,
-            depth: vec![0.0; 8],
-        };
-        for ext in ["hdr", "exr"] {
-            let a = dir.join(format!("a.{ext}"));
-            let b = dir.join(format!("b.{ext}"));
-            write_raw(&a, &img(1.0)).unwrap();
-            write_raw(&b, &img(0.5)).unwrap();
-            let e = image_files_relative_rms(&a, &b).unwrap();
-            assert!((e - 1.0).abs() < 1e-2, "{ext}: {e}");
-        }
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -18,10 +18,11 @@
 //! any thread count.
 
 use crate::form_factor::lambert;
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, RECEIVER_LIFT};
 use crate::meter::irradiance_at;
 use crate::random;
 use crate::ray_caster::RayCaster;
+use crate::sampling::{Frame, cosine_hemisphere};
 use crate::solve::Solution;
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
@@ -121,7 +122,7 @@ impl<'a> FinalGather<'a> {
     /// so that their samples are independent.
     pub fn gather(&self, x: Vec3, n: Vec3, own: u32, key: u64) -> Gathered {
         let origin = if own == u32::MAX {
-            x + n * (crate::mesh::RECEIVER_LIFT * self.mesh.scene_diagonal)
+            x + n * (RECEIVER_LIFT * self.mesh.scene_diagonal)
         } else {
             self.mesh
                 .evaluation_point(self.mesh.piece_of_patch_near(own, x), x)
@@ -212,18 +213,14 @@ impl<'a> FinalGather<'a> {
         if self.settings.indirect_samples == 0 {
             return (Vec3::ZERO, Vec3::ZERO);
         }
-        let (t, b) = tangent_frame(n);
+        let frame = Frame::projected_axis(n);
         let mut sum = Vec3::ZERO;
         let mut sum2 = Vec3::ZERO;
         for j in 0..side {
             for i in 0..side {
                 let (a, c) = random::unit_pair(self.seed, &[key, 2, (j * side + i) as u64]);
                 let (u1, u2) = ((i as f32 + a) / side as f32, (j as f32 + c) / side as f32);
-                // Cosine-weighted direction (Malley): uniform on the disk, lifted.
-                let r = u1.sqrt();
-                let phi = 2.0 * PI * u2;
-                let dir =
-                    (r * phi.cos()) * t + (r * phi.sin()) * b + (1.0 - u1).max(0.0).sqrt() * n;
+                let dir = frame.to_world(cosine_hemisphere(u1, u2));
                 let l = self.reflected_radiance(x, dir, own);
                 sum += l;
                 sum2 += l * l;
@@ -245,7 +242,7 @@ impl<'a> FinalGather<'a> {
         for _ in 0..4 {
             match self.caster.closest_hit(origin, dir, 0.0, f32::INFINITY) {
                 Some(h) if h.patch == own => {
-                    origin = h.point + dir * (1e-6 * self.mesh.scene_diagonal)
+                    origin = h.point + dir * (RECEIVER_LIFT * self.mesh.scene_diagonal)
                 }
                 Some(h) if h.front => {
                     let rho = self.mesh.patches[h.patch as usize].reflectance;
@@ -257,11 +254,4 @@ impl<'a> FinalGather<'a> {
         }
         Vec3::ZERO
     }
-}
-
-/// Two unit vectors completing `n` to a right-handed orthonormal frame.
-pub fn tangent_frame(n: Vec3) -> (Vec3, Vec3) {
-    let t = if n.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
-    let t = (t - n * n.dot(t)).normalize();
-    (t, n.cross(t))
 }

@@ -44,6 +44,7 @@ pub mod random;
 pub mod ray_caster;
 pub mod reference;
 pub mod report;
+pub mod sampling;
 pub mod scene;
 pub mod solution_file;
 pub mod solve;

@@ -32,26 +32,6 @@ pub fn unit_pair(seed: u64, keys: &[u64]) -> (f32, f32) {
     (unit_f32(h), unit_f32(mix(h)))
 }
 
-/// A small sequential generator for work that is already confined to one task
-/// (a single pixel, a single probe point). Seed it with [`hash`].
-#[derive(Clone, Debug)]
-pub struct SequenceRng {
-    state: u64,
-}
-
-impl SequenceRng {
-    /// A generator whose sequence is fixed by `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self { state: seed }
-    }
-
-    /// The next uniform number in [0, 1).
-    pub fn next_f32(&mut self) -> f32 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        unit_f32(mix(self.state))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,8 +1,10 @@
 //! An independent reference: Monte Carlo gathering of irradiance at a point.
 //!
 //! It shares only the geometry (the mesh's pieces, their patches' reflectance and
-//! emission) and the ray caster with the solver: no elements, vertices, shots,
-//! form factors or interpolation. So when it agrees with the solver, the agreement
+//! emission, [`Mesh::evaluation_point`] for a start on a surface), the ray caster
+//! and the warps of [`crate::sampling`] with the solver: no elements, vertices,
+//! shots, form factors or interpolation, and nothing from `form_factor`, `solve`,
+//! `final_gather` or `meter`. So when it agrees with the solver, the agreement
 //! means something.
 //!
 //! ## The estimator
@@ -36,6 +38,7 @@
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
+use crate::sampling::{cosine_direction, uniform_triangle};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -46,8 +49,15 @@ use std::f32::consts::PI;
 pub const MAX_BOUNCES: u32 = 256;
 /// Samples per parallel block.
 pub const BLOCK: u32 = 256;
-/// Ray origins are lifted off their surface by this fraction of the scene's
-/// diagonal (the same scale as the solver's receiver offset).
+/// Path vertices after the first, and points in free space, are lifted off
+/// their surface (along its normal) by this fraction of the scene's diagonal.
+///
+/// This is the reference's own constant, not [`crate::mesh::RECEIVER_LIFT`],
+/// on purpose: an oracle should not share the solver's placement of its
+/// receivers, so that a change there cannot move both sides alike and hide. The
+/// value happens to be the same scale. Only the path's *start* on a surface uses
+/// the mesh's [`Mesh::evaluation_point`], so that both read the same point (a
+/// point on a shared edge would otherwise start its rays on the neighbour).
 pub const LIFT: f32 = 1e-6;
 
 /// An emitting triangle, for next-event estimation.
@@ -275,9 +285,7 @@ impl<'a> Reference<'a> {
             .min(self.emitters.len() - 1);
         let e = &self.emitters[i];
         let (a, b) = random::unit_pair(key, &[NEE_POINT]);
-        // Uniform point on the triangle (square-root parametrisation).
-        let s = a.sqrt();
-        let z = (1.0 - s) * e.corners[0] + s * (1.0 - b) * e.corners[1] + s * b * e.corners[2];
+        let z = uniform_triangle(&e.corners, a, b);
         let d = z - y;
         let r2 = d.length_squared();
         if r2 <= 0.0 {
@@ -318,16 +326,6 @@ impl<'a> Reference<'a> {
     }
 }
 
-/// A cosine-distributed direction about unit `n` from two uniform numbers
-/// (Malley's method: uniform on the disk, projected up).
-pub fn cosine_direction(n: Vec3, a: f32, b: f32) -> Vec3 {
-    let r = a.sqrt();
-    let phi = 2.0 * PI * b;
-    let (t, bt) = n.any_orthonormal_pair();
-    let z = (1.0 - a).max(0.0).sqrt();
-    (t * (r * phi.cos()) + bt * (r * phi.sin()) + n * z).normalize()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -344,22 +342,6 @@ mod tests {
             (name: "floor", shape: Quad([(-1,0,-1), (-1,0,2), (2,0,2), (2,0,-1)]), material: "black"),
         ],
     )"#;
-
-    #[test]
-    fn cosine_directions_have_the_right_mean_cosine() {
-        // E[cosθ] = 2/3 for the cosine distribution.
-        let n = Vec3::new(0.3, 0.9, -0.2).normalize();
-        let m: f32 = (0..20_000)
-            .map(|i| {
-                let (a, b) = random::unit_pair(5, &[i]);
-                let d = cosine_direction(n, a, b);
-                assert!(d.dot(n) >= 0.0 && (d.length() - 1.0).abs() < 1e-5);
-                d.dot(n)
-            })
-            .sum::<f32>()
-            / 20_000.0;
-        assert!((m - 2.0 / 3.0).abs() < 0.01, "{m}");
-    }
 
     #[test]
     fn corner_of_a_lamp_matches_lambert_and_is_deterministic() {

@@ -22,9 +22,6 @@ use std::f32::consts::PI;
 
 /// Distributes one shot: the irradiance ΔE (W·m⁻², RGB) it delivers to each vertex.
 pub trait FormFactorEstimator: Send + Sync {
-    /// Short name for reports ("vertex").
-    fn name(&self) -> &'static str;
-
     /// Writes into `out[v]` the irradiance that `shot` delivers to vertex `v`
     /// (zero for vertices it does not reach, including the shooter's own).
     fn distribute(&self, shot: &Shot, mesh: &Mesh, caster: &RayCaster, out: &mut [Vec3]);

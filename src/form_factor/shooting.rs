@@ -19,15 +19,12 @@
 //! rays are traced in parallel but their deposits are added in ray order.
 
 use super::{FormFactorEstimator, Shot};
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, RECEIVER_LIFT};
 use crate::random;
 use crate::ray_caster::RayCaster;
-use crate::reference::cosine_direction;
+use crate::sampling::cosine_direction;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
-
-/// Ray origins are lifted off the shooter by this fraction of the scene's diagonal.
-const LIFT: f32 = 1e-6;
 
 /// The shooting estimator.
 #[derive(Clone, Copy, Debug)]
@@ -40,10 +37,6 @@ pub struct Shooting {
 type Deposit = Option<([(u32, f32); 3], Vec3)>;
 
 impl FormFactorEstimator for Shooting {
-    fn name(&self) -> &'static str {
-        "shooting"
-    }
-
     fn distribute(&self, shot: &Shot, mesh: &Mesh, caster: &RayCaster, out: &mut [Vec3]) {
         out.fill(Vec3::ZERO);
         let total_area: f32 = shot.cells.iter().map(|c| c.area).sum();
@@ -73,7 +66,8 @@ impl FormFactorEstimator for Shooting {
         for (ci, &k) in counts.iter().enumerate() {
             rays.extend(std::iter::repeat_n(ci as u32, k));
         }
-        let lift = LIFT * mesh.scene_diagonal;
+        // Ray origins are lifted off the shooter as receivers are off theirs.
+        let lift = RECEIVER_LIFT * mesh.scene_diagonal;
         let deposits: Vec<Deposit> = rays
             .par_iter()
             .enumerate()

@@ -43,24 +43,34 @@ pub struct SourceToVertex {
     pub far_field: FarFieldRule,
 }
 
-impl SourceToVertex {
-    /// Irradiance at receiver point `x` (unit normal `n`, on patch `receiver`)
-    /// from one cell, recursing into sub-cells near `x`.
-    #[allow(clippy::too_many_arguments)]
+/// One receiver point's evaluation of one shot: what every cell's
+/// contribution is computed against.
+struct Reception<'a> {
+    estimator: &'a SourceToVertex,
+    shot: &'a Shot,
+    mesh: &'a Mesh,
+    caster: &'a RayCaster,
+    /// The receiver's evaluation point ([`Mesh::evaluation_point`]), metres.
+    x: Vec3,
+    /// Its unit normal.
+    n: Vec3,
+    /// The patch it lies on (ignored by its shadow rays).
+    receiver: u32,
+}
+
+impl Reception<'_> {
+    /// Irradiance (W·m⁻², RGB) at the receiver from one cell at subdivision
+    /// `depth`, recursing into sub-cells near it. `grid` is the receiver's edge
+    /// cache with the cell's place in its grid, for top-level cells only.
     fn cell_irradiance(
         &self,
-        x: Vec3,
-        n: Vec3,
-        receiver: u32,
         cell: &SourceCell,
         depth: u32,
-        shot: &Shot,
-        mesh: &Mesh,
-        caster: &RayCaster,
         tally: &mut Tally,
         grid: Option<(&mut EdgeCache, usize, usize)>,
     ) -> Vec3 {
-        let source_normal = mesh.pieces[cell.piece as usize].normal;
+        let (x, n) = (self.x, self.n);
+        let source_normal = self.mesh.pieces[cell.piece as usize].normal;
         // Lambertian surfaces radiate from their front side only.
         if source_normal.dot(x - cell.corners[0]) <= 0.0 {
             return Vec3::ZERO;
@@ -86,25 +96,14 @@ impl SourceToVertex {
                 .iter()
                 .enumerate()
                 .map(|(k, &(a, b))| {
-                    let sub =
-                        shot.cell(mesh, cell.piece, a, b, random::hash(cell.key, &[k as u64]));
-                    self.cell_irradiance(
-                        x,
-                        n,
-                        receiver,
-                        &sub,
-                        depth + 1,
-                        shot,
-                        mesh,
-                        caster,
-                        tally,
-                        None,
-                    )
+                    let key = random::hash(cell.key, &[k as u64]);
+                    let sub = self.shot.cell(self.mesh, cell.piece, a, b, key);
+                    self.cell_irradiance(&sub, depth + 1, tally, None)
                 })
                 .sum();
         }
-        let exact =
-            self.far_field == FarFieldRule::Exact || r2 < DISK_RATIO * DISK_RATIO * cell.area;
+        let exact = self.estimator.far_field == FarFieldRule::Exact
+            || r2 < DISK_RATIO * DISK_RATIO * cell.area;
         let factor = if exact {
             if above.iter().all(|&h| h >= 0.0) {
                 // Wholly above the plane: clipping would change nothing.
@@ -142,7 +141,10 @@ impl SourceToVertex {
         };
         tally.rays += 1;
         tally.unoccluded += cell.radiosity * factor;
-        if caster.occluded_uncounted(x, target, receiver, shot.patch) {
+        if self
+            .caster
+            .occluded_uncounted(x, target, self.receiver, self.shot.patch)
+        {
             return Vec3::ZERO;
         }
         cell.radiosity * factor
@@ -325,7 +327,15 @@ impl SourceToVertex {
             return (Vec3::ZERO, tally);
         }
         let piece = &mesh.pieces[piece_index as usize];
-        let (x, n) = (mesh.evaluation_point(piece_index, p), piece.normal);
+        let reception = Reception {
+            estimator: self,
+            shot,
+            mesh,
+            caster,
+            x: mesh.evaluation_point(piece_index, p),
+            n: piece.normal,
+            receiver: piece.patch,
+        };
         // Cells in `shot.cells` order, so the sum is the same.
         let mut total = Vec3::ZERO;
         for g in &shot.grids {
@@ -334,18 +344,7 @@ impl SourceToVertex {
             for j in 0..cv {
                 for i in 0..cu {
                     let cell = &shot.cells[g.first_cell as usize + j * cu + i];
-                    total += self.cell_irradiance(
-                        x,
-                        n,
-                        piece.patch,
-                        cell,
-                        0,
-                        shot,
-                        mesh,
-                        caster,
-                        &mut tally,
-                        Some((cache, i, j)),
-                    );
+                    total += reception.cell_irradiance(cell, 0, &mut tally, Some((cache, i, j)));
                 }
             }
         }
@@ -354,10 +353,6 @@ impl SourceToVertex {
 }
 
 impl FormFactorEstimator for SourceToVertex {
-    fn name(&self) -> &'static str {
-        "vertex"
-    }
-
     fn distribute(&self, shot: &Shot, mesh: &Mesh, caster: &RayCaster, out: &mut [Vec3]) {
         let reachable = Self::reachable(shot, mesh);
         out.par_iter_mut()
