@@ -19,7 +19,6 @@
 
 use crate::form_factor::lambert;
 use crate::mesh::{Mesh, RECEIVER_LIFT};
-use crate::meter::irradiance_at;
 use crate::random;
 use crate::ray_caster::RayCaster;
 use crate::sampling::{Frame, cosine_hemisphere};
@@ -246,7 +245,10 @@ impl<'a> FinalGather<'a> {
                 }
                 Some(h) if h.front => {
                     let rho = self.mesh.patches[h.patch as usize].reflectance;
-                    let e = irradiance_at(self.mesh, self.solution, h.piece, h.point);
+                    let e = self
+                        .mesh
+                        .value_at(h.piece, h.point, |v| self.solution.irradiance[v as usize])
+                        + self.solution.ambient;
                     return rho * e / PI;
                 }
                 _ => return Vec3::ZERO,

@@ -12,7 +12,7 @@ use crate::color::luminance;
 use crate::display_mapping::{Mapping, MeteringMode};
 use crate::error::{Error, Result};
 use crate::final_gather::FinalGather;
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, OffSurface};
 use crate::ray_caster::RayCaster;
 use crate::scene::desc::{MeterScalar, MeteringDesc};
 use crate::solve::Solution;
@@ -23,6 +23,11 @@ use std::f32::consts::PI;
 
 /// Seed of the diffusors' gathers: metering is a measurement, fixed once.
 const DIFFUSOR_SEED: u64 = 0x6d65_7465_7269_6e67;
+
+/// A hand-placed diffusor must lie within this fraction of the scene's diagonal
+/// of a surface facing its normal ([`Mesh::locate`], the rule the probes use):
+/// looser than a probe's default, as positions typed into a scene file are.
+pub const DIFFUSOR_REACH: f32 = 1e-2;
 
 /// One metering diffusor.
 #[derive(Clone, Copy, Debug, Serialize)]
@@ -87,12 +92,7 @@ pub fn scalar(kind: MeterScalar, e: Vec3) -> f32 {
 /// Irradiance shown at surface point `p` of `piece` (interpolated like the view,
 /// with ambient), W·m⁻².
 pub fn irradiance_at(mesh: &Mesh, solution: &Solution, piece: u32, p: Vec3) -> Vec3 {
-    let e = mesh.element_containing(piece, p);
-    mesh.interpolation(e, p)
-        .iter()
-        .map(|&(v, w)| w * solution.irradiance[v as usize])
-        .sum::<Vec3>()
-        + solution.ambient
+    mesh.value_at(piece, p, |v| solution.irradiance[v as usize]) + solution.ambient
 }
 
 /// Places the diffusors and computes m.
@@ -126,23 +126,27 @@ pub fn meter(
     };
     match &settings.diffusors {
         Some(list) => {
-            let reach = 1e-2 * mesh.scene_diagonal;
+            let reach = DIFFUSOR_REACH * mesh.scene_diagonal;
             for (i, d) in list.iter().enumerate() {
                 let n = Vec3::from(d.normal).normalize();
                 let p = Vec3::from(d.position);
-                // The surface under the diffusor: look back along its normal.
-                let hit = caster
-                    .closest_hit(p + reach * n, -n, 0.0, 2.0 * reach)
-                    .filter(|h| h.front && mesh.pieces[h.piece as usize].normal.dot(n) > 0.9);
-                let hit = hit.ok_or_else(|| {
+                let on = mesh.locate(p, n, reach).map_err(|why| {
+                    let detail = match why {
+                        OffSurface::TooFar { nearest } => {
+                            format!("the nearest surface is {nearest:.3} m away")
+                        }
+                        OffSurface::FacingAway { .. } => {
+                            "the surfaces within it face elsewhere".to_owned()
+                        }
+                    };
                     Error::Metering(format!(
-                        "metering.diffusors[{i}] at {p} (normal {n}) is not on a surface facing its normal within {reach:.3} m"
+                        "metering.diffusors[{i}] at {p} (normal {n}) is not on a surface facing its normal within {reach:.3} m: {detail}"
                     ))
                 })?;
                 add(
-                    hit.point,
+                    on.point,
                     n,
-                    irradiance_at(mesh, solution, hit.piece, hit.point),
+                    irradiance_at(mesh, solution, on.piece, on.point),
                 );
             }
         }

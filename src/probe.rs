@@ -2,10 +2,13 @@
 //!
 //! Input: a CSV of points `x,y,z,nx,ny,nz` (metres; the normal need not be unit
 //! length). Each point is matched to the nearest surface (piece) within a
-//! distance tolerance whose unit normal agrees with the point's (cosine ≥
-//! [`NORMAL_AGREEMENT`]); the point is projected onto it and the irradiance read
-//! from the solution there, interpolated on the element's triangles exactly as
-//! the view and the meter do ([`crate::meter::irradiance_at`], ambient included).
+//! distance tolerance ([`DEFAULT_TOLERANCE`] of the scene's diagonal unless
+//! given) whose unit normal agrees with the point's (cosine ≥
+//! [`crate::mesh::NORMAL_AGREEMENT`]): [`Mesh::locate`], the rule hand-placed
+//! metering diffusors follow too. The point is projected onto it and the
+//! irradiance read from the solution there, interpolated on the element's
+//! triangles exactly as the view and the meter do ([`Mesh::value_at`] through
+//! [`crate::meter::irradiance_at`], ambient included).
 //! A point that matches no surface gets an explicit status, never a silent zero:
 //!
 //! | status | meaning |
@@ -21,7 +24,7 @@
 use crate::csv_columns;
 use crate::error::{Error, Result};
 use crate::final_gather::FinalGather;
-use crate::mesh::{Mesh, Piece};
+use crate::mesh::{Mesh, OffSurface};
 use crate::meter::irradiance_at;
 use crate::reference::Reference;
 use crate::solve::Solution;
@@ -29,10 +32,6 @@ use glam::Vec3;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// Minimum cosine between a point's normal and a surface's for them to agree
-/// (about 25°, as for hand-placed metering diffusors).
-pub const NORMAL_AGREEMENT: f32 = 0.9;
 
 /// Default distance tolerance as a fraction of the scene's diagonal.
 pub const DEFAULT_TOLERANCE: f32 = 1e-3;
@@ -178,88 +177,25 @@ pub fn parse_points(text: &str, path: &Path) -> Result<Vec<ProbePoint>> {
     Ok(points)
 }
 
-/// The closest point of a piece to `p`: of its triangles (p00, p10, p11) and
-/// (p00, p11, p01), the same ones the ray caster intersects, so a slightly
-/// non-planar quad is measured as it is traced.
-fn closest_on_piece(piece: &Piece, p: Vec3) -> Vec3 {
-    let [p00, p10, p11, p01] = piece.corners;
-    let a = closest_on_triangle(p, p00, p10, p11);
-    if piece.triangle {
-        return a;
-    }
-    let b = closest_on_triangle(p, p00, p11, p01);
-    if a.distance_squared(p) <= b.distance_squared(p) {
-        a
-    } else {
-        b
-    }
-}
-
-/// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
-fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
-    let (ab, ac, ap) = (b - a, c - a, p - a);
-    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
-    }
-    let bp = p - b;
-    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return b;
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return a + ab * (d1 / (d1 - d3));
-    }
-    let cp = p - c;
-    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return c;
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return a + ac * (d2 / (d2 - d6));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-    }
-    let denom = 1.0 / (va + vb + vc);
-    a + ab * (vb * denom) + ac * (vc * denom)
-}
-
-/// Finds the surface of point `p` with unit normal `n`: the nearest piece
-/// within `tolerance` metres whose normal agrees.
+/// Finds the surface of point `p` with unit normal `n` by [`Mesh::locate`]
+/// (the nearest piece within `tolerance` metres whose normal agrees), as a
+/// [`Located`] with its CSV status.
 pub fn locate(mesh: &Mesh, p: Vec3, n: Vec3, tolerance: f32) -> Located {
-    let mut best: Option<(f32, u32, Vec3)> = None;
-    let mut nearest = f32::INFINITY;
-    for (i, piece) in mesh.pieces.iter().enumerate() {
-        let q = closest_on_piece(piece, p);
-        let d = q.distance(p);
-        nearest = nearest.min(d);
-        if d <= tolerance
-            && piece.normal.dot(n) >= NORMAL_AGREEMENT
-            && best.is_none_or(|(bd, _, _)| d < bd)
-        {
-            best = Some((d, i as u32, q));
-        }
-    }
-    match best {
-        Some((d, piece, q)) => Located {
+    match mesh.locate(p, n, tolerance) {
+        Ok(on) => Located {
             status: Status::Ok,
-            piece: Some(piece),
-            surface_point: q,
-            distance: d,
+            piece: Some(on.piece),
+            surface_point: on.point,
+            distance: on.distance,
         },
-        None => Located {
-            status: if nearest <= tolerance {
-                Status::NormalMismatch
-            } else {
-                Status::OffSurface
+        Err(why) => Located {
+            status: match why {
+                OffSurface::TooFar { .. } => Status::OffSurface,
+                OffSurface::FacingAway { .. } => Status::NormalMismatch,
             },
             piece: None,
             surface_point: p,
-            distance: nearest,
+            distance: why.nearest(),
         },
     }
 }

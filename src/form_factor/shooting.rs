@@ -19,7 +19,7 @@
 //! rays are traced in parallel but their deposits are added in ray order.
 
 use super::{FormFactorEstimator, Shot};
-use crate::mesh::{Mesh, RECEIVER_LIFT};
+use crate::mesh::{Mesh, RECEIVER_LIFT, Weights};
 use crate::random;
 use crate::ray_caster::RayCaster;
 use crate::sampling::cosine_direction;
@@ -34,7 +34,7 @@ pub struct Shooting {
 }
 
 /// One ray's delivery: vertex weights and the power it carries.
-type Deposit = Option<([(u32, f32); 3], Vec3)>;
+type Deposit = Option<(Weights, Vec3)>;
 
 impl FormFactorEstimator for Shooting {
     fn distribute(&self, shot: &Shot, mesh: &Mesh, caster: &RayCaster, out: &mut [Vec3]) {
@@ -89,12 +89,11 @@ impl FormFactorEstimator for Shooting {
                 if !hit.front {
                     return None;
                 }
-                let element = mesh.element_containing(hit.piece, hit.point);
-                Some((mesh.interpolation(element, hit.point), power))
+                Some((mesh.weights_at(hit.piece, hit.point), power))
             })
             .collect();
         for (weights, power) in deposits.into_iter().flatten() {
-            for (v, w) in weights {
+            for &(v, w) in weights.iter() {
                 let a = mesh.vertices[v as usize].area_weight;
                 if w > 0.0 && a > 0.0 {
                     out[v as usize] += power * (w / a);

@@ -18,12 +18,14 @@
 //!   with T-vertices is triangulated as a fan from its centre, so the interpolant
 //!   is continuous (no cracks, no T-vertex artefacts);
 //! - values are interpolated linearly on each element's triangles
-//!   ([`Element::triangles`]) by the view, the probes, the diffusors and the energy
-//!   sums alike ([`Vertex::area_weight`] is the exact integral of that
-//!   interpolant's basis function).
+//!   ([`Element::triangles`]) by one reader, [`surface`], for the view, the
+//!   probes, the diffusors, the gather, the estimators and the energy sums alike
+//!   ([`Vertex::area_weight`] is the exact integral of that interpolant's basis
+//!   function).
 
 pub mod polygon;
 pub mod quadtree;
+pub mod surface;
 
 use crate::error::{Error, Result};
 use crate::scene::Scene;
@@ -31,6 +33,7 @@ use glam::{Vec2, Vec3};
 use polygon::PieceShape;
 use quadtree::{Cell, NO_VERTEX};
 use std::collections::HashMap;
+pub use surface::{NORMAL_AGREEMENT, OffSurface, SurfacePoint, Weights};
 
 /// Hard limit on the number of elements, to turn an absurd `element_size` into a
 /// clear error instead of an out-of-memory kill.
@@ -452,45 +455,6 @@ impl Mesh {
         Ok(self.pieces[piece_index as usize].area)
     }
 
-    /// Interpolation weights of the (up to) three vertices whose values give the
-    /// value at a point of `element`, on the element's triangle that holds it.
-    pub fn interpolation(&self, element: u32, p: Vec3) -> [(u32, f32); 3] {
-        let e = &self.elements[element as usize];
-        let n = self.pieces[e.piece as usize].normal;
-        if !e.is_plain() || e.anti_diagonal {
-            return self.interpolation_on_triangles(e, n, p);
-        }
-        let pos = |k: usize| self.vertices[e.vertices[k] as usize].position;
-        let (v0, v2) = (pos(0), pos(2));
-        // Which side of the diagonal v00–v11: triangle (0,1,2) or (0,2,3).
-        let side = (v2 - v0).cross(p - v0).dot(n);
-        let tri = if side <= 0.0 { [0, 1, 2] } else { [0, 2, 3] };
-        barycentric(tri.map(|k| (e.vertices[k], pos(k))), n, p)
-    }
-
-    /// [`Mesh::interpolation`] on any element: the triangle in which `p` is least
-    /// outside (every weight ≥ 0 when `p` lies in the element).
-    fn interpolation_on_triangles(&self, e: &Element, n: Vec3, p: Vec3) -> [(u32, f32); 3] {
-        let pos = |k: u32| self.vertices[k as usize].position;
-        let triangles = e.triangles();
-        let mut best: Option<([u32; 3], f32)> = None;
-        for t in triangles.as_slice() {
-            let (a, b, c) = (pos(t[0]), pos(t[1]), pos(t[2]));
-            let area2 = (b - a).cross(c - a).dot(n);
-            if area2.abs() < 1e-30 {
-                continue;
-            }
-            let wa = (b - p).cross(c - p).dot(n) / area2;
-            let wb = (c - p).cross(a - p).dot(n) / area2;
-            let inside = wa.min(wb).min(1.0 - wa - wb);
-            if best.is_none_or(|(_, s)| inside > s) {
-                best = Some((*t, inside));
-            }
-        }
-        let t = best.map_or(triangles.as_slice()[0], |(t, _)| t);
-        barycentric(t.map(|k| (k, pos(k))), n, p)
-    }
-
     /// Where a receiver at surface point `p` of `piece` is evaluated: lifted off
     /// the surface by [`RECEIVER_LIFT`] of the scene's diagonal and moved
     /// [`RECEIVER_INSET`] of the way towards the piece's centre, so that a point on
@@ -517,36 +481,10 @@ impl Mesh {
             .expect("a patch has pieces")
     }
 
-    /// The element of `piece` that holds point `p` (on or near the piece).
-    pub fn element_containing(&self, piece: u32, p: Vec3) -> u32 {
-        let uv = self.pieces[piece as usize].parameters(p);
-        self.leaf_at(piece, uv).0
-    }
-
     /// Total area, m².
     pub fn area(&self) -> f32 {
         self.patches.iter().map(|p| p.area).sum()
     }
-}
-
-/// Weights of triangle (a, b, c) (vertex index, position) at `p`, clamped to the
-/// triangle and summing to 1; a degenerate triangle gives ⅓ each.
-fn barycentric(t: [(u32, Vec3); 3], n: Vec3, p: Vec3) -> [(u32, f32); 3] {
-    let [(ia, a), (ib, b), (ic, c)] = t;
-    let area2 = (b - a).cross(c - a).dot(n);
-    if area2.abs() < 1e-30 {
-        return [(ia, 1.0 / 3.0), (ib, 1.0 / 3.0), (ic, 1.0 / 3.0)];
-    }
-    let wa = (b - p).cross(c - p).dot(n) / area2;
-    let wb = (c - p).cross(a - p).dot(n) / area2;
-    let mut w = [wa.max(0.0), wb.max(0.0), (1.0 - wa - wb).max(0.0)];
-    let sum = w[0] + w[1] + w[2];
-    if sum > 0.0 {
-        w = w.map(|x| x / sum);
-    } else {
-        w = [1.0 / 3.0; 3];
-    }
-    [(ia, w[0]), (ib, w[1]), (ic, w[2])]
 }
 
 #[cfg(test)]
