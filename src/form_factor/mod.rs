@@ -197,37 +197,54 @@ impl Shot {
         }
     }
 
-    /// The shot's unshot radiosity at parameters `uv` of `piece`, interpolated on
-    /// the element's triangles as everywhere else.
+    /// The shot's unshot radiosity at parameters `uv` of `piece`, read as every
+    /// other per-vertex value is ([`Mesh::weights_at_parameters`]).
     pub fn radiosity_at(&self, mesh: &Mesh, piece: u32, uv: Vec2) -> Vec3 {
-        let (e, s, t) = mesh.leaf_at(piece, uv);
-        let element = &mesh.elements[e as usize];
-        let value = |k: u32| self.vertex_radiosity[(k - self.first_vertex) as usize];
-        let [v00, v10, v11, v01] = element.vertices.map(value);
-        if !element.is_plain() {
-            let p = mesh.pieces[piece as usize].point(uv.x, uv.y);
-            return mesh
-                .interpolation(e, p)
-                .iter()
-                .map(|&(k, w)| w * value(k))
-                .sum();
-        }
-        // Plain elements are parallelograms in (s, t): interpolate there directly.
-        if element.anti_diagonal {
-            if s + t <= 1.0 {
-                (1.0 - s - t) * v00 + s * v10 + t * v01
-            } else {
-                (1.0 - t) * v10 + (s + t - 1.0) * v11 + (1.0 - s) * v01
-            }
-        } else if s >= t {
-            (1.0 - s) * v00 + (s - t) * v10 + t * v11
-        } else {
-            (1.0 - t) * v00 + s * v11 + (t - s) * v01
-        }
+        let (weights, _) = mesh.weights_at_parameters(piece, uv);
+        weights.value(|k| self.vertex_radiosity[(k - self.first_vertex) as usize])
     }
 
     /// Power leaving the patch in this shot, W (RGB): Σ_cells ΔB·A.
     pub fn power(&self) -> Vec3 {
         self.cells.iter().map(|c| c.radiosity * c.area).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tests_support::scene;
+
+    #[test]
+    fn a_shot_reads_its_radiosity_as_the_mesh_does_on_triangle_pieces() {
+        // A lit triangle: its frozen radiosity ρ·ΔE is linear in position when
+        // ΔE is, and the shot must read back that linear function.
+        let mesh = Mesh::build(
+            &scene(
+                r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [
+                (name: "tri", shape: Polygon([(0,0,0), (1,0,0), (0.2,1,0)]), material: "m"),
+                (name: "wall", shape: Quad([(0,0,1), (0,1,1), (1,1,1), (1,0,1)]), material: "m"),
+            ],
+        )"#,
+            ),
+            0.3,
+        )
+        .unwrap();
+        assert!(mesh.pieces[0].triangle);
+        let f = |p: Vec3| Vec3::new(1.0 + p.x, 2.0 - p.y, 0.5 + p.x * 0.25 + p.y);
+        let unshot: Vec<Vec3> = mesh.vertices.iter().map(|v| f(v.position)).collect();
+        let shot = Shot::new(&mesh, 0, &unshot, false, 16, Default::default(), 1);
+        for k in 0..100 {
+            let uv = Vec2::new((k % 10) as f32 / 9.0, (k / 10) as f32 / 9.0);
+            let p = mesh.pieces[0].point(uv.x, uv.y);
+            let got = shot.radiosity_at(&mesh, 0, uv);
+            assert!(
+                got.distance(0.5 * f(p)) < 1e-5,
+                "{got} vs {} at {uv}",
+                0.5 * f(p)
+            );
+        }
     }
 }
