@@ -45,6 +45,7 @@ pub mod ray_caster;
 pub mod reference;
 pub mod refine;
 pub mod report;
+pub mod sampling;
 pub mod scene;
 pub mod solution_file;
 pub mod solve;

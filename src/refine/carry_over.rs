@@ -71,14 +71,12 @@ pub(super) fn carry_over(
             let piece = &new.pieces[vertex.piece as usize];
             let uv = piece.node_parameters(vertex.node);
             let (e, _, _) = old.leaf_at(vertex.piece, uv);
-            old.interpolation(e, vertex.position).iter().fold(
-                (Vec3::ZERO, Vec3::ZERO),
-                |(a, b), &(k, w)| {
-                    (
-                        a + w * state.irradiance[k as usize],
-                        b + w * state.unshot[k as usize],
-                    )
-                },
+            // The old interpolant at the new vertex, read as every other value
+            // between vertices is read.
+            let w = old.interpolation(e, vertex.position);
+            (
+                w.value(|k| state.irradiance[k as usize]),
+                w.value(|k| state.unshot[k as usize]),
             )
         })
         .collect();
