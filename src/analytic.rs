@@ -1,6 +1,6 @@
 //! Closed-form direct irradiance from a convex lamp partly hidden by a convex
 //! occluder: an oracle for shadows that shares nothing with the solver but
-//! Lambert's point-to-polygon formula ([`crate::form_factor::lambert`], itself
+//! Lambert's point-to-polygon formula ([`crate::lambert`], itself
 //! tested against closed forms in `tests/form_factors.rs`).
 //!
 //! From a receiver point x with unit normal n, the part of the lamp L hidden by
@@ -28,7 +28,7 @@
 //! f32 (relative error ~1e-6 for the small lamps used here).
 
 use crate::error::{Error, Result};
-use crate::form_factor::lambert::point_to_polygon;
+use crate::lambert::point_to_polygon;
 use crate::scene::Scene;
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;

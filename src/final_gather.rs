@@ -17,7 +17,7 @@
 //! Every random number is a hash of (seed, point key, sample): deterministic for
 //! any thread count.
 
-use crate::form_factor::lambert;
+use crate::lambert;
 use crate::mesh::{Mesh, RECEIVER_LIFT};
 use crate::random;
 use crate::ray_caster::RayCaster;

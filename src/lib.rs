@@ -35,6 +35,7 @@ pub mod error_metrics;
 pub mod export;
 pub mod final_gather;
 pub mod form_factor;
+pub mod lambert;
 pub mod mesh;
 pub mod meter;
 pub mod output_file;

@@ -3,7 +3,7 @@
 //!
 //! Every test prints its figures (`cargo test --test analytic -- --nocapture`).
 
-use diffusor::form_factor::lambert::point_to_polygon;
+use diffusor::lambert::point_to_polygon;
 use diffusor::mesh::Mesh;
 use diffusor::meter::irradiance_at;
 use diffusor::ray_caster::RayCaster;

@@ -228,7 +228,7 @@ fn gather_reproduces_the_cie_room_mean() {
 #[test]
 fn gather_agrees_with_the_reference_in_penumbrae() {
     use diffusor::color::luminance;
-    use diffusor::form_factor::lambert::point_to_polygon;
+    use diffusor::lambert::point_to_polygon;
     use diffusor::reference::Reference;
     let mut scene = support::scene_file("scenes/cornell-box.ron");
     scene.element_size = 0.05;

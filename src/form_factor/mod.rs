@@ -6,7 +6,6 @@
 //! mesh vertex. One estimator per file; [`SourceToVertex`] is the default,
 //! [`Shooting`] (Monte Carlo shooting) the alternative.
 
-pub mod lambert;
 mod shooting;
 mod vertex;
 

@@ -19,7 +19,8 @@
 //! The exact rule is the default: measured on the closed-box furnace it is the one
 //! that keeps Σ_j F = 1 (see docs/accuracy.md).
 
-use super::{FormFactorEstimator, Shot, SourceCell, lambert};
+use super::{FormFactorEstimator, Shot, SourceCell};
+use crate::lambert;
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;

@@ -6,7 +6,7 @@
 
 use crate::common::{UNIT_RADIOSITY_LE, perpendicular_shared_edge, rel, solve};
 use crate::support::{patch_mean, scene};
-use diffusor::form_factor::lambert::point_to_polygon;
+use diffusor::lambert::point_to_polygon;
 use glam::Vec3;
 
 /// One shot from a source of radiosity 1 onto a black receiver; returns
