@@ -2,12 +2,16 @@
 //!
 //! A progressive radiosity solver with incident light metering.
 //!
-//! The data flow, one module per step:
-//! [`scene`] (RON + OBJ/MTL → checked [`scene::Scene`]) →
+//! The data flow, one module per step (ARCHITECTURE.md draws it):
+//! [`scene`] (RON + OBJ/MTL + command-line overrides → checked [`scene::Scene`]) →
 //! [`mesh`] (patches that shoot, elements that receive) →
 //! [`ray_caster`] (BVH) → [`form_factor`] + [`solve`] (progressive refinement) →
-//! [`meter`] (white diffusors, m = π / median E) → [`view`] (rasterized,
-//! metered, sRGB) and [`report`].
+//! [`refine`] (adaptive meshing) → [`final_gather`] (optional) →
+//! [`meter`] (white diffusors, m = π / median E) → [`view`] (rasterized) +
+//! [`display_mapping`] (metered, sRGB) → files ([`view`], [`export`],
+//! [`solution_file`], [`report`]); [`pipeline`] drives the stages. The oracles
+//! ([`reference`], [`analytic`]) and tools ([`probe`], [`error_metrics`],
+//! [`chart`]) sit above them; no stage imports them.
 //!
 //! Units: radiance L and emitted radiance Le in W·sr⁻¹·m⁻² per RGB channel;
 //! irradiance E and radiosity B = πL in W·m⁻²; reflectance in [0, 1); metres;
@@ -17,7 +21,7 @@
 //! use diffusor::{pipeline, scene::Scene};
 //! let scene = Scene::load("scenes/cornell-box.ron".as_ref())?;
 //! let rendered = pipeline::render(&scene, |_| true)?;
-//! diffusor::view::write_png("cornell.png".as_ref(), &rendered.image, &rendered.metering)?;
+//! diffusor::view::write_png("cornell.png".as_ref(), &rendered.image, &rendered.mapping)?;
 //! # Ok::<(), diffusor::Error>(())
 //! ```
 

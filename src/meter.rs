@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::final_gather::FinalGather;
 use crate::mesh::{Mesh, OffSurface};
 use crate::ray_caster::RayCaster;
-use crate::scene::{MeterScalar, MeteringSettings};
+use crate::scene::{MeterScalar, MeteringSettings, PlacedDiffusor};
 use crate::solve::Solution;
 use glam::Vec3;
 use serde::Serialize;
@@ -78,79 +78,127 @@ pub fn meter(
     caster: &RayCaster,
     solution: &Solution,
 ) -> Result<Metering> {
-    let mut diffusors = Vec::new();
-    let mut missed = 0;
     let gather = settings
         .gather
         .map(|g| FinalGather::new(mesh, caster, solution, g, DIFFUSOR_SEED));
-    // A diffusor reads the solution where it sits, or gathers there.
-    let measure = |piece: u32, p: Vec3, n: Vec3, key: u64| match &gather {
-        Some(g) => {
-            g.gather(p, n, mesh.pieces[piece as usize].patch, key)
-                .irradiance
-        }
-        None => irradiance_at(mesh, solution, piece, p),
+    let (placed, missed) = match &settings.diffusors {
+        Some(list) => (placed_diffusors(list, mesh)?, 0),
+        None => grid_diffusors(settings.grid, camera, mesh, caster)?,
     };
-    let mut add = |position: Vec3, normal: Vec3, e: Vec3| {
-        diffusors.push(Diffusor {
-            position: position.to_array(),
-            normal: normal.to_array(),
-            irradiance: e.to_array(),
-            scalar: scalar(settings.scalar, e),
-        })
-    };
-    match &settings.diffusors {
-        Some(list) => {
-            let reach = DIFFUSOR_REACH * mesh.scene_diagonal;
-            for (i, d) in list.iter().enumerate() {
-                let n = Vec3::from(d.normal).normalize();
-                let p = Vec3::from(d.position);
-                let on = mesh.locate(p, n, reach).map_err(|why| {
-                    let detail = match why {
-                        OffSurface::TooFar { nearest } => {
-                            format!("the nearest surface is {nearest:.3} m away")
-                        }
-                        OffSurface::FacingAway { .. } => {
-                            "the surfaces within it face elsewhere".to_owned()
-                        }
-                    };
-                    Error::Metering(format!(
-                        "metering.diffusors[{i}] at {p} (normal {n}) is not on a surface facing its normal within {reach:.3} m: {detail}"
-                    ))
-                })?;
-                add(
-                    on.point,
-                    n,
-                    irradiance_at(mesh, solution, on.piece, on.point),
-                );
-            }
-        }
-        None => {
-            let [cols, rows] = settings.grid;
-            for j in 0..rows {
-                for i in 0..cols {
-                    let sx = (i as f32 + 0.5) / cols as f32 * camera.width as f32;
-                    let sy = (j as f32 + 0.5) / rows as f32 * camera.height as f32;
-                    let dir = camera.ray_direction(sx, sy);
-                    match caster.closest_hit(camera.eye, dir, 0.0, f32::INFINITY) {
-                        Some(h) if h.front => {
-                            let n = mesh.pieces[h.piece as usize].normal;
-                            let key = (j * cols + i) as u64;
-                            add(h.point, n, measure(h.piece, h.point, n, key));
-                        }
-                        _ => missed += 1,
-                    }
+    let diffusors: Vec<Diffusor> = placed
+        .iter()
+        .map(|d| {
+            // A diffusor reads the solution where it sits, or gathers there.
+            // Hand-placed ones always read the solution: a known gap, left for
+            // the issue that completes incident metering.
+            let e = match (&gather, d.key) {
+                (Some(g), Some(key)) => {
+                    g.gather(d.point, d.normal, mesh.pieces[d.piece as usize].patch, key)
+                        .irradiance
                 }
+                _ => irradiance_at(mesh, solution, d.piece, d.point),
+            };
+            Diffusor {
+                position: d.point.to_array(),
+                normal: d.normal.to_array(),
+                irradiance: e.to_array(),
+                scalar: scalar(settings.scalar, e),
             }
-            if diffusors.is_empty() {
-                return Err(Error::Metering(format!(
-                    "none of the {} grid rays from the camera at {} meets the front of a surface (is the camera outside the scene or inside a wall?)",
-                    cols * rows,
-                    camera.eye
-                )));
+        })
+        .collect();
+    let median = median_scalar(&diffusors)?;
+    Ok(Metering {
+        diffusors,
+        missed,
+        median_irradiance: median,
+        scale: PI / median,
+        exposure_bias: settings.exposure_bias,
+    })
+}
+
+/// Where a diffusor sits, before it measures anything.
+struct Placement {
+    piece: u32,
+    /// On the surface, metres.
+    point: Vec3,
+    /// Unit normal of the diffusing surface.
+    normal: Vec3,
+    /// Random-number key of its gather; `None` for a hand-placed diffusor.
+    key: Option<u64>,
+}
+
+/// Hand-placed diffusors, each located on the surface under it (within
+/// [`DIFFUSOR_REACH`] of the scene's diagonal, facing its normal).
+fn placed_diffusors(list: &[PlacedDiffusor], mesh: &Mesh) -> Result<Vec<Placement>> {
+    let reach = DIFFUSOR_REACH * mesh.scene_diagonal;
+    list.iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let n = Vec3::from(d.normal).normalize();
+            let p = Vec3::from(d.position);
+            let on = mesh.locate(p, n, reach).map_err(|why| {
+                let detail = match why {
+                    OffSurface::TooFar { nearest } => {
+                        format!("the nearest surface is {nearest:.3} m away")
+                    }
+                    OffSurface::FacingAway { .. } => {
+                        "the surfaces within it face elsewhere".to_owned()
+                    }
+                };
+                Error::Metering(format!(
+                    "metering.diffusors[{i}] at {p} (normal {n}) is not on a surface facing its normal within {reach:.3} m: {detail}"
+                ))
+            })?;
+            Ok(Placement {
+                piece: on.piece,
+                point: on.point,
+                normal: n,
+                key: None,
+            })
+        })
+        .collect()
+}
+
+/// Diffusors where a `cols × rows` grid of camera rays through the pixel
+/// centres of the image's cells first meets the front of a surface, with its
+/// normal; and how many rays missed.
+fn grid_diffusors(
+    [cols, rows]: [u32; 2],
+    camera: &Camera,
+    mesh: &Mesh,
+    caster: &RayCaster,
+) -> Result<(Vec<Placement>, usize)> {
+    let mut placed = Vec::new();
+    let mut missed = 0;
+    for j in 0..rows {
+        for i in 0..cols {
+            let sx = (i as f32 + 0.5) / cols as f32 * camera.width as f32;
+            let sy = (j as f32 + 0.5) / rows as f32 * camera.height as f32;
+            let dir = camera.ray_direction(sx, sy);
+            match caster.closest_hit(camera.eye, dir, 0.0, f32::INFINITY) {
+                Some(h) if h.front => placed.push(Placement {
+                    piece: h.piece,
+                    point: h.point,
+                    normal: mesh.pieces[h.piece as usize].normal,
+                    key: Some((j * cols + i) as u64),
+                }),
+                _ => missed += 1,
             }
         }
     }
+    if placed.is_empty() {
+        return Err(Error::Metering(format!(
+            "none of the {} grid rays from the camera at {} meets the front of a surface (is the camera outside the scene or inside a wall?)",
+            cols * rows,
+            camera.eye
+        )));
+    }
+    Ok((placed, missed))
+}
+
+/// The median of the diffusors' scalars, W·m⁻²; an error when it is not a
+/// positive number (m = π/median would be undefined).
+fn median_scalar(diffusors: &[Diffusor]) -> Result<f32> {
     let mut values: Vec<f32> = diffusors.iter().map(|d| d.scalar).collect();
     let median = median(&mut values);
     if !(median.is_finite() && median > 0.0) {
@@ -160,13 +208,7 @@ pub fn meter(
             diffusors.len()
         )));
     }
-    Ok(Metering {
-        diffusors,
-        missed,
-        median_irradiance: median,
-        scale: PI / median,
-        exposure_bias: settings.exposure_bias,
-    })
+    Ok(median)
 }
 
 /// Median of a non-empty list (mean of the two middle values for even counts).

@@ -3,9 +3,10 @@
 //! Radiosity is view-independent, so the solution itself is the product: every
 //! mesh vertex is written once (vertices are shared within a piece, exactly as the
 //! solver and the view share them) with its position, the piece's normal and a
-//! colour, and every element becomes the two triangles (v00, v10, v11) and
-//! (v00, v11, v01) the view interpolates on — the second is dropped where it
-//! collapses (v11 == v01, the apex row of a triangle piece). A viewer that
+//! colour, and every element becomes the triangles the view and every reader
+//! of values interpolate on ([`crate::mesh::Element::triangles`]): two along a
+//! diagonal, a fan around the centre where a finer neighbour puts a T-vertex on
+//! an edge, none that collapse (the apex row of a triangle piece). A viewer that
 //! interpolates colours linearly across triangles, as all do, shows what
 //! `diffusor render` shows.
 //!
