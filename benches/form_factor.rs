@@ -1,5 +1,7 @@
 //! One shot's form factors: `SourceToVertex::distribute` of the light's first
-//! shot on the Cornell box at its default element size (0.025 m).
+//! shot on the Cornell box at its default element size (0.025 m), and of a
+//! reflector's (the floor, lit) with every vertex casting its own shadow rays
+//! and with the visibility of coarse nodes reused (`visibility_stride` 4).
 //!
 //! `cargo bench --bench form_factor`; uses the global rayon pool (set
 //! RAYON_NUM_THREADS=1 for the single-thread figure).
@@ -34,6 +36,7 @@ fn light_shot(c: &mut Criterion) {
     );
     let estimator = SourceToVertex {
         far_field: scene.solver.far_field,
+        visibility_stride: scene.solver.visibility_stride,
     };
     let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
     let mut g = c.benchmark_group("form_factor");
@@ -45,5 +48,40 @@ fn light_shot(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, light_shot);
+fn reflector_shot(c: &mut Criterion) {
+    let scene = support::cornell(None);
+    let mesh = Mesh::build(&scene, scene.element_size).unwrap();
+    let caster = RayCaster::new(&mesh);
+    // The floor: the largest patch facing up.
+    let floor = (0..mesh.patches.len())
+        .filter(|&j| mesh.pieces[mesh.patches[j].pieces.start as usize].normal.y > 0.9)
+        .max_by(|&a, &b| mesh.patches[a].area.total_cmp(&mesh.patches[b].area))
+        .unwrap() as u32;
+    let unshot = vec![Vec3::ONE; mesh.vertices.len()];
+    let shot = Shot::new(
+        &mesh,
+        floor,
+        &unshot,
+        false,
+        scene.solver.shooter_cells,
+        scene.solver.source_radiosity,
+        7,
+    );
+    let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
+    let mut g = c.benchmark_group("form_factor");
+    g.throughput(Throughput::Elements(mesh.vertices.len() as u64))
+        .measurement_time(Duration::from_secs(5));
+    for stride in [1, 4] {
+        let estimator = SourceToVertex {
+            far_field: scene.solver.far_field,
+            visibility_stride: stride,
+        };
+        g.bench_function(format!("cornell_floor_shot_stride_{stride}"), |b| {
+            b.iter(|| estimator.distribute(&shot, &mesh, &caster, &mut out))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, light_shot, reflector_shot);
 criterion_main!(benches);

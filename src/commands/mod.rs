@@ -83,6 +83,11 @@ pub struct SolveArgs {
     /// Rays per shot of the shooting estimator (overrides solver.shooting_rays).
     #[arg(long)]
     pub shooting_rays: Option<usize>,
+    /// Reflector shots cast shadow rays only from every N-th base-grid node
+    /// and reuse them between where the nodes agree (overrides
+    /// solver.visibility_stride; 1: every vertex casts its own).
+    #[arg(long, value_name = "N")]
+    pub visibility_stride: Option<u32>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -109,6 +114,7 @@ impl SolveArgs {
             max_shots: self.max_shots,
             estimator: self.estimator,
             shooting_rays: self.shooting_rays,
+            visibility_stride: self.visibility_stride,
             ..self.mesh.overrides()
         }
     }

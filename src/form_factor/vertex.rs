@@ -42,6 +42,9 @@ pub const DISK_RATIO: f32 = 4.0;
 pub struct SourceToVertex {
     /// Geometric factor for far cells.
     pub far_field: FarFieldRule,
+    /// Base-grid stride of [`CoarseVisibility`]'s nodes in reflector shots
+    /// (1: every vertex casts its own shadow rays).
+    pub visibility_stride: u32,
 }
 
 /// One receiver point's evaluation of one shot: what every cell's
@@ -70,17 +73,31 @@ impl Reception<'_> {
         tally: &mut Tally,
         grid: Option<(&mut EdgeCache, usize, usize)>,
     ) -> Vec3 {
+        self.cell_outcome(cell, depth, tally, grid, None).0
+    }
+
+    /// [`Reception::cell_irradiance`] that takes the cell's visibility as
+    /// `known` instead of casting its shadow ray (when the cell is not split
+    /// for the near field here), and says what it found.
+    fn cell_outcome(
+        &self,
+        cell: &SourceCell,
+        depth: u32,
+        tally: &mut Tally,
+        grid: Option<(&mut EdgeCache, usize, usize)>,
+        known: Option<bool>,
+    ) -> (Vec3, Outcome) {
         let (x, n) = (self.x, self.n);
         let source_normal = self.mesh.pieces[cell.piece as usize].normal;
         // Lambertian surfaces radiate from their front side only.
         if source_normal.dot(x - cell.corners[0]) <= 0.0 {
-            return Vec3::ZERO;
+            return (Vec3::ZERO, Outcome::NoContribution);
         }
         // Heights of the corners above the receiver's tangent plane, as the
         // clipping in `lambert` computes them.
         let above = cell.corners.map(|c| n.dot(c - x));
         if above.iter().all(|&h| h <= 0.0) {
-            return Vec3::ZERO;
+            return (Vec3::ZERO, Outcome::NoContribution);
         }
         let d = cell.sample - x;
         let r2 = d.length_squared();
@@ -93,7 +110,7 @@ impl Reception<'_> {
                 (mid, hi),
                 (Vec2::new(lo.x, mid.y), Vec2::new(mid.x, hi.y)),
             ];
-            return quads
+            let e = quads
                 .iter()
                 .enumerate()
                 .map(|(k, &(a, b))| {
@@ -102,6 +119,7 @@ impl Reception<'_> {
                     self.cell_irradiance(&sub, depth + 1, tally, None)
                 })
                 .sum();
+            return (e, Outcome::Subdivided);
         }
         let exact = self.estimator.far_field == FarFieldRule::Exact
             || r2 < DISK_RATIO * DISK_RATIO * cell.area;
@@ -126,7 +144,7 @@ impl Reception<'_> {
             }
         };
         if factor <= 0.0 {
-            return Vec3::ZERO;
+            return (Vec3::ZERO, Outcome::NoContribution);
         }
         // Aim the shadow ray at the sample, or at the visible part's centre when the
         // sample lies below the receiver's horizon.
@@ -136,19 +154,60 @@ impl Reception<'_> {
             let mut clipped = [Vec3::ZERO; 8];
             let k = lambert::clip_to_hemisphere(x, n, &cell.corners, &mut clipped);
             if k < 3 {
-                return Vec3::ZERO;
+                return (Vec3::ZERO, Outcome::NoContribution);
             }
             clipped[..k].iter().sum::<Vec3>() / k as f32
         };
-        tally.rays += 1;
         tally.unoccluded += cell.radiosity * factor;
-        if self
-            .caster
-            .occluded_uncounted(x, target, self.receiver, self.shot.patch)
-        {
-            return Vec3::ZERO;
+        let visible = match known {
+            Some(v) => v,
+            None => {
+                tally.rays += 1;
+                !self
+                    .caster
+                    .occluded_uncounted(x, target, self.receiver, self.shot.patch)
+            }
+        };
+        if visible {
+            (cell.radiosity * factor, Outcome::Visible)
+        } else {
+            (Vec3::ZERO, Outcome::Blocked)
         }
-        cell.radiosity * factor
+    }
+}
+
+/// What a receiver found of one top-level source cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Outcome {
+    /// Behind the cell, or the cell below its horizon: no shadow ray.
+    NoContribution,
+    /// Split into sub-cells for the near field.
+    Subdivided,
+    /// Its shadow ray reached the cell.
+    Visible,
+    /// Its shadow ray was blocked.
+    Blocked,
+}
+
+impl Outcome {
+    /// The visibility four receivers around a point agree on, if they all
+    /// cast a ray and found the same.
+    fn agreed(corners: [Outcome; 4]) -> Option<bool> {
+        match corners {
+            [
+                Outcome::Visible,
+                Outcome::Visible,
+                Outcome::Visible,
+                Outcome::Visible,
+            ] => Some(true),
+            [
+                Outcome::Blocked,
+                Outcome::Blocked,
+                Outcome::Blocked,
+                Outcome::Blocked,
+            ] => Some(false),
+            _ => None,
+        }
     }
 }
 
@@ -327,6 +386,37 @@ impl SourceToVertex {
         if !reachable[piece_index as usize] {
             return (Vec3::ZERO, tally);
         }
+        let total = self.evaluate(
+            shot,
+            mesh,
+            caster,
+            piece_index,
+            p,
+            cache,
+            &mut tally,
+            &[],
+            None,
+        );
+        (total, tally)
+    }
+
+    /// The irradiance of `shot` at surface point `p` of `piece_index`, every
+    /// top-level cell in `shot.cells` order (so the sum is always the same).
+    /// Cell k's visibility is `known[k]` where that is `Some` (no shadow ray);
+    /// `outcomes`, when given, receives what each cell found.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate(
+        &self,
+        shot: &Shot,
+        mesh: &Mesh,
+        caster: &RayCaster,
+        piece_index: u32,
+        p: Vec3,
+        cache: &mut EdgeCache,
+        tally: &mut Tally,
+        known: &[Option<bool>],
+        mut outcomes: Option<&mut Vec<Outcome>>,
+    ) -> Vec3 {
         let piece = &mesh.pieces[piece_index as usize];
         let reception = Reception {
             estimator: self,
@@ -337,25 +427,112 @@ impl SourceToVertex {
             n: piece.normal,
             receiver: piece.patch,
         };
-        // Cells in `shot.cells` order, so the sum is the same.
+        if let Some(o) = outcomes.as_deref_mut() {
+            o.clear();
+        }
         let mut total = Vec3::ZERO;
         for g in &shot.grids {
             let (cu, cv) = (g.cu as usize, g.cv as usize);
             cache.reset(cu, cv);
             for j in 0..cv {
                 for i in 0..cu {
-                    let cell = &shot.cells[g.first_cell as usize + j * cu + i];
-                    total += reception.cell_irradiance(cell, 0, &mut tally, Some((cache, i, j)));
+                    let k = g.first_cell as usize + j * cu + i;
+                    let hint = known.get(k).copied().flatten();
+                    let (e, outcome) =
+                        reception.cell_outcome(&shot.cells[k], 0, tally, Some((cache, i, j)), hint);
+                    total += e;
+                    if let Some(o) = outcomes.as_deref_mut() {
+                        o.push(outcome);
+                    }
                 }
             }
         }
-        (total, tally)
+        total
+    }
+}
+
+/// Base-grid nodes at which a shot is evaluated with every shadow ray, along
+/// one side of `n` cells: every `stride`-th node and the last.
+fn coarse_nodes(n: u32, stride: u32) -> Vec<u32> {
+    let mut nodes: Vec<u32> = (0..=n).step_by(stride as usize).collect();
+    if *nodes.last().expect("0 is a node") != n {
+        nodes.push(n);
+    }
+    nodes
+}
+
+/// Visibility shared by neighbouring receivers: a shot is evaluated with every
+/// shadow ray at the coarse nodes of each receiving piece's base grid
+/// ([`coarse_nodes`]), and at every other vertex a source cell takes the
+/// visibility its block's four coarse corners agree on, casting a ray only
+/// where they disagree (a shadow edge crosses the block), where one of them
+/// did not see the cell, or where the cell is split for the near field.
+struct CoarseVisibility {
+    stride: u32,
+    /// Per piece: its coarse nodes, or `None` when the shot cannot reach it.
+    pieces: Vec<Option<CoarseNodes>>,
+    /// Per coarse node: the outcome of every top-level cell.
+    outcomes: Vec<Vec<Outcome>>,
+}
+
+/// The coarse nodes of one piece.
+struct CoarseNodes {
+    /// Base-grid node indices along u.
+    u: Vec<u32>,
+    /// Base-grid node indices along v.
+    v: Vec<u32>,
+    /// Index in [`CoarseVisibility::outcomes`] of node (u[0], v[0]); the
+    /// piece's nodes follow row by row.
+    first: usize,
+}
+
+impl CoarseVisibility {
+    /// The known visibility of every top-level cell at a vertex of `piece` with
+    /// base-grid parameters `uv`, written into `known`.
+    fn known_at(
+        &self,
+        piece: &crate::mesh::Piece,
+        index: u32,
+        uv: Vec2,
+        known: &mut Vec<Option<bool>>,
+    ) {
+        known.clear();
+        let Some(CoarseNodes {
+            u: us,
+            v: vs,
+            first,
+        }) = &self.pieces[index as usize]
+        else {
+            return;
+        };
+        let block = |g: f32, nodes: &[u32]| {
+            ((g / self.stride as f32).floor().max(0.0) as usize).min(nodes.len() - 2)
+        };
+        let (bi, bj) = (
+            block(uv.x * piece.nu as f32, us),
+            block(uv.y * piece.nv as f32, vs),
+        );
+        let at = |i: usize, j: usize| &self.outcomes[first + j * us.len() + i];
+        let corners = [
+            at(bi, bj),
+            at(bi + 1, bj),
+            at(bi + 1, bj + 1),
+            at(bi, bj + 1),
+        ];
+        let cells = corners[0].len();
+        known.extend((0..cells).map(|k| Outcome::agreed(corners.map(|c| c[k]))));
     }
 }
 
 impl FormFactorEstimator for SourceToVertex {
     fn distribute(&self, shot: &Shot, mesh: &Mesh, caster: &RayCaster, out: &mut [Vec3]) {
         let reachable = Self::reachable(shot, mesh);
+        // An emitter's shot keeps a ray per vertex and cell: it makes the
+        // sharpest shadows, and most of the light.
+        let emitter = mesh.patches[shot.patch as usize].emission.max_element() > 0.0;
+        if self.visibility_stride > 1 && !emitter {
+            return self.distribute_coarse(shot, mesh, caster, &reachable, out);
+        }
         out.par_iter_mut()
             .enumerate()
             .for_each_init(EdgeCache::default, |cache, (vi, o)| {
@@ -368,6 +545,115 @@ impl FormFactorEstimator for SourceToVertex {
                     caster.count_rays(rays);
                 }
             });
+    }
+}
+
+impl SourceToVertex {
+    /// [`FormFactorEstimator::distribute`] with [`CoarseVisibility`].
+    fn distribute_coarse(
+        &self,
+        shot: &Shot,
+        mesh: &Mesh,
+        caster: &RayCaster,
+        reachable: &[bool],
+        out: &mut [Vec3],
+    ) {
+        let stride = self.visibility_stride;
+        // The coarse nodes of every reachable piece, evaluated with every ray.
+        let mut pieces = Vec::with_capacity(mesh.pieces.len());
+        let mut nodes = Vec::new();
+        for (index, piece) in mesh.pieces.iter().enumerate() {
+            if !reachable[index] {
+                pieces.push(None);
+                continue;
+            }
+            let (us, vs) = (
+                coarse_nodes(piece.nu, stride),
+                coarse_nodes(piece.nv, stride),
+            );
+            let first = nodes.len();
+            for &j in &vs {
+                for &i in &us {
+                    nodes.push((index as u32, piece.vertex(i, j)));
+                }
+            }
+            pieces.push(Some(CoarseNodes {
+                u: us,
+                v: vs,
+                first,
+            }));
+        }
+        let evaluated: Vec<(u32, Vec3, Vec<Outcome>, u64)> = nodes
+            .par_iter()
+            .map_init(EdgeCache::default, |cache, &(piece, v)| {
+                let mut tally = Tally::default();
+                let mut outcomes = Vec::new();
+                let p = mesh.vertices[v as usize].position;
+                let e = self.evaluate(
+                    shot,
+                    mesh,
+                    caster,
+                    piece,
+                    p,
+                    cache,
+                    &mut tally,
+                    &[],
+                    Some(&mut outcomes),
+                );
+                (v, e, outcomes, tally.rays)
+            })
+            .collect();
+        let mut coarse = vec![false; out.len()];
+        let mut outcomes = Vec::with_capacity(evaluated.len());
+        let mut rays = 0;
+        for (v, e, o, r) in evaluated {
+            out[v as usize] = e;
+            coarse[v as usize] = true;
+            outcomes.push(o);
+            rays += r;
+        }
+        caster.count_rays(rays);
+        let grid = CoarseVisibility {
+            stride,
+            pieces,
+            outcomes,
+        };
+        // Every other vertex, reusing the coarse nodes' visibility.
+        out.par_iter_mut()
+            .enumerate()
+            .filter(|(v, _)| !coarse[*v])
+            .for_each_init(
+                || (EdgeCache::default(), Vec::new()),
+                |(cache, known), (v, o)| {
+                    let vertex = &mesh.vertices[v];
+                    if !reachable[vertex.piece as usize] {
+                        *o = Vec3::ZERO;
+                        return;
+                    }
+                    let piece = &mesh.pieces[vertex.piece as usize];
+                    grid.known_at(
+                        piece,
+                        vertex.piece,
+                        piece.node_parameters(vertex.node),
+                        known,
+                    );
+                    let mut tally = Tally::default();
+                    *o = self.evaluate(
+                        shot,
+                        mesh,
+                        caster,
+                        vertex.piece,
+                        vertex.position,
+                        cache,
+                        &mut tally,
+                        known,
+                        None,
+                    );
+                    if tally.rays > 0 {
+                        caster.count_rays(tally.rays);
+                    }
+                },
+            );
     }
 }
 
@@ -402,5 +688,90 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A reflector shot from the floor of a room (a box seen from inside; its
+    /// lamp hangs outside, above the ceiling, so that it is in no ray's way),
+    /// with and without a block standing on the floor, at visibility stride
+    /// `stride`: per-vertex irradiance and the shadow rays cast.
+    fn floor_shot(block: bool, stride: u32) -> (Vec<Vec3>, u64) {
+        let block = if block {
+            r#"(name: "block", shape: Box(min: (0.8, 0, 0.8), max: (1.2, 0.6, 1.2)), material: "m"),"#
+        } else {
+            ""
+        };
+        let mesh = Mesh::build(
+            &crate::mesh::tests_support::scene(&format!(
+                r#"(
+            materials: {{ "m": (reflectance: (0.5, 0.5, 0.5)), "lamp": (reflectance: (0, 0, 0), emission: (1, 1, 1)) }},
+            objects: [
+                (name: "room", shape: Box(min: (0, 0, 0), max: (2, 2, 2), inward: true), material: "m"),
+                {block}
+                (name: "lamp", shape: Quad([(0.9, 2.5, 0.9), (1.1, 2.5, 0.9), (1.1, 2.5, 1.1), (0.9, 2.5, 1.1)]), material: "lamp"),
+            ],
+        )"#
+            )),
+            0.1,
+        )
+        .unwrap();
+        let caster = RayCaster::new(&mesh);
+        let floor = mesh
+            .patches
+            .iter()
+            .position(|p| p.area > 3.9 && mesh.pieces[p.pieces.start as usize].normal.y > 0.9)
+            .unwrap() as u32;
+        let unshot = vec![Vec3::ONE; mesh.vertices.len()];
+        let shot = Shot::new(&mesh, floor, &unshot, false, 64, Default::default(), 5);
+        let estimator = SourceToVertex {
+            far_field: FarFieldRule::Exact,
+            visibility_stride: stride,
+        };
+        let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
+        caster.take_ray_count();
+        estimator.distribute(&shot, &mesh, &caster, &mut out);
+        (out, caster.take_ray_count())
+    }
+
+    #[test]
+    fn reused_visibility_is_exact_where_nothing_is_in_the_way_and_casts_fewer_rays() {
+        let (every, rays_every) = floor_shot(false, 1);
+        let (coarse, rays_coarse) = floor_shot(false, 4);
+        // An empty room: every shadow ray is clear, so the vertices between
+        // the coarse nodes take the same visibility and the same factors.
+        for (v, (a, b)) in every.iter().zip(&coarse).enumerate() {
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits),
+                "vertex {v}"
+            );
+        }
+        assert!(
+            rays_coarse * 4 < rays_every,
+            "{rays_coarse} rays with stride 4 against {rays_every}"
+        );
+    }
+
+    #[test]
+    fn reused_visibility_casts_where_a_shadow_edge_crosses_a_block() {
+        let (every, _) = floor_shot(true, 1);
+        let (coarse, rays) = floor_shot(true, 4);
+        let (_, rays_empty) = floor_shot(false, 4);
+        // With a block in the room, vertices whose coarse corners disagree
+        // about a cell cast its ray; the rest take the corners' visibility. The
+        // irradiance summed over the walls and ceiling moves by the cells whose
+        // shadow falls between four corners that all miss it: bounded here by
+        // 1 % (the block's shadows are wider than a 0.4 m coarse block).
+        let (a, b): (f32, f32) = (
+            every.iter().map(|e| e.x).sum(),
+            coarse.iter().map(|e| e.x).sum(),
+        );
+        assert!((a - b).abs() < 0.01 * a, "{a} against {b}");
+        // Where the block's shadow edges cross a coarse block, its vertices
+        // cast their own rays: more than in the empty room (where only the
+        // cells below some vertex's horizon are cast).
+        assert!(
+            rays > rays_empty,
+            "{rays} rays with the block, {rays_empty} without"
+        );
     }
 }

@@ -217,6 +217,15 @@ pub struct SolverDesc {
     /// Rays per shot of the `Shooting` estimator (default 65536).
     #[serde(default = "default_shooting_rays")]
     pub shooting_rays: usize,
+    /// Reflector shots cast shadow rays from every `visibility_stride`-th node
+    /// of each base grid and let the vertices between take the visibility
+    /// their four coarse corners agree on (1: every vertex casts its own).
+    #[serde(default = "default_visibility_stride")]
+    pub visibility_stride: u32,
+}
+
+fn default_visibility_stride() -> u32 {
+    1
 }
 
 fn default_shooting_rays() -> usize {
@@ -249,6 +258,7 @@ impl Default for SolverDesc {
             overshoot: false,
             estimator: EstimatorKind::default(),
             shooting_rays: default_shooting_rays(),
+            visibility_stride: default_visibility_stride(),
         }
     }
 }

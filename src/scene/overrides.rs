@@ -32,6 +32,8 @@ pub struct Overrides {
     pub estimator: Option<EstimatorKind>,
     /// `--shooting-rays`: `solver.shooting_rays`.
     pub shooting_rays: Option<usize>,
+    /// `--visibility-stride`: `solver.visibility_stride`.
+    pub visibility_stride: Option<u32>,
     /// `--metering`: `metering.mode`.
     pub metering: Option<MeteringMode>,
     /// `--width`: `camera.width`, pixels.
@@ -63,6 +65,7 @@ impl Overrides {
         set(&mut solver.seed, self.seed);
         set(&mut solver.estimator, self.estimator);
         set(&mut solver.shooting_rays, self.shooting_rays);
+        set(&mut solver.visibility_stride, self.visibility_stride);
         set(&mut desc.metering.mode, self.metering);
     }
 
@@ -113,6 +116,11 @@ impl Overrides {
                 self.shooting_rays.is_some(),
                 "solver.shooting_rays",
                 "--shooting-rays",
+            ),
+            (
+                self.visibility_stride.is_some(),
+                "solver.visibility_stride",
+                "--visibility-stride",
             ),
             (self.metering.is_some(), "metering.mode", "--metering"),
             (self.width.is_some(), "camera", "--width"),

@@ -260,6 +260,10 @@ pub struct SolverSettings {
     pub estimator: EstimatorKind,
     /// Rays per shot of the `Shooting` estimator, 1 … 2²⁶.
     pub shooting_rays: usize,
+    /// Base-grid stride of the coarse nodes whose shadow rays the other
+    /// vertices reuse in reflector shots, 1 … 64 (1: none reused; see
+    /// `form_factor::vertex`).
+    pub visibility_stride: u32,
 }
 
 impl SolverSettings {
@@ -283,6 +287,12 @@ impl SolverSettings {
                 format!("{} must be between 1 and 67108864", s.shooting_rays),
             ));
         }
+        if s.visibility_stride == 0 || s.visibility_stride > 64 {
+            return Err(Error::invalid(
+                "solver.visibility_stride",
+                format!("{} must be between 1 and 64", s.visibility_stride),
+            ));
+        }
         Ok(Self {
             residual: s.residual,
             max_shots: s.max_shots,
@@ -294,6 +304,7 @@ impl SolverSettings {
             overshoot: s.overshoot,
             estimator: s.estimator,
             shooting_rays: s.shooting_rays,
+            visibility_stride: s.visibility_stride,
         })
     }
 }

@@ -153,6 +153,7 @@ impl<'a> ProgressiveSolver<'a> {
         let estimator: Box<dyn FormFactorEstimator> = match settings.estimator {
             EstimatorKind::Vertex => Box::new(SourceToVertex {
                 far_field: settings.far_field,
+                visibility_stride: settings.visibility_stride,
             }),
             EstimatorKind::Shooting => Box::new(Shooting {
                 rays: settings.shooting_rays,
