@@ -1,7 +1,7 @@
 //! Closed-form direct irradiance from a convex lamp partly hidden by a convex
 //! occluder: an oracle for shadows that shares nothing with the solver but
 //! Lambert's point-to-polygon formula ([`crate::lambert`], itself
-//! tested against closed forms in `tests/form_factors.rs`).
+//! tested against closed forms in `tests/accuracy/form_factors.rs`).
 //!
 //! From a receiver point x with unit normal n, the part of the lamp L hidden by
 //! an occluder O is L ∩ P, where P is O's central projection from x onto the

@@ -1,11 +1,11 @@
 //! The complete example in docs/scene-format.md parses (with its OBJ object
 //! removed, as that file is not shipped) and validates.
 
-mod support;
+use crate::support;
 
 #[test]
 fn documented_example_is_valid() {
-    let doc = include_str!("../docs/scene-format.md");
+    let doc = include_str!("../../docs/scene-format.md");
     let start = doc.find("```ron\n").expect("example block") + 7;
     let end = start + doc[start..].find("```").unwrap();
     let example: String = doc[start..end]

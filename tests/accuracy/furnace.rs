@@ -1,12 +1,12 @@
 //! Closed-box identities: the furnace value, energy bookkeeping and metering
 //! exactness under homogeneous light.
 
-mod support;
+use crate::support;
 
+use crate::support::{prepare, scene};
 use diffusor::{pipeline, solve::ProgressiveSolver};
 use glam::Vec3;
 use std::f32::consts::PI;
-use support::{prepare, scene};
 
 /// A closed unit box whose six inward faces all emit `le` and reflect `rho`.
 fn furnace(rho: f32, le: f32, extra: &str) -> String {

@@ -3,7 +3,7 @@
 //! ceiling lamp behind the camera, so that no view is dominated by the lamp
 //! itself). Only incident metering keeps the first dark and the second bright.
 
-mod support;
+use crate::support;
 
 use diffusor::color::luminance;
 use diffusor::pipeline;

@@ -1,10 +1,8 @@
 //! The bundled Cornell box: renders, looks like a Cornell box, and does not leak.
 
-mod support;
-
+use crate::support::{irradiance, scene_file};
 use diffusor::{color::luminance, pipeline};
 use glam::Vec3;
-use support::{irradiance, scene_file};
 
 #[test]
 fn cornell_box_renders_plausibly_without_leaks() {

@@ -1,14 +1,14 @@
 //! Adaptive meshing on whole scenes: where it refines, that it keeps the energy
 //! books, that it is deterministic, and that its mesh has no cracks.
 
-mod support;
+use crate::support;
 
+use crate::support::bits;
 use diffusor::mesh::Mesh;
 use diffusor::pipeline;
 use diffusor::scene::MeshingMode;
 use diffusor::scene::Scene;
 use glam::{Vec2, Vec3};
-use support::bits;
 
 /// The Cornell box, adaptive from 50 mm elements.
 fn adaptive_cornell() -> Scene {

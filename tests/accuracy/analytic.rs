@@ -1,7 +1,7 @@
 //! Analytic and identity tests of the solver's estimator and of the independent
 //! Monte Carlo reference (docs/accuracy.md explains each tolerance).
 //!
-//! Every test prints its figures (`cargo test --test analytic -- --nocapture`).
+//! Every test prints its figures (`cargo test --test accuracy analytic:: -- --nocapture`).
 
 use diffusor::lambert::point_to_polygon;
 use diffusor::mesh::Mesh;

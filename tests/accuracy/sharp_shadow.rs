@@ -7,8 +7,7 @@
 //! must fall as the element size halves.
 //! Adaptive meshing must leave no splittable leaf across the shadow's edges.
 
-mod support;
-
+use crate::support::scene_file;
 use diffusor::analytic::LampAndOccluder;
 use diffusor::color::luminance;
 use diffusor::mesh::{Mesh, RECEIVER_INSET};
@@ -18,7 +17,6 @@ use diffusor::probe;
 use diffusor::random;
 use diffusor::scene::MeshingMode;
 use glam::Vec3;
-use support::scene_file;
 
 /// Lamp height above the floor, metres (the scene's y = 1).
 const LAMP_HEIGHT: f32 = 1.0;

@@ -1,14 +1,14 @@
 //! Final gather against closed-form and identity values.
 
-mod support;
+use crate::support;
 
+use crate::support::{piece_at, prepare, scene};
 use diffusor::final_gather::FinalGather;
 use diffusor::meter::irradiance_at;
 use diffusor::scene::GatherSettings;
 use diffusor::solve::{ProgressiveSolver, Solution};
 use glam::Vec3;
 use std::f32::consts::PI;
-use support::{piece_at, prepare, scene};
 
 const SETTINGS: GatherSettings = GatherSettings {
     direct_samples: 16,
@@ -160,7 +160,7 @@ fn gather_counts_emission_once() {
 /// 208.33 W/m². The gather at every vertex, weighted by the vertices' areas.
 /// Tolerance 1 %: the identity is exact, the 0.25 m vertex grid's quadrature of
 /// the direct field near the emitter is what remains (the solver's own mean is
-/// checked to 0.5 % in tests/analytic.rs).
+/// checked to 0.5 % in tests/accuracy/analytic.rs).
 #[test]
 fn gather_reproduces_the_cie_room_mean() {
     let rho = 0.5f32;

@@ -1,7 +1,5 @@
 //! Real-world OBJ input: the third-party Cornell box with its quirks.
 
-mod support;
-
 use diffusor::{pipeline, scene::Scene};
 use std::f64::consts::PI;
 use std::path::Path;

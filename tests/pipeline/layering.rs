@@ -180,7 +180,7 @@ fn imports_follow_the_data_flow() {
     }
     assert!(
         unranked.is_empty(),
-        "modules with no rank in tests/layering.rs: {unranked:?}"
+        "modules with no rank in tests/pipeline/layering.rs: {unranked:?}"
     );
     assert!(
         checked > 50,

@@ -1,8 +1,8 @@
 //! The solution and the image are bit-identical whatever the thread count.
 
-mod support;
+use crate::support;
 
-use support::bits;
+use crate::support::bits;
 
 #[test]
 fn one_and_two_threads_give_identical_results() {

@@ -11,10 +11,8 @@
 //! with h = 1/16 of the side: about 0.1 %) plus the visibility sampling, which is
 //! exact here (nothing occludes).
 
-mod support;
-
+use crate::support::{patch_mean, prepare, scene};
 use diffusor::solve::ProgressiveSolver;
-use support::{patch_mean, prepare, scene};
 
 fn patch_to_patch(source: &str, receiver: &str) -> f32 {
     patch_to_patch_with(source, receiver, "Exact")

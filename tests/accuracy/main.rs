@@ -1,0 +1,17 @@
+//! Accuracy against closed forms and physical truths: analytic form factors
+//! and identities, the furnace, final gather, the Cornell box, sharp shadows,
+//! adaptive meshing and the metering baselines. One test binary (issue 13):
+//! each integration-test file used to be its own binary, each linking the
+//! whole library.
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod adaptive_meshing;
+mod analytic;
+mod cornell_box;
+mod final_gather;
+mod form_factors;
+mod furnace;
+mod metering_baselines;
+mod sharp_shadow;

@@ -1,0 +1,15 @@
+//! The binary and what it reads: command-line output and exit codes, Ctrl-C,
+//! `diffusor probe`, broken and fuzzed inputs, real-world OBJ files and the
+//! documented scene format. One test binary (issue 13): each integration-test
+//! file used to be its own binary, each linking the whole library.
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod broken_inputs;
+mod cli_interrupt;
+mod cli_output;
+mod fuzz_regressions;
+mod obj_input;
+mod probe_cli;
+mod scene_format_doc;

@@ -1,0 +1,12 @@
+//! The pipeline as a whole: bit-identical results whatever the thread count,
+//! exports and saved solutions, and the modules' layering. One test binary
+//! (issue 13): each integration-test file used to be its own binary, each
+//! linking the whole library.
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod determinism;
+mod export;
+mod layering;
+mod thread_count;
