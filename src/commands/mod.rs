@@ -253,17 +253,13 @@ pub fn write_json(path: &std::path::Path, value: &impl serde::Serialize) -> Resu
     diffusor::output_file::write_atomically(path, &json)
 }
 
-/// Solves with the progress bar and Ctrl-C handling the verbosity asks for.
+/// Meshes and solves with the progress bar and Ctrl-C handling the verbosity
+/// asks for.
 pub fn solve_with_progress(
     scene: &Scene,
     args: &SolveArgs,
 ) -> Result<diffusor::pipeline::Solved, Error> {
-    let mut progress = progress::SolveProgress::new(
-        args.verbosity(),
-        scene.solver.residual,
-        scene.solver.max_shots,
-    );
-    diffusor::pipeline::solve(scene, |p| progress.observe(p))
+    solve_prepared_with_progress(diffusor::pipeline::prepare(scene)?, scene, args)
 }
 
 /// [`solve_with_progress`] of a scene already meshed by [`diffusor::pipeline::prepare`].

@@ -488,13 +488,7 @@ mod tests {
     use super::tests_support::scene;
     use super::*;
 
-    const SCENE: &str = r#"(
-        materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
-        objects: [
-            (name: "quad", shape: Quad([(0,0,0), (2,0,0), (2,1,0), (0,1,0)]), material: "m"),
-            (name: "tri", shape: Polygon([(0,0,1), (1,0,1), (0,1,1)]), material: "m"),
-        ],
-    )"#;
+    use super::tests_support::QUAD_AND_TRIANGLE as SCENE;
 
     #[test]
     fn grid_sizes_areas_and_weights_add_up() {
@@ -726,6 +720,15 @@ mod tests {
 pub(crate) mod tests_support {
     use super::*;
     use std::path::Path;
+
+    /// A 2 × 1 quad at z = 0 and a right triangle at z = 1, both facing +z.
+    pub const QUAD_AND_TRIANGLE: &str = r#"(
+        materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+        objects: [
+            (name: "quad", shape: Quad([(0,0,0), (2,0,0), (2,1,0), (0,1,0)]), material: "m"),
+            (name: "tri", shape: Polygon([(0,0,1), (1,0,1), (0,1,1)]), material: "m"),
+        ],
+    )"#;
 
     /// A scene from RON text (panics on error: for tests only).
     pub fn scene(text: &str) -> Scene {

@@ -280,14 +280,7 @@ mod tests {
     use super::super::tests_support::{scene, two_quads};
     use super::*;
 
-    /// A 2 × 1 quad at z = 0 and a right triangle at z = 1, both facing +z.
-    const SCENE: &str = r#"(
-        materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
-        objects: [
-            (name: "quad", shape: Quad([(0,0,0), (2,0,0), (2,1,0), (0,1,0)]), material: "m"),
-            (name: "tri", shape: Polygon([(0,0,1), (1,0,1), (0,1,1)]), material: "m"),
-        ],
-    )"#;
+    use super::super::tests_support::QUAD_AND_TRIANGLE as SCENE;
 
     /// The mesh refined around a corner of the quad and at the triangle's apex,
     /// with balance splits and T-vertices.
