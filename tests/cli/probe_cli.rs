@@ -114,3 +114,47 @@ fn probe_writes_values_statuses_and_errors() {
     assert!(!bad_out.exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// probe meshes and solves through the pipeline (issue 13), so a scene that
+/// fails there is named in the error exactly as `render` names it, and
+/// nothing is written.
+#[test]
+fn probe_errors_name_the_scene_file_as_render_does() {
+    let d = dir();
+    let scene = d.join("dark.ron");
+    std::fs::write(
+        &scene,
+        r#"(materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [ (name: "floor", material: "m", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 0, -1), (0, 0, -1)])) ])"#,
+    )
+    .unwrap();
+    let points = d.join("dark-points.csv");
+    std::fs::write(&points, "x,y,z,nx,ny,nz\n0.5,0,-0.5,0,1,0\n").unwrap();
+    let bin = env!("CARGO_BIN_EXE_diffusor");
+    let out = d.join("dark-out.csv");
+    let probe = Command::new(bin)
+        .args(["probe", "-q"])
+        .arg(&scene)
+        .arg("--points")
+        .arg(&points)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let render = Command::new(bin)
+        .args(["render", "-q"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(d.join("dark.png"))
+        .output()
+        .unwrap();
+    assert_eq!(probe.status.code(), Some(1));
+    let (p, r) = (
+        String::from_utf8_lossy(&probe.stderr),
+        String::from_utf8_lossy(&render.stderr),
+    );
+    assert!(p.contains(&*scene.to_string_lossy()), "{p}");
+    assert!(p.contains("nothing emits light"), "{p}");
+    assert_eq!(p, r, "probe and render report the same error");
+    assert!(!out.exists(), "nothing written");
+}
