@@ -15,9 +15,7 @@ use crate::scene::SolverSettings;
 use crate::solve::SolverState;
 use glam::Vec3;
 
-/// A gather samples a reflector that sends as much power as the strongest
-/// emitter with this many times its shooter cells, and weaker reflectors in
-/// proportion to their power (at least one cell).
+/// A gather samples each reflector with this many times its shooter cells.
 pub const GATHER_CELLS_FACTOR: usize = 4;
 
 /// Shooters are dominant when they are emitters with at least this share of the
@@ -76,12 +74,6 @@ impl<'a> Gatherer<'a> {
                 seed,
             )
         };
-        // Power πLe·A of the strongest emitter, W summed over channels.
-        let strongest_emission = mesh
-            .patches
-            .iter()
-            .map(|p| (std::f32::consts::PI * p.emission * p.area).element_sum() as f64)
-            .fold(f64::MIN_POSITIVE, f64::max);
         let shots: Vec<Shot> = (0..mesh.patches.len() as u32)
             .filter_map(|j| {
                 // An emitter is sampled as its emission shot was, so new
@@ -94,25 +86,12 @@ impl<'a> Gatherer<'a> {
                 // gather of it takes GATHER_CELLS_FACTOR times the cells to be
                 // as smooth. An emitter shot its emission once, with this seed.
                 let emitter = mesh.patches[j as usize].emission.max_element() > 0.0;
-                // A reflector's cells follow its share of the power: sampling
-                // error is least for a given number of rays when each shooter
-                // gets rays in proportion to the power it sends (the variance
-                // of a shooter's term scales as P²/n, and Σ P²/n at fixed Σ n
-                // is least for n ∝ P). A reflector sending the strongest
-                // emitter's power gets GATHER_CELLS_FACTOR times its cells.
-                let shot = if emitter {
-                    shot_of(j, settings.shooter_cells, seed)
+                let cells = if emitter {
+                    settings.shooter_cells
                 } else {
-                    let full = settings.shooter_cells * GATHER_CELLS_FACTOR;
-                    let shot = shot_of(j, full, seed);
-                    let share = shot.power().element_sum() as f64 / strongest_emission;
-                    let cells = ((full as f64 * share).ceil() as usize).clamp(1, full);
-                    if cells < full {
-                        shot_of(j, cells, seed)
-                    } else {
-                        shot
-                    }
+                    settings.shooter_cells * GATHER_CELLS_FACTOR
                 };
+                let shot = shot_of(j, cells, seed);
                 shot.vertex_radiosity
                     .iter()
                     .any(|b| *b != Vec3::ZERO)
