@@ -15,6 +15,20 @@ fn diffusor(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// Fails the test with the run's stderr unless it exited 0.
+fn assert_ok(run: &Output) {
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+/// A JSON report written by a run.
+fn read_json(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
 #[test]
 fn no_bar_when_stderr_is_a_pipe_and_nothing_with_q() {
     let dir = std::env::temp_dir().join(format!("diffusor-output-{}", std::process::id()));
@@ -83,11 +97,7 @@ fn usage_errors_exit_2_and_help_lists_exit_codes() {
 fn info_describes_the_cornell_box() {
     let run = diffusor(&["info", "scenes/cornell-box.ron", "--element-size", "0.1"]);
     let out = String::from_utf8_lossy(&run.stdout);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_ok(&run);
     assert!(
         out.contains("objects:  16 (16 faces, 4 materials)"),
         "{out}"
@@ -123,12 +133,8 @@ fn flags_override_the_scene_file() {
         "3",
         "-q",
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    assert_ok(&run);
+    let r: serde_json::Value = read_json(&report);
     // The file says element_size 0.025 and no shot limit short of 10 000.
     assert_eq!(r["element_size"].as_f64().unwrap() as f32, 0.2);
     assert_eq!(r["shots"], 3);
@@ -157,11 +163,7 @@ fn wireframe_draws_over_the_png_only() {
             args.push("--wireframe");
         }
         let run = diffusor(&args);
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
+        assert_ok(&run);
     };
     render(&out("plain.png"), &out("plain.hdr"), false);
     render(&out("wire.png"), &out("wire.hdr"), true);
@@ -256,12 +258,8 @@ fn solve_writes_a_report_like_render() {
         "3",
         "-q",
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    assert_ok(&run);
+    let r: serde_json::Value = read_json(&report);
     assert_eq!(r["element_size"].as_f64().unwrap() as f32, 0.2);
     assert_eq!(r["shots"], 3);
     assert_eq!(r["solve"]["stop_reason"], "shot_limit");
@@ -291,11 +289,7 @@ fn width_and_height_set_the_image_size() {
         "20",
         "-q",
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_ok(&run);
     assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (64, 48));
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -304,11 +298,7 @@ fn width_and_height_set_the_image_size() {
 fn info_takes_the_mesh_flags() {
     let info = |extra: &[&str]| {
         let run = diffusor(&[&["info", "scenes/cornell-box.ron"], extra].concat());
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
+        assert_ok(&run);
         String::from_utf8(run.stdout).unwrap()
     };
     let out = info(&["--element-size", "0.1", "--meshing", "uniform"]);
