@@ -9,10 +9,12 @@
     python3 benches/mitsuba_compare.py rtrace --ad 2048 --out /tmp/rtrace.csv   # optional
     python3 benches/mitsuba_compare.py compare --diffusor /tmp/diffusor.csv [/tmp/rtrace.csv]
             [--mitsuba docs/mitsuba-cornell-reference.csv] [--per-face]
-    diffusor render scenes/cornell-box.ron -o /tmp/d128.png --hdr /tmp/d128.hdr \
+    diffusor render scenes/cornell-box.ron -o /tmp/d128.png --hdr /tmp/d128.exr \
             --width 128 --height 128 --threads 1 -q
-    python3 benches/mitsuba_compare.py image --diffusor-hdr /tmp/d128.hdr \
+    python3 benches/mitsuba_compare.py image --diffusor-image /tmp/d128.exr \
             [--size 128] [--ref-spp 4096] [--spp 1,4,16,64,256,1024] [--out-dir /tmp]
+    python3 benches/mitsuba_compare.py score --ref /tmp/mitsuba-cornell-4096spp.npy \
+            --mask /tmp/mitsuba-cornell-mask.npy --ref-noise 0.2 /tmp/d128.exr   # more images
 
 Run from anywhere (paths are relative to the repository). Needs Mitsuba 3 and
 numpy (`pip install mitsuba numpy`; measured with Mitsuba 3.9.1, Dr.Jit
@@ -411,7 +413,9 @@ def image_setup(a, dr, mi, wd, width, height):
 def interior_mask(dr, mi, scene, width, height, sub=4):
     """Pixels away from edges: every one of sub x sub sample positions in the
     pixel and in its 8 neighbours sees the same shape (the background counts
-    as a shape), so no geometric edge falls in or next to the pixel."""
+    as a shape), so no geometric edge falls in or next to the pixel; and not
+    the emitter (its Le ≈ 60x the walls' radiance would dominate the RMS and
+    has no noise to speak of)."""
     sensor = scene.sensors()[0]
     n = width * height * sub * sub
     i = dr.arange(mi.UInt32, n)
@@ -434,6 +438,9 @@ def interior_mask(dr, mi, scene, width, height, sub=4):
             shs = np.roll(np.roll(same, dy, 0), dx, 1)
             ok &= (sh == first) & shs
     ok[0, :] = ok[-1, :] = ok[:, 0] = ok[:, -1] = False
+    for k, s in enumerate(scene.shapes()):
+        if s.is_emitter():
+            ok &= first != k
     return ok
 
 
@@ -454,6 +461,85 @@ def render_many(dr, mi, scene, spp, seed0, pass_spp):
     return acc / k
 
 
+def image_error(Y, Yref, mask, ref_noise2=0.0):
+    """Relative RMS of luminance over the mask, sqrt(sum (Y - Yref)^2 / sum Yref^2),
+    raw and with the reference's noise^2 (same measure) subtracted; and the
+    per-pixel relative RMS sqrt(mean ((Y - Yref) / Yref)^2)."""
+    den = np.mean(Yref[mask] ** 2)
+    raw2 = np.mean((Y - Yref)[mask] ** 2) / den
+    m = mask & (Yref > 0)
+    pp = math.sqrt(np.mean(((Y - Yref)[m] / Yref[m]) ** 2))
+    return math.sqrt(raw2), math.sqrt(max(0.0, raw2 - ref_noise2)), pp
+
+
+def load_image(mi, path):
+    """Linear RGB (H, W, 3) from .npy, or .exr (float: diffusor render --hdr
+    X.exr) converted in a child process with Mitsuba's default thread pool:
+    with a one-thread pool Mitsuba's OpenEXR reader hangs. An .hdr (RGBE)
+    reads, but diffusor's encoder truncates the 8-bit mantissas and Mitsuba's
+    decoder adds no half step: -0.54 % in mean luminance on the Cornell image
+    (R -0.24 %, G -0.65 %, B -1.2 %), so do not use it for a bias."""
+    import subprocess
+    if path.endswith(".npy"):
+        return np.load(path)
+    if path.endswith(".exr"):
+        with tempfile.TemporaryDirectory() as wd:
+            out = os.path.join(wd, "img.npy")
+            code = ("import sys, numpy as np, mitsuba as mi; mi.set_variant('scalar_rgb'); "
+                    "np.save(sys.argv[2], np.array(mi.Bitmap(sys.argv[1]), dtype=np.float64)[:, :, :3])")
+            subprocess.run([sys.executable, "-c", code, path, out], check=True)
+            return np.load(out)
+    print(f"warning: {path}: RGBE quantisation biases it low (see load_image)", file=sys.stderr)
+    return np.array(mi.Bitmap(path), dtype=np.float64)[:, :, :3]
+
+
+def write_png(path, rgb8):
+    """A minimal 8-bit RGB PNG writer (no PIL / matplotlib here)."""
+    import struct
+    import zlib
+    h, w, _ = rgb8.shape
+    raw = b"".join(b"\x00" + rgb8[y].tobytes() for y in range(h))
+
+    def chunk(t, d):
+        return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xFFFFFFFF)
+    with open(path, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+                + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+
+
+def error_figure(path, ref, img, mask, scale=0.1):
+    """Top: the reference and the image (same exposure, 4x the masked mean
+    luminance to white, gamma 2.2); bottom left: img/ref - 1 in luminance,
+    red positive, blue negative, full at +-scale, masked-out pixels grey."""
+    Y, D = ref @ LUM, img @ LUM
+    r = np.where(mask, D / np.maximum(Y, 1e-12) - 1, 0.0)
+    e = np.zeros(r.shape + (3,))
+    e[..., 0] = np.clip(r / scale, 0, 1)
+    e[..., 2] = np.clip(-r / scale, 0, 1)
+    e[~mask] = 0.3
+    top = np.clip(np.concatenate([ref, img], 1) / (4 * Y[mask].mean()), 0, 1) ** (1 / 2.2)
+    out = np.concatenate([top, np.concatenate([e, np.zeros_like(e)], 1)], 0)
+    write_png(path, (np.repeat(np.repeat(out, 2, 0), 2, 1) * 255).astype(np.uint8))
+
+
+def score_images(a):
+    """Score images against a saved reference (image's .npy files)."""
+    ref = np.load(a.ref)
+    mask = np.load(a.mask)
+    Yref = ref @ LUM
+    dr, mi = init_mitsuba(a.variant)
+    for path in a.images:
+        b = load_image(mi, path)
+        Y = b @ LUM
+        raw, corr, pp = image_error(Y, Yref, mask, (a.ref_noise / 100) ** 2)
+        bias = np.mean(Y[mask]) / np.mean(Yref[mask]) - 1
+        print(f"| {os.path.basename(path)} | rel RMS {raw * 100:.3f} % | ref noise removed {corr * 100:.3f} % "
+              f"| per pixel {pp * 100:.3f} % | mean Y {bias * 100:+.3f} % |")
+        if a.figure:
+            error_figure(a.figure, ref, b, mask)
+            print(f"wrote {a.figure}", file=sys.stderr)
+
+
 def image_compare(a):
     dr, mi = init_mitsuba(a.variant)
     W = H = a.size
@@ -470,13 +556,16 @@ def image_compare(a):
     print(f"reference {a.ref_spp} spp: {time.process_time() - t0:.1f} CPU s, {time.time() - w0:.1f} wall s",
           file=sys.stderr)
     Yref = ref @ LUM
-    den = np.mean(Yref[mask] ** 2)
-    ref_noise = math.sqrt(np.mean((((h1 - h2) @ LUM)[mask]) ** 2) / 4 / den)
-    print(f"reference noise (relative RMS of Y over the mask, from its two halves): {ref_noise * 100:.3f} %",
-          file=sys.stderr)
-    out_dir = os.path.join(ROOT, a.out_dir)
+    dY = ((h1 - h2) @ LUM) / 2            # = (h1 - h2)/2: the noise of their mean
+    ref_noise2 = np.mean(dY[mask] ** 2) / np.mean(Yref[mask] ** 2)
+    ref_pp = math.sqrt(np.mean((dY[mask] / Yref[mask]) ** 2))
+    print(f"reference noise over the mask (from its two halves): {math.sqrt(ref_noise2) * 100:.3f} % "
+          f"(per-pixel relative RMS {ref_pp * 100:.3f} %)", file=sys.stderr)
+    out_dir = a.out_dir
+    os.makedirs(out_dir, exist_ok=True)
     # (numpy, not mi.Bitmap.write: with a one-thread pool the EXR writer hangs)
     np.save(os.path.join(out_dir, "mitsuba-cornell-%dspp.npy" % a.ref_spp), ref)
+    np.save(os.path.join(out_dir, "mitsuba-cornell-mask.npy"), mask)
     rows = []
     render(dr, mi, scene, 1, 99)                       # warm the kernel cache
     for spp in a.spp:
@@ -485,27 +574,25 @@ def image_compare(a):
         im = render_many(dr, mi, scene, spp, 20000 + 17 * spp, a.pass_spp)
         cpu = time.process_time() - t0
         wall = time.time() - w0
-        Y = im @ LUM
-        raw = math.sqrt(np.mean((Y - Yref)[mask] ** 2) / den)
-        corr = math.sqrt(max(0.0, raw ** 2 - ref_noise ** 2))
-        rows.append(("mitsuba path", f"{spp} spp", cpu, wall, raw, corr))
+        raw, corr, pp = image_error(im @ LUM, Yref, mask, ref_noise2)
+        rows.append(("Mitsuba path", f"{spp} spp", cpu, wall, raw, corr, pp))
         print(f"mitsuba {spp:5d} spp: {cpu:7.2f} CPU s {wall:7.2f} wall s  rel RMS {raw * 100:.3f} % "
-              f"(ref noise removed {corr * 100:.3f} %)", file=sys.stderr)
+              f"(ref noise removed {corr * 100:.3f} %, per pixel {pp * 100:.3f} %)", file=sys.stderr)
     for path in a.diffusor_hdr:
-        b = np.array(mi.Bitmap(path), dtype=np.float64)[:, :, :3]   # .hdr (RGBE) reads fine
+        b = load_image(mi, path)
+        if b.shape[:2] != Yref.shape:
+            raise SystemExit(f"{path}: {b.shape[1]}x{b.shape[0]} pixels, not {W}x{H}")
         Y = b @ LUM
-        raw = math.sqrt(np.mean((Y - Yref)[mask] ** 2) / den)
-        corr = math.sqrt(max(0.0, raw ** 2 - ref_noise ** 2))
+        raw, corr, pp = image_error(Y, Yref, mask, ref_noise2)
         bias = np.mean(Y[mask]) / np.mean(Yref[mask]) - 1
-        rows.append(("diffusor", os.path.basename(path), float("nan"), float("nan"), raw, corr))
-        print(f"{path}: rel RMS {raw * 100:.3f} % (ref noise removed {corr * 100:.3f} %), "
-              f"mean Y over the mask {bias * 100:+.3f} % vs Mitsuba", file=sys.stderr)
-    print("\n| renderer | setting | CPU s | wall s | rel. RMS (Y) | ref. noise removed |")
-    print("|---|---|---|---|---|---|")
+        rows.append(("diffusor", os.path.basename(path), float("nan"), float("nan"), raw, corr, pp))
+        print(f"{path}: rel RMS {raw * 100:.3f} % (ref noise removed {corr * 100:.3f} %, per pixel "
+              f"{pp * 100:.3f} %), mean Y over the mask {bias * 100:+.3f} % vs Mitsuba", file=sys.stderr)
+    print("\n| renderer | setting | CPU s | wall s | rel. RMS (Y) | ref. noise removed | per-pixel rel. RMS |")
+    print("|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r[0]} | {r[1]} | {r[2]:.2f} | {r[3]:.2f} | {r[4] * 100:.3f} % | {r[5] * 100:.3f} % |")
-    np.save(os.path.join(wd, "mask.npy"), mask)
-    print(f"mask and work files in {wd}", file=sys.stderr)
+        print(f"| {r[0]} | {r[1]} | {r[2]:.2f} | {r[3]:.2f} | {r[4] * 100:.3f} % | {r[5] * 100:.3f} % "
+              f"| {r[6] * 100:.3f} % |")
 
 
 def rtrace_points(a):
@@ -551,8 +638,14 @@ def main():
     si.add_argument("--ref-spp", type=int, default=4096)
     si.add_argument("--pass-spp", type=int, default=256)
     si.add_argument("--spp", type=lambda s: [int(v) for v in s.split(",")], default=[1, 4, 16, 64, 256, 1024])
-    si.add_argument("--diffusor-hdr", nargs="*", default=[],
+    si.add_argument("--diffusor-image", "--diffusor-hdr", dest="diffusor_hdr", nargs="*", default=[],
                     help="diffusor render --width W --height W --hdr FILE.exr images to score too")
+    sk = sub.add_parser("score")
+    sk.add_argument("--ref", default="/tmp/mitsuba-cornell-4096spp.npy")
+    sk.add_argument("--mask", default="/tmp/mitsuba-cornell-mask.npy")
+    sk.add_argument("--ref-noise", type=float, default=0.0, help="the reference's noise, %% (image prints it)")
+    sk.add_argument("--figure", help="PNG: reference, the (last) image, their relative error")
+    sk.add_argument("images", nargs="+")
     si.add_argument("--out-dir", default="/tmp")
     sr = sub.add_parser("rtrace")
     sr.add_argument("--ad", type=int, default=2048)
@@ -564,6 +657,8 @@ def main():
         compare(a)
     elif a.cmd == "image":
         image_compare(a)
+    elif a.cmd == "score":
+        score_images(a)
     elif a.cmd == "rtrace":
         rtrace_points(a)
 
