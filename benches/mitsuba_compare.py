@@ -199,7 +199,7 @@ def mitsuba_points(a):
     lanes = npts * B
     nbatch = max(1, a.spp // B)
     idx = dr.arange(mi.UInt32, lanes) % npts
-    Pl = P + N * LIFT_M
+    Pl = P + N * a.lift
     p = dr.gather(mi.Point3f, mi.Point3f(*[mi.Float(Pl[:, k]) for k in range(3)]), idx)
     n = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(N[:, k]) for k in range(3)]), idx)
     s1 = np.zeros((npts, 3))          # sums over paths
@@ -626,6 +626,7 @@ def main():
     sp.add_argument("--rr-depth", type=int, default=5)
     sp.add_argument("--out", default="docs/mitsuba-cornell-reference.csv")
     sp.add_argument("--progress", action="store_true")
+    sp.add_argument("--lift", type=float, default=LIFT_M, help="lift of the points along their normal, m")
     sc = sub.add_parser("compare")
     sc.add_argument("--mitsuba", default="docs/mitsuba-cornell-reference.csv")
     sc.add_argument("--reference", default="docs/meshing-cornell-reference.csv")
