@@ -3,6 +3,7 @@
 //! scene → mesh → BVH → solve → meter → raster. The command line and the
 //! scene-level tests both go through here, so what is tested is what runs.
 
+use crate::camera::Camera;
 use crate::display_mapping::Mapping;
 use crate::error::Result;
 use crate::final_gather::FinalGather;
@@ -13,7 +14,7 @@ use crate::refine::{self, RefinementStats};
 use crate::report::{PhaseTimes, Report};
 use crate::scene::{GatherSettings, MeshingMode, MeteringMode, Scene};
 use crate::solve::{Progress, ProgressiveSolver, Solution};
-use crate::view::{RadianceImage, rasterize};
+use crate::view::{RadianceImage, Samples, rasterize};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -149,9 +150,14 @@ pub fn solve(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<S
 impl Solved {
     /// Places the scene's diffusors and computes m.
     pub fn meter(&self, scene: &Scene) -> Result<Metering> {
+        self.meter_through(scene, &scene.camera)
+    }
+
+    /// Places the scene's diffusors as seen through `camera` and computes m.
+    pub fn meter_through(&self, scene: &Scene, camera: &Camera) -> Result<Metering> {
         meter(
             &scene.metering,
-            &scene.camera,
+            camera,
             &self.mesh,
             &self.caster,
             &self.solution,
@@ -168,11 +174,29 @@ impl Solved {
     pub fn render_with(self, scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         let mut times = self.times.clone();
         let t = Instant::now();
-        let metering = self.meter(scene)?;
-        times.meter = t.elapsed().as_secs_f64();
+        let radiance = self.vertex_radiance(scene, options);
+        times.raster = t.elapsed().as_secs_f64();
+        let view = self.view(scene, &scene.camera, &radiance, options.samples)?;
+        times.meter = view.meter_seconds;
+        times.raster += view.raster_seconds;
 
-        let t = Instant::now();
-        let radiance: Vec<Vec3> = match options.view_gather {
+        Ok(Rendered {
+            mesh: self.mesh,
+            caster: self.caster,
+            solution: self.solution,
+            refinement: self.refinement,
+            metering: view.metering,
+            mapping: view.mapping,
+            metering_mode: view.metering_mode,
+            image: view.image,
+            times,
+        })
+    }
+
+    /// The radiance L = Le + ρ·E/π the view shows at every vertex: the
+    /// solution's, or a final gather's (`options.view_gather`).
+    pub fn vertex_radiance(&self, scene: &Scene, options: &RenderOptions) -> Vec<Vec3> {
+        match options.view_gather {
             None => (0..self.mesh.vertices.len())
                 .map(|v| self.solution.radiance(&self.mesh, v))
                 .collect(),
@@ -183,24 +207,50 @@ impl Solved {
                 settings,
                 scene.solver.seed,
             ),
-        };
-        let image = rasterize(&scene.camera, &self.mesh, &radiance);
+        }
+    }
+
+    /// Meters and rasterizes one view of this solution through `camera` (the
+    /// scene's, or a camera path's frame), showing `radiance` per vertex.
+    pub fn view(
+        &self,
+        scene: &Scene,
+        camera: &Camera,
+        radiance: &[Vec3],
+        samples: Samples,
+    ) -> Result<View> {
+        let t = Instant::now();
+        let metering = self.meter_through(scene, camera)?;
+        let meter_seconds = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let image = rasterize(camera, &self.mesh, radiance, samples);
         let (mapping, metering_mode) =
             Mapping::choose(scene.metering.mode, &metering, &image.pixels);
-        times.raster = t.elapsed().as_secs_f64();
-
-        Ok(Rendered {
-            mesh: self.mesh,
-            caster: self.caster,
-            solution: self.solution,
-            refinement: self.refinement,
+        Ok(View {
             metering,
             mapping,
             metering_mode,
             image,
-            times,
+            meter_seconds,
+            raster_seconds: t.elapsed().as_secs_f64(),
         })
     }
+}
+
+/// One metered, rasterized view of a solution.
+pub struct View {
+    /// The diffusors and m, for this view's camera.
+    pub metering: Metering,
+    /// The display mapping chosen for `image`.
+    pub mapping: Mapping,
+    /// The mode that chose `mapping`.
+    pub metering_mode: MeteringMode,
+    /// The raw radiance image.
+    pub image: RadianceImage,
+    /// Seconds spent metering.
+    pub meter_seconds: f64,
+    /// Seconds spent rasterizing and choosing the mapping.
+    pub raster_seconds: f64,
 }
 
 /// Meshes, solves, meters and rasterizes a scene. `observer` sees every shot and
@@ -215,6 +265,8 @@ pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<
 pub struct RenderOptions {
     /// Show a final gather at every vertex instead of the solution's values.
     pub view_gather: Option<GatherSettings>,
+    /// Samples per pixel along each axis (default 4 × 4, box-filtered).
+    pub samples: Samples,
 }
 
 /// [`render`] with options.

@@ -40,6 +40,11 @@ pub struct RenderArgs {
     /// Draw the element mesh's visible edges over the PNG (not over --hdr).
     #[arg(long)]
     pub wireframe: bool,
+    /// Antialiasing: N × N samples per pixel, box-filtered (1 = one sample at
+    /// each pixel's centre, no antialiasing).
+    #[arg(long, value_name = "N", default_value_t = 4,
+          value_parser = clap::value_parser!(u32).range(1..=view::Samples::MAX as i64))]
+    pub samples: u32,
 }
 
 /// Runs `diffusor render`.
@@ -60,6 +65,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     };
     let options = pipeline::RenderOptions {
         view_gather: args.gather.map(GatherSettings::with_indirect),
+        samples: view::Samples::new(args.samples)?,
     };
     let mut rendered = solved.render_with(&scene, &options)?;
     rendered.times.load = load_time;

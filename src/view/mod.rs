@@ -2,6 +2,14 @@
 //!
 //! Display value = clip(c·m·L, 0, 1), then the sRGB transfer function to 8 bits.
 //! The raw image is the linear radiance itself, unscaled, for HDR files.
+//!
+//! Both are made from the same box-filtered pixels: the rasterizer averages
+//! each pixel's samples as radiance, and the display mapping is applied to
+//! that mean, once per pixel. A pixel half covered by a light 20 times
+//! brighter than white is then white, as on a sensor exposed for the room,
+//! and the PNG stays the HDR file's exposure: mapping each sample and
+//! averaging the display values would soften such edges but make the PNG an
+//! image no exposure of the raw file gives (docs/view.md).
 
 mod projection;
 pub mod raster;
@@ -11,7 +19,7 @@ use crate::color::srgb_u8;
 use crate::display_mapping::Mapping;
 use crate::error::{Error, Result};
 use crate::output_file;
-pub use raster::{RadianceImage, rasterize};
+pub use raster::{RadianceImage, Samples, rasterize};
 use std::io::Cursor;
 use std::path::Path;
 
@@ -111,6 +119,8 @@ mod tests {
             height: 3,
             pixels,
             covered: 12,
+            front_samples: 12,
+            samples: Samples::ONE,
             depth: vec![0.0; 12],
         }
     }

@@ -28,8 +28,9 @@ pub fn faces_camera(camera: &Camera, mesh: &Mesh, element: &Element) -> bool {
 }
 
 /// The parameter t at which the camera-space segment `from + t·(to − from)`
-/// crosses the near plane z = `near`. Callers pass the points in their own
-/// order and lerp from `from`, so a segment is cut the same way every time.
+/// crosses the near plane z = `near`. Callers pass the end behind the near
+/// plane as `from` and lerp from it, so a segment is cut at the same point by
+/// both triangles that share it and by the wireframe.
 #[inline]
 pub fn near_crossing(from: Vec3, to: Vec3, near: f32) -> f32 {
     (near - from.z) / (to.z - from.z)

@@ -2,17 +2,19 @@
 //! pixels, so that a user sees where the mesh put its elements.
 //!
 //! Each element edge (corner to corner) is projected, clipped against the near
-//! plane and the image, and walked one pixel at a time. A pixel is marked when
-//! the edge there is not behind the nearest surface of the z-buffer kept by
-//! [`rasterize`](super::rasterize); marked pixels are then blended once with
-//! [`LINE_RGB`], so crossing edges and shared corners do not darken twice and
-//! the result does not depend on the order of the edges.
+//! plane and the image, and drawn as a line one pixel wide, antialiased on the
+//! rasterizer's own samples: a sample is marked when it lies within half a
+//! pixel of the edge and the edge there is not behind the sample's nearest
+//! surface in the z-buffer kept by [`rasterize`](super::rasterize). Each pixel
+//! is then blended once with [`LINE_RGB`], by [`LINE_ALPHA`] times the fraction
+//! of its samples marked, so crossing edges and shared corners do not darken
+//! twice and the result does not depend on the order of the edges.
 
 use super::RadianceImage;
 use super::projection::{faces_camera, near_crossing, near_plane, to_image};
 use crate::camera::Camera;
 use crate::mesh::Mesh;
-use glam::{Vec2, Vec3};
+use glam::{DVec2, Vec2, Vec3};
 
 /// Line colour, 8-bit sRGB: a neutral dark grey. Blended at [`LINE_ALPHA`] it
 /// takes white (255) down to 135 and lifts black (shadows, back faces, the
@@ -21,21 +23,26 @@ use glam::{Vec2, Vec3};
 /// mistaken for a coloured wall.
 pub const LINE_RGB: [u8; 3] = [80, 80, 80];
 
-/// Weight of [`LINE_RGB`] in a marked pixel, in 256ths, applied to the sRGB code
-/// values (a blend as the eye sees it on screen, not in linear light): a line
-/// over a surface of code value s becomes s + (line − s)·LINE_ALPHA/256.
+/// Weight of [`LINE_RGB`] in a pixel all of whose samples are on a line, in
+/// 256ths, applied to the sRGB code values (a blend as the eye sees it on
+/// screen, not in linear light): a line covering a fraction f of a pixel of
+/// code value s makes it s + (line − s)·f·LINE_ALPHA/256.
 pub const LINE_ALPHA: u16 = 176;
+
+/// Half the line's width, pixels: lines are one pixel wide.
+const HALF_WIDTH: f64 = 0.5;
 
 /// How far behind the z-buffer's surface an edge may be and still be drawn, as
 /// a multiple of one pixel's angular size (tan of the angle a pixel subtends,
 /// i.e. its height at 1 m distance).
 ///
-/// An edge is sampled at points on the edge, but the z-buffer holds the depth of
-/// the pixel's centre, up to √½ pixel away. On the edge's own surface seen at a
-/// grazing angle θ, depth changes by about (pixel angle) / tan θ of itself per
-/// pixel, so the edge can seem slightly behind its own surface. A tolerance of
-/// 8 pixel angles keeps edges unbroken on surfaces down to θ ≈ atan(√½ / 8) ≈ 5°
-/// at any resolution, while an edge hidden behind another surface stays hidden
+/// A sample within half a pixel of an edge is tested at the nearest point of
+/// the edge, but the z-buffer holds the depth of the sample, up to half a
+/// pixel away. On the edge's own surface seen at a grazing angle θ, depth
+/// changes by about (pixel angle) / tan θ of itself per pixel, so the edge can
+/// seem slightly behind its own surface. A tolerance of 8 pixel angles keeps
+/// edges unbroken on surfaces down to θ ≈ atan(½ / 8) ≈ 3.6° at any
+/// resolution, while an edge hidden behind another surface stays hidden
 /// unless that surface is within 8 pixel angles (≈ 1.1 % at 512 px and 40°) of
 /// its depth in front of it.
 const DEPTH_TOLERANCE_PIXELS: f32 = 8.0;
@@ -59,33 +66,48 @@ pub fn draw_wireframe(pixels: &mut [u8], image: &RadianceImage, camera: &Camera,
         3 * image.pixels.len(),
         "display pixels vs image"
     );
-    for (k, _) in edge_mask(image, camera, mesh)
+    let n = image.samples.per_axis();
+    let all = n * n;
+    for (k, &marked) in edge_coverage(image, camera, mesh)
         .iter()
         .enumerate()
-        .filter(|(_, m)| **m)
+        .filter(|(_, m)| **m > 0)
     {
         for (c, &line) in pixels[3 * k..3 * k + 3].iter_mut().zip(&LINE_RGB) {
-            let (s, l, a) = (*c as u16, line as u16, LINE_ALPHA);
-            *c = ((s * (256 - a) + l * a + 128) >> 8) as u8;
+            *c = blend(*c, line, marked as u32, all);
         }
     }
 }
 
-/// Per pixel (row-major), whether some visible element edge passes through it:
-/// the pixels [`draw_wireframe`] blends. Panics as it does.
-pub fn edge_mask(image: &RadianceImage, camera: &Camera, mesh: &Mesh) -> Vec<bool> {
+/// s + (line − s)·(marked/all)·LINE_ALPHA/256, rounded to nearest: with one
+/// sample per pixel, exactly the 8-bit blend of a whole pixel.
+#[inline]
+fn blend(s: u8, line: u8, marked: u32, all: u32) -> u8 {
+    let a = LINE_ALPHA as u32 * marked;
+    let den = 256 * all;
+    ((s as u32 * (den - a) + line as u32 * a + den / 2) / den) as u8
+}
+
+/// Per pixel (row-major), how many of its samples lie on a visible element
+/// edge: what [`draw_wireframe`] blends by. Panics as it does.
+pub fn edge_coverage(image: &RadianceImage, camera: &Camera, mesh: &Mesh) -> Vec<u16> {
     let (w, h) = (image.width as usize, image.height as usize);
     assert!(
         camera.width == image.width && camera.height == image.height,
         "camera and image sizes differ"
     );
-    assert_eq!(image.depth.len(), w * h, "image without a z-buffer");
+    let samples = image.samples;
+    let n = samples.per_axis() as usize;
+    assert_eq!(image.depth.len(), w * h * n * n, "image without a z-buffer");
+    let offsets: Vec<DVec2> = (0..n * n)
+        .map(|k| samples.offset((k % n) as u32, (k / n) as u32))
+        .collect();
     // The rasterizer's near plane, so edges are cut where their surfaces are.
     let near = near_plane(mesh);
     let pixel_angle = 2.0 * camera.tan_half_fov() / camera.height as f32;
     let tolerance = (DEPTH_TOLERANCE_PIXELS * pixel_angle).max(DEPTH_TOLERANCE_FLOOR);
 
-    let mut mask = vec![false; w * h];
+    let mut marked = vec![false; image.depth.len()];
     for (a, b) in front_facing_edges(camera, mesh) {
         let (pa, pb) = (
             camera.to_camera_space(mesh.vertices[a as usize].position),
@@ -94,26 +116,72 @@ pub fn edge_mask(image: &RadianceImage, camera: &Camera, mesh: &Mesh) -> Vec<boo
         let Some((p0, iz0, p1, iz1)) = clip_and_project(camera, near, pa, pb) else {
             continue;
         };
+        let (p0, p1) = (p0.as_dvec2(), p1.as_dvec2());
         let d = p1 - p0;
-        let steps = d.x.abs().max(d.y.abs()).ceil().max(1.0) as usize;
-        for i in 0..=steps {
-            let t = i as f32 / steps as f32;
-            let p = p0 + t * d;
-            // 1/z is affine in image coordinates along a projected line.
-            let inv_z = iz0 + t * (iz1 - iz0);
-            let (x, y) = (p.x.floor(), p.y.floor());
-            if !(x >= 0.0 && y >= 0.0 && x < w as f32 && y < h as f32) {
-                continue;
-            }
-            let k = y as usize * w + x as usize;
-            // Drawn unless the nearest surface is nearer than the edge by more
-            // than the tolerance: z_edge ≤ z_surface · (1 + tolerance).
-            if inv_z * (1.0 + tolerance) >= image.depth[k] {
-                mask[k] = true;
+        let length2 = d.length_squared();
+        // Every pixel within half a pixel of the segment, by its bounding box
+        // row by row: on each pixel row the segment's own x range, widened.
+        let (y_lo, y_hi) = (
+            ((p0.y.min(p1.y) - HALF_WIDTH).floor().max(0.0)) as usize,
+            ((p0.y.max(p1.y) + HALF_WIDTH).floor().min(h as f64 - 1.0)) as i64,
+        );
+        for y in y_lo as i64..=y_hi {
+            let (row_top, row_bottom) = (y as f64 - HALF_WIDTH, y as f64 + 1.0 + HALF_WIDTH);
+            let (x_min, x_max) = x_range(p0, p1, row_top, row_bottom);
+            let x_lo = (x_min - HALF_WIDTH).floor().max(0.0) as usize;
+            let x_hi = ((x_max + HALF_WIDTH).floor()).min(w as f64 - 1.0) as i64;
+            for x in x_lo as i64..=x_hi {
+                let corner = DVec2::new(x as f64, y as f64);
+                for (k, offset) in offsets.iter().enumerate() {
+                    let p = corner + *offset;
+                    let t = if length2 > 0.0 {
+                        ((p - p0).dot(d) / length2).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    if p.distance_squared(p0 + t * d) > HALF_WIDTH * HALF_WIDTH {
+                        continue;
+                    }
+                    let (i, j) = (k % n, k / n);
+                    let s = (y as usize * n + j) * w * n + x as usize * n + i;
+                    // 1/z is affine in image coordinates along a projected line.
+                    let inv_z = iz0 + t as f32 * (iz1 - iz0);
+                    // Drawn unless the nearest surface is nearer than the edge
+                    // by more than the tolerance: z_edge ≤ z_surface · (1 + tolerance).
+                    if inv_z * (1.0 + tolerance) >= image.depth[s] {
+                        marked[s] = true;
+                    }
+                }
             }
         }
     }
-    mask
+    (0..w * h)
+        .map(|k| {
+            let (x, y) = (k % w, k / w);
+            (0..n)
+                .map(|j| {
+                    let row = (y * n + j) * w * n + x * n;
+                    marked[row..row + n].iter().filter(|&&m| m).count() as u16
+                })
+                .sum()
+        })
+        .collect()
+}
+
+/// The x range of the segment p0–p1 within the horizontal band
+/// `top ≤ y ≤ bottom` (the whole segment's x range if it is horizontal).
+fn x_range(p0: DVec2, p1: DVec2, top: f64, bottom: f64) -> (f64, f64) {
+    let d = p1 - p0;
+    if d.y == 0.0 {
+        return (p0.x.min(p1.x), p0.x.max(p1.x));
+    }
+    let (mut t0, mut t1) = ((top - p0.y) / d.y, (bottom - p0.y) / d.y);
+    if t0 > t1 {
+        std::mem::swap(&mut t0, &mut t1);
+    }
+    let (t0, t1) = (t0.clamp(0.0, 1.0), t1.clamp(0.0, 1.0));
+    let (xa, xb) = (p0.x + t0 * d.x, p0.x + t1 * d.x);
+    (xa.min(xb), xa.max(xb))
 }
 
 /// The corner-to-corner edges of front-facing elements as sorted, distinct
@@ -201,7 +269,7 @@ mod tests {
     use super::*;
     use crate::color::srgb_u8;
     use crate::mesh::tests_support::scene;
-    use crate::view::rasterize;
+    use crate::view::{Samples, rasterize};
 
     /// Image size, pixels.
     const SIZE: u32 = 96;
@@ -233,10 +301,20 @@ mod tests {
         Camera::look_at(eye, eye - Vec3::Z, Vec3::Y, 60.0, SIZE, SIZE).unwrap()
     }
 
-    /// Rasterized radiance 0.5 everywhere and its display pixels (sRGB of the
-    /// radiance clipped to 1: any bytes do, as long as they are not the line's).
+    /// Rasterized radiance 0.5 everywhere at the default 4 × 4 samples and its
+    /// display pixels (sRGB of the radiance clipped to 1: any bytes do, as
+    /// long as they are not the line's).
     fn render(mesh: &Mesh, cam: &Camera) -> (RadianceImage, Vec<u8>) {
-        let image = rasterize(cam, mesh, &vec![Vec3::splat(0.5); mesh.vertices.len()]);
+        render_at(mesh, cam, Samples::DEFAULT)
+    }
+
+    fn render_at(mesh: &Mesh, cam: &Camera, samples: Samples) -> (RadianceImage, Vec<u8>) {
+        let image = rasterize(
+            cam,
+            mesh,
+            &vec![Vec3::splat(0.5); mesh.vertices.len()],
+            samples,
+        );
         let pixels = image
             .pixels
             .iter()
@@ -296,7 +374,6 @@ mod tests {
                 assert!(changed(&plain, &wired, pixel(p)), "edge point {p}");
             }
         }
-        let line = LINE_RGB.map(|c| c as u16);
         for e in &mesh.elements {
             let centre = e
                 .vertices
@@ -307,12 +384,56 @@ mod tests {
             let k = pixel(projected(&cam, centre));
             assert!(!changed(&plain, &wired, k), "element centre {centre}");
         }
-        // The line colour is blended in, not written over the surface.
-        for k in (0..plain.len() / 3).filter(|&k| changed(&plain, &wired, k)) {
+        // The line colour is blended in by the pixel's coverage, not written
+        // over the surface.
+        let coverage = edge_coverage(&image, &cam, &mesh);
+        let all = (image.samples.per_axis().pow(2)) as u16;
+        let mut partial = 0;
+        for (k, &marked) in coverage.iter().enumerate() {
+            partial += (marked > 0 && marked < all) as usize;
             for c in 0..3 {
-                let s = plain[3 * k + c] as u16;
-                let blend = (s * (256 - LINE_ALPHA) + line[c] * LINE_ALPHA + 128) >> 8;
-                assert_eq!(wired[3 * k + c] as u16, blend);
+                let (s, line) = (plain[3 * k + c] as u32, LINE_RGB[c] as u32);
+                let a = LINE_ALPHA as u32 * marked as u32;
+                let expected =
+                    (s * (256 * all as u32 - a) + line * a + 128 * all as u32) / (256 * all as u32);
+                assert_eq!(
+                    wired[3 * k + c] as u32,
+                    expected,
+                    "pixel {k}, {marked} marked"
+                );
+            }
+        }
+        // Antialiased: lines that fall between pixel centres are partly there.
+        assert!(partial > 100, "{partial} partly covered pixels");
+    }
+
+    #[test]
+    fn a_line_is_one_pixel_wide_across_its_length() {
+        // Seen straight down, the square's element edges are horizontal and
+        // vertical in the image. Summed down a pixel column that crosses one
+        // horizontal edge away from every other, the marked fraction is the
+        // line's width, 1 px: the samples of a column sit on N² distinct rows
+        // per pixel, 1/N² apart, so a band one pixel high holds N² of them,
+        // give or take one: 1 ± 1/N².
+        let (mesh, cam) = (mesh(false), camera());
+        for samples in [Samples::ONE, Samples::DEFAULT, Samples::new(8).unwrap()] {
+            let (image, _) = render_at(&mesh, &cam, samples);
+            let coverage = edge_coverage(&image, &cam, &mesh);
+            let all = samples.per_axis().pow(2) as f32;
+            // The horizontal edge y = 0 between x = 0.25 and 0.5 (world).
+            let (a, b) = (
+                projected(&cam, Vec3::new(0.3, 0.0, 0.0)),
+                projected(&cam, Vec3::new(0.45, 0.0, 0.0)),
+            );
+            let row = a.y.floor() as i64;
+            for x in a.x.ceil() as usize..b.x.floor() as usize {
+                let width: f32 = (row - 2..=row + 2)
+                    .map(|y| coverage[y as usize * SIZE as usize + x] as f32 / all)
+                    .sum();
+                assert!(
+                    (width - 1.0).abs() <= 1.0 / all + 1e-6,
+                    "{samples:?}, column {x}: {width} px"
+                );
             }
         }
     }
@@ -387,18 +508,25 @@ mod tests {
         let (image, plain) = render(&mesh, &cam);
         let mut wired = plain.clone();
         draw_wireframe(&mut wired, &image, &cam, &mesh);
-        let mask = edge_mask(&image, &cam, &mesh);
+        let mask: Vec<bool> = edge_coverage(&image, &cam, &mesh)
+            .iter()
+            .map(|&m| m > 0)
+            .collect();
         let all_edges = [edges(&mesh, 0), edges(&mesh, 1)].concat();
         let mut touched = 0;
         for (k, &marked) in mask.iter().enumerate() {
             assert_eq!(changed(&plain, &wired, k), marked, "pixel {k}");
             if marked {
                 touched += 1;
-                // Edge sample points fall in the pixel: its centre is within √½.
+                // A marked sample is within ½ px of an edge and within
+                // √2·(½ − 1/32) px of its pixel's centre (4 × 4 samples).
                 let (x, y) = (k % SIZE as usize, k / SIZE as usize);
                 let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
                 let d = distance_to_edges(&cam, &all_edges, centre);
-                assert!(d <= 0.71, "pixel ({x}, {y}) is {d} px from every edge");
+                assert!(
+                    d <= 0.5 + 0.67,
+                    "pixel ({x}, {y}) is {d} px from every edge"
+                );
             }
         }
         // Lines, not fills: most of the image is left byte for byte.
