@@ -30,6 +30,7 @@
 
 pub mod analytic;
 pub mod camera;
+pub mod camera_path;
 pub mod chart;
 pub mod color;
 pub mod csv_columns;

@@ -8,6 +8,8 @@ use diffusor::{Error, pipeline, scene::GatherSettings, view};
 use std::path::PathBuf;
 use std::time::Instant;
 
+mod walkthrough;
+
 /// Arguments of `diffusor render`.
 #[derive(Args)]
 pub struct RenderArgs {
@@ -45,6 +47,22 @@ pub struct RenderArgs {
     #[arg(long, value_name = "N", default_value_t = 4,
           value_parser = clap::value_parser!(u32).range(1..=view::Samples::MAX as i64))]
     pub samples: u32,
+    /// Render a walkthrough: one numbered frame per view of this camera path
+    /// file (docs/scene-format.md, "Camera path files"): `-o walk.png` writes
+    /// walk-0000.png, walk-0001.png, …, and `--hdr` likewise. Solved once
+    /// (or loaded with --solution); metered per frame.
+    #[arg(long, value_name = "FILE")]
+    pub camera_path: Option<PathBuf>,
+    /// With --camera-path: smooth incident metering's m over the frames, a
+    /// centred Gaussian of this standard deviation in frames on ln m (0: each
+    /// frame metered on its own).
+    #[arg(
+        long,
+        value_name = "FRAMES",
+        default_value_t = 0.0,
+        requires = "camera_path"
+    )]
+    pub smooth_metering: f32,
 }
 
 /// Runs `diffusor render`.
@@ -55,6 +73,14 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         ..args.camera.add_to(args.solve.overrides())
     };
     let scene = load_with(&args.solve, &overrides)?;
+    // A bad camera path is refused before anything is solved.
+    let camera_path = match &args.camera_path {
+        Some(path) => Some(diffusor::camera_path::CameraPath::load(
+            path,
+            &scene.camera,
+        )?),
+        None => None,
+    };
     let load_time = t.elapsed().as_secs_f64();
     let solved = match &args.solution {
         Some(path) => {
@@ -67,6 +93,9 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         view_gather: args.gather.map(GatherSettings::with_indirect),
         samples: view::Samples::new(args.samples)?,
     };
+    if let Some(path) = &camera_path {
+        return walkthrough::run(&args, path, &scene, &solved, &options);
+    }
     let mut rendered = solved.render_with(&scene, &options)?;
     rendered.times.load = load_time;
 

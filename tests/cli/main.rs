@@ -7,6 +7,7 @@
 mod support;
 
 mod broken_inputs;
+mod camera_path_cli;
 mod cli_interrupt;
 mod cli_output;
 mod fuzz_regressions;

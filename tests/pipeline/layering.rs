@@ -41,7 +41,7 @@ fn kind(module: &str) -> Option<Kind> {
         "error" | "color" | "random" | "sampling" | "lambert" | "output_file" | "csv_columns" => {
             Foundation
         }
-        "scene" | "camera" => Stage(1),
+        "scene" | "camera" | "camera_path" => Stage(1),
         "mesh" => Stage(2),
         "ray_caster" => Stage(RAY_CASTER),
         "form_factor" => Stage(4),
