@@ -9,4 +9,5 @@ mod support;
 mod determinism;
 mod export;
 mod layering;
+mod reference_images;
 mod thread_count;
