@@ -170,16 +170,26 @@ fn wireframe_draws_over_the_png_only() {
     let plain = image::open(out("plain.png")).unwrap().to_rgb8();
     let wire = image::open(out("wire.png")).unwrap().to_rgb8();
     assert_eq!(plain.dimensions(), wire.dimensions());
-    let mut differing = 0;
+    let (mut differing, mut whole) = (0, 0);
     for (a, b) in plain.pixels().zip(wire.pixels()).filter(|(a, b)| a != b) {
         differing += 1;
-        // Each line pixel is the plain one blended with the line colour.
+        // Each line pixel is the plain one blended with the line colour, by
+        // the fraction of its samples the line covers (antialiased): between
+        // the plain value and the whole pixel's blend.
+        let mut all_whole = true;
         for ((&s, &w), &l) in a.0.iter().zip(&b.0).zip(&LINE_RGB) {
             let (s, l) = (s as u16, l as u16);
             let blend = (s * (256 - LINE_ALPHA) + l * LINE_ALPHA + 128) >> 8;
-            assert_eq!(w as u16, blend);
+            assert!(
+                s.min(blend) <= w as u16 && w as u16 <= s.max(blend),
+                "{s} {w} {blend}"
+            );
+            all_whole &= w as u16 == blend;
         }
+        whole += all_whole as usize;
     }
+    // Some pixels lie wholly on a line, and not all: the lines are antialiased.
+    assert!(whole > 0 && whole < differing, "{whole} of {differing}");
     // Lines over the image: some pixels, far from all of them.
     let total = (plain.width() * plain.height()) as usize;
     assert!(
