@@ -74,13 +74,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     };
     let scene = load_with(&args.solve, &overrides)?;
     // A bad camera path is refused before anything is solved.
-    let camera_path = match &args.camera_path {
-        Some(path) => Some(diffusor::camera_path::CameraPath::load(
-            path,
-            &scene.camera,
-        )?),
-        None => None,
-    };
+    let camera_path = walkthrough::load(&args, &scene)?;
     let load_time = t.elapsed().as_secs_f64();
     let solved = match &args.solution {
         Some(path) => {

@@ -53,15 +53,9 @@ struct WalkthroughReport {
     frame: Vec<FrameRecord>,
 }
 
-/// Renders every frame of `path`.
-pub fn run(
-    args: &RenderArgs,
-    path: &CameraPath,
-    scene: &Scene,
-    solved: &Solved,
-    options: &RenderOptions,
-) -> Result<(), Error> {
-    let cameras = &path.cameras;
+/// The camera path `--camera-path` names, read and checked with the flags
+/// that go with it (`None` without one).
+pub fn load(args: &RenderArgs, scene: &Scene) -> Result<Option<CameraPath>, Error> {
     let sigma = args.smooth_metering;
     if !(sigma.is_finite() && sigma >= 0.0) {
         return Err(Error::invalid(
@@ -75,6 +69,22 @@ pub fn run(
             "smooths incident metering's m; the scene asks for a reflected-light baseline",
         ));
     }
+    args.camera_path
+        .as_ref()
+        .map(|path| CameraPath::load(path, &scene.camera))
+        .transpose()
+}
+
+/// Renders every frame of `path`.
+pub fn run(
+    args: &RenderArgs,
+    path: &CameraPath,
+    scene: &Scene,
+    solved: &Solved,
+    options: &RenderOptions,
+) -> Result<(), Error> {
+    let cameras = &path.cameras;
+    let sigma = args.smooth_metering;
     let quiet = args.solve.verbosity() < Verbosity::Normal;
     // First every frame's m (a hundred rays each), so that a smoothed m can
     // look ahead; then each frame is drawn and written.
