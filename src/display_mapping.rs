@@ -15,13 +15,20 @@
 //! log-average luminance. The reflected-light modes read only lit pixels
 //! (luminance > 0): the background, back faces and unlit surfaces are left out.
 //!
+//! clip(x) is the per-channel clip to [0, 1] by default ([`Clip::Hard`], the
+//! method's); [`Clip::Hue`] divides all channels by the largest when it exceeds
+//! 1, so the hue is kept; [`Clip::Soft`] keeps the largest channel s below the
+//! knee k = [`SOFT_CLIP_KNEE`] and maps s ≥ k to k + (1 − k)(1 − e^{−(s − k)/(1 − k)}),
+//! all channels scaled alike: continuous with slope 1 at the knee, approaching 1
+//! (reached once f32 rounds it). Negative channels are clamped to 0 in every mode.
+//!
 //! The mapping is chosen after rasterizing ([`Mapping::choose`]): incident
 //! metering from the diffusors alone, the baselines from the raw pixels. The
 //! view then applies whichever was chosen.
 
 use crate::color::luminance;
 use crate::meter::Metering;
-use crate::scene::MeteringMode;
+use crate::scene::{Clip, MeteringMode, SOFT_CLIP_KNEE};
 use glam::Vec3;
 use serde::Serialize;
 
@@ -39,6 +46,8 @@ pub enum Mapping {
     Linear {
         /// Radiance → display value, sr·m²·W⁻¹ (exposure bias included).
         scale: f32,
+        /// How values above 1 are clipped.
+        clip: Clip,
     },
     /// Reinhard's photographic operator on luminance, colour kept.
     Reinhard {
@@ -46,6 +55,8 @@ pub enum Mapping {
         scale: f32,
         /// L_w, the scaled luminance that maps to white.
         white: f32,
+        /// How values above 1 are clipped.
+        clip: Clip,
     },
 }
 
@@ -54,16 +65,24 @@ impl Mapping {
     #[inline]
     pub fn display(&self, radiance: Vec3) -> Vec3 {
         match *self {
-            Mapping::Linear { scale } => (scale * radiance).clamp(Vec3::ZERO, Vec3::ONE),
-            Mapping::Reinhard { scale, white } => {
+            Mapping::Linear { scale, clip } => clipped(clip, scale * radiance),
+            Mapping::Reinhard { scale, white, clip } => {
                 let y = luminance(radiance);
                 if y <= 0.0 {
                     return Vec3::ZERO;
                 }
                 let ls = scale * y;
                 let ld = ls * (1.0 + ls / (white * white)) / (1.0 + ls);
-                (radiance * (ld / y)).clamp(Vec3::ZERO, Vec3::ONE)
+                clipped(clip, radiance * (ld / y))
             }
+        }
+    }
+
+    /// This mapping with values above 1 clipped by `clip`.
+    pub fn with_clip(self, clip: Clip) -> Mapping {
+        match self {
+            Mapping::Linear { scale, .. } => Mapping::Linear { scale, clip },
+            Mapping::Reinhard { scale, white, .. } => Mapping::Reinhard { scale, white, clip },
         }
     }
 
@@ -72,6 +91,7 @@ impl Mapping {
     pub fn incident(metering: &Metering) -> Mapping {
         Mapping::Linear {
             scale: metering.exposure_bias * metering.scale,
+            clip: metering.clip,
         }
     }
 
@@ -85,13 +105,13 @@ impl Mapping {
         pixels: &[Vec3],
     ) -> (Mapping, MeteringMode) {
         match Self::for_pixels(mode, pixels, metering.exposure_bias) {
-            Some(mapping) => (mapping, mode),
+            Some(mapping) => (mapping.with_clip(metering.clip), mode),
             None => (Self::incident(metering), MeteringMode::Incident),
         }
     }
 
-    /// The mapping of a reflected-light `mode` for raw pixels; `None` for
-    /// `Incident`, which needs the diffusors, or pixels with no light.
+    /// The mapping of a reflected-light `mode` for raw pixels, clipping hard;
+    /// `None` for `Incident`, which needs the diffusors, or pixels with no light.
     pub fn for_pixels(mode: MeteringMode, pixels: &[Vec3], bias: f32) -> Option<Mapping> {
         let ys: Vec<f32> = pixels
             .iter()
@@ -99,7 +119,10 @@ impl Mapping {
             .filter(|&y| y > 0.0)
             .collect();
         if let MeteringMode::Fixed(m) = mode {
-            return Some(Mapping::Linear { scale: bias * m });
+            return Some(Mapping::Linear {
+                scale: bias * m,
+                clip: Clip::Hard,
+            });
         }
         if ys.is_empty() || mode == MeteringMode::Incident {
             return None;
@@ -112,6 +135,7 @@ impl Mapping {
         Some(match mode {
             MeteringMode::Mean => Mapping::Linear {
                 scale: bias / (2.0 * mean),
+                clip: Clip::Hard,
             },
             MeteringMode::LogAverage => {
                 let scale = bias * REINHARD_KEY / log_average;
@@ -119,6 +143,7 @@ impl Mapping {
                 Mapping::Reinhard {
                     scale,
                     white: white.max(f32::MIN_POSITIVE),
+                    clip: Clip::Hard,
                 }
             }
             MeteringMode::Ward => {
@@ -127,10 +152,36 @@ impl Mapping {
                     .powf(2.5);
                 Mapping::Linear {
                     scale: bias * s * LUMENS_PER_WATT / WARD_DISPLAY_MAX,
+                    clip: Clip::Hard,
                 }
             }
             MeteringMode::Incident | MeteringMode::Fixed(_) => unreachable!(),
         })
+    }
+}
+
+/// A display value (negative channels clamped to 0) brought into [0, 1] by
+/// `clip` (the formulas are in the module's documentation).
+#[inline]
+pub fn clipped(clip: Clip, value: Vec3) -> Vec3 {
+    let v = value.max(Vec3::ZERO);
+    match clip {
+        Clip::Hard => v.min(Vec3::ONE),
+        Clip::Hue => {
+            let s = v.max_element();
+            if s > 1.0 { v / s } else { v }
+        }
+        Clip::Soft => {
+            let s = v.max_element();
+            let k = SOFT_CLIP_KNEE;
+            if s <= k {
+                v
+            } else {
+                let shoulder = k + (1.0 - k) * (1.0 - (-(s - k) / (1.0 - k)).exp());
+                // ≤ 1 as well in f32, where the exponential underflows.
+                v * (shoulder.min(1.0) / s)
+            }
+        }
     }
 }
 
@@ -167,5 +218,62 @@ mod tests {
         let l = WARD_DISPLAY_MAX / 2.0 / LUMENS_PER_WATT;
         let m = Mapping::for_pixels(MeteringMode::Ward, &image(&[l]), 1.0).unwrap();
         assert!((m.display(Vec3::splat(l)).x - 0.5).abs() < 1e-4);
+    }
+
+    #[test]
+    fn hard_clip_is_per_channel_and_shifts_hue() {
+        let v = clipped(Clip::Hard, Vec3::new(4.2, 0.5, 0.1));
+        assert_eq!(v, Vec3::new(1.0, 0.5, 0.1));
+        assert_eq!(
+            clipped(Clip::Hard, Vec3::new(-1.0, 0.3, 2.0)),
+            Vec3::new(0.0, 0.3, 1.0)
+        );
+    }
+
+    #[test]
+    fn hue_clip_keeps_the_channel_ratios() {
+        let x = Vec3::new(4.2, 0.42, 0.21);
+        let v = clipped(Clip::Hue, x);
+        assert!((v.x - 1.0).abs() < 1e-6);
+        // Ratios kept to f32 rounding (a few ulps).
+        assert!((v.y / v.x - 0.1).abs() < 1e-6 && (v.z / v.x - 0.05).abs() < 1e-6);
+        // Below 1 nothing changes.
+        assert_eq!(
+            clipped(Clip::Hue, Vec3::new(0.9, 0.5, 0.1)),
+            Vec3::new(0.9, 0.5, 0.1)
+        );
+    }
+
+    #[test]
+    fn soft_clip_is_exact_below_the_knee_smooth_at_it_and_below_one_above() {
+        let k = SOFT_CLIP_KNEE;
+        let below = Vec3::new(k, 0.4, 0.2);
+        assert_eq!(clipped(Clip::Soft, below), below);
+        // Slope 1 at the knee: a step h above it rises by h − O(h²/(1 − k)).
+        let h = 1e-3;
+        let up = clipped(Clip::Soft, Vec3::splat(k + h)).x;
+        assert!((up - (k + h)).abs() < h * h / (1.0 - k), "{up}");
+        // Rising, and at most 1 however bright (below it until f32 rounds the
+        // shoulder to 1, about 15·(1 − k) above the knee), hue kept.
+        let mut last = k;
+        for s in [0.9f32, 1.0, 2.0, 10.0, 1e6] {
+            let v = clipped(Clip::Soft, Vec3::new(s, 0.5 * s, 0.0));
+            assert!(v.x >= last && v.x <= 1.0, "{s} → {v}");
+            assert!(s > 2.0 || v.x < 1.0, "{s} → {v}");
+            assert!((v.y / v.x - 0.5).abs() < 1e-6);
+            last = v.x;
+        }
+    }
+
+    #[test]
+    fn the_mapping_applies_its_clip() {
+        let red = Vec3::new(4.2, 0.42, 0.0);
+        let hard = Mapping::Linear {
+            scale: 1.0,
+            clip: Clip::Hard,
+        };
+        assert_eq!(hard.display(red), Vec3::new(1.0, 0.42, 0.0));
+        let hue = hard.with_clip(Clip::Hue).display(red);
+        assert!((hue - Vec3::new(1.0, 0.1, 0.0)).length() < 1e-6, "{hue}");
     }
 }

@@ -1,19 +1,44 @@
 //! Incident light metering (Matkovic 1997): white Lambertian diffusors, their
-//! irradiance from the solution, and the scale factor m = π / median(E).
+//! irradiance, and the scale factor m = π / statistic(E), the statistic the
+//! median by default.
 //!
 //! A diffusor is a white (albedo 1), non-emitting metering surface: its radiance
 //! is E/π, so the scale that shows it at display value 1 is m = π/E (eq. 7.7). A
 //! Lambertian surface of albedo a under the same light then shows as exactly a.
-//! With many diffusors the median of their scalar irradiance is used (eq. 7.8).
-//! Diffusors only measure: nothing in the solution or the image changes.
+//! With many diffusors the median of their scalar irradiance is used (eq. 7.8),
+//! or a trimmed mean or a percentile ([`MeterStatistic`]). Diffusors only
+//! measure: nothing in the solution or the image changes.
+//!
+//! **One E.** A diffusor on a surface reads the same irradiance the view shows
+//! there: the final gather when `metering.gather` is set (the view then gathers
+//! at every vertex too, [`crate::pipeline`]), the interpolated solution with
+//! ambient otherwise. A diffusor in free space has no solution value to read, so
+//! it is always measured by a final gather (with `metering.gather`'s settings,
+//! or the defaults); its direct light is exact either way and its indirect light
+//! reads the solution, so under homogeneous light it reads what a surface
+//! diffusor reads.
+//!
+//! **Domes and spheres.** A dome about the unit axis d averages the irradiance
+//! over all normals n in the hemisphere n·d > 0:
+//! E_dome = (1/2π)∫ E(n) dn = ∫ L(ω)·(1 + ω·d)/4 dω; a sphere averages over all
+//! normals: E_sphere = (1/4π)∫ E(n) dn = ¼∫ L(ω) dω. Both are πL under
+//! homogeneous radiance L, as a flat diffusor is. They are measured as the mean
+//! of gathers at [`ORIENTATIONS`] normals of a Fibonacci set spread evenly over
+//! the hemisphere or the sphere; that set's response (1/K)Σ max(0, n_k·ω)
+//! differs from the exact kernel by at most [`ORIENTATION_KERNEL_ERROR`] of its
+//! peak for any direction ω (a unit test checks it).
 
 use crate::camera::Camera;
 use crate::color::luminance;
 use crate::error::{Error, Result};
-use crate::final_gather::FinalGather;
+use crate::final_gather::{FinalGather, Gathered};
 use crate::mesh::{Mesh, OffSurface};
+use crate::random;
 use crate::ray_caster::RayCaster;
-use crate::scene::{MeterScalar, MeteringSettings, PlacedDiffusor};
+use crate::scene::{
+    Clip, DiffusorMount, Facing, GatherSettings, MeterScalar, MeterStatistic, MeteringSettings,
+    PlacedDiffusor,
+};
 use crate::solve::Solution;
 use glam::Vec3;
 use serde::Serialize;
@@ -22,37 +47,79 @@ use std::f32::consts::PI;
 /// Seed of the diffusors' gathers: metering is a measurement, fixed once.
 const DIFFUSOR_SEED: u64 = 0x6d65_7465_7269_6e67;
 
-/// A hand-placed diffusor must lie within this fraction of the scene's diagonal
-/// of a surface facing its normal ([`Mesh::locate`], the rule the probes use):
-/// looser than a probe's default, as positions typed into a scene file are.
+/// A hand-placed diffusor on a surface must lie within this fraction of the
+/// scene's diagonal of a surface facing its normal ([`Mesh::locate`], the rule
+/// the probes use): looser than a probe's default, as positions typed into a
+/// scene file are.
 pub const DIFFUSOR_REACH: f32 = 1e-2;
+
+/// Normals averaged for a dome or a sphere diffusor.
+pub const ORIENTATIONS: usize = 64;
+
+/// Largest difference between the [`ORIENTATIONS`]-normal set's response and
+/// the exact dome or sphere kernel, as a fraction of the kernel's peak (½ for
+/// a dome, ¼ for a sphere): 1.5 % for 64 normals on the sphere, 1.5 % on the
+/// hemisphere.
+pub const ORIENTATION_KERNEL_ERROR: f32 = 0.02;
+
+/// A diffusor "reads almost nothing" below this fraction of the brightest one.
+pub const DARK_FRACTION: f32 = 0.01;
+
+/// Bootstrap resamples for the statistic's confidence interval.
+pub const BOOTSTRAP_RESAMPLES: usize = 1000;
 
 /// One metering diffusor.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Diffusor {
-    /// Position on a surface, metres.
+    /// Position, metres: on a surface, or in free space.
     pub position: [f32; 3],
-    /// Unit normal of the diffusing surface.
+    /// Unit normal of the diffusing surface (a dome's axis; for a sphere, the
+    /// first of its normals).
     pub normal: [f32; 3],
     /// Irradiance it receives (with ambient when shown), W·m⁻² per channel.
     pub irradiance: [f32; 3],
-    /// The scalar of that irradiance used for the median, W·m⁻².
+    /// The scalar of that irradiance used for the statistic, W·m⁻².
     pub scalar: f32,
+    /// Measured by a final gather (else read from the interpolated solution).
+    pub gathered: bool,
+    /// The gather's standard error of `irradiance`, W·m⁻² (0 when read from
+    /// the solution).
+    pub standard_error: [f32; 3],
+    /// The gather's indirect part of `irradiance` (light reflected by the
+    /// solution's surfaces), W·m⁻²; 0 when read from the solution.
+    pub indirect: [f32; 3],
 }
 
 /// The result of metering.
 #[derive(Clone, Debug, Serialize)]
 pub struct Metering {
-    /// The diffusors that found a surface.
+    /// The diffusors that found a surface (or were placed in free space).
     pub diffusors: Vec<Diffusor>,
     /// Automatic grid rays that hit nothing or a surface's back.
     pub missed: usize,
+    /// Automatic grid diffusors left out because they fell on objects that
+    /// `metering.objects` does not name.
+    pub excluded: usize,
+    /// Diffusors that read under [`DARK_FRACTION`] of the brightest.
+    pub dark: usize,
     /// Median scalar irradiance, W·m⁻².
     pub median_irradiance: f32,
-    /// Scale factor m = π / median, sr·W⁻¹·m² (radiance → display value).
+    /// The statistic that sets m.
+    pub statistic: MeterStatistic,
+    /// Its value, W·m⁻² (m = π / this).
+    pub statistic_irradiance: f32,
+    /// 95 % bootstrap confidence interval of the statistic (2.5th and 97.5th
+    /// percentiles over [`BOOTSTRAP_RESAMPLES`] resamples of the diffusors),
+    /// W·m⁻².
+    pub statistic_interval: [f32; 2],
+    /// Scale factor m = π / statistic, sr·W⁻¹·m² (radiance → display value).
     pub scale: f32,
     /// Exposure bias c: incident metering displays clip(c·m·L)
     pub exposure_bias: f32,
+    /// How display values above 1 are clipped.
+    pub clip: Clip,
+    /// What a reader should know: most diffusors dark or missed.
+    pub warnings: Vec<String>,
 }
 
 /// The scalar f(r, g, b) of a diffusor's irradiance.
@@ -70,145 +137,325 @@ pub fn irradiance_at(mesh: &Mesh, solution: &Solution, piece: u32, p: Vec3) -> V
     mesh.value_at(piece, p, |v| solution.irradiance[v as usize]) + solution.ambient
 }
 
-/// Places the diffusors and computes m.
+/// Places the diffusors and computes m. `object_names` are the scene's objects
+/// in order (for `metering.objects`).
 pub fn meter(
     settings: &MeteringSettings,
     camera: &Camera,
     mesh: &Mesh,
     caster: &RayCaster,
     solution: &Solution,
+    object_names: &[&str],
 ) -> Result<Metering> {
     let gather = settings
         .gather
         .map(|g| FinalGather::new(mesh, caster, solution, g, DIFFUSOR_SEED));
-    let (placed, missed) = match &settings.diffusors {
-        Some(list) => (placed_diffusors(list, mesh)?, 0),
-        None => grid_diffusors(settings.grid, camera, mesh, caster)?,
+    // Free-space diffusors are gathered even when the surfaces are not.
+    let free_gather = gather.is_none().then(|| {
+        FinalGather::new(
+            mesh,
+            caster,
+            solution,
+            GatherSettings::default(),
+            DIFFUSOR_SEED,
+        )
+    });
+    let free_gather = gather
+        .as_ref()
+        .or(free_gather.as_ref())
+        .expect("one of them");
+    let (placed, missed, excluded) = match &settings.diffusors {
+        Some(list) => (placed_diffusors(list, camera, mesh)?, 0, 0),
+        None => {
+            let wanted = wanted_objects(settings.objects.as_deref(), object_names)?;
+            grid_diffusors(settings, camera, mesh, caster, wanted.as_deref())?
+        }
     };
     let diffusors: Vec<Diffusor> = placed
         .iter()
         .map(|d| {
-            // A diffusor reads the solution where it sits, or gathers there.
-            // Hand-placed ones always read the solution: a known gap, left for
-            // the issue that completes incident metering.
-            let e = match (&gather, d.key) {
-                (Some(g), Some(key)) => {
-                    g.gather(d.point, d.normal, mesh.pieces[d.piece as usize].patch, key)
-                        .irradiance
-                }
-                _ => irradiance_at(mesh, solution, d.piece, d.point),
+            let (e, gathered) = match (d.piece, &gather) {
+                (Some(piece), Some(g)) => (
+                    Some(g.gather(
+                        d.point,
+                        d.normals[0],
+                        mesh.pieces[piece as usize].patch,
+                        d.key,
+                    )),
+                    true,
+                ),
+                (Some(_), None) => (None, false),
+                (None, _) => (Some(orientation_mean(free_gather, d)), true),
+            };
+            let e = e.unwrap_or_default();
+            let irradiance = match d.piece {
+                Some(piece) if !gathered => irradiance_at(mesh, solution, piece, d.point),
+                _ => e.irradiance,
             };
             Diffusor {
                 position: d.point.to_array(),
-                normal: d.normal.to_array(),
-                irradiance: e.to_array(),
-                scalar: scalar(settings.scalar, e),
+                normal: d.normals[0].to_array(),
+                irradiance: irradiance.to_array(),
+                scalar: scalar(settings.scalar, irradiance),
+                gathered,
+                standard_error: e.standard_error.to_array(),
+                indirect: e.indirect.to_array(),
             }
         })
         .collect();
-    let median = median_scalar(&diffusors)?;
+    let mut values: Vec<f32> = diffusors.iter().map(|d| d.scalar).collect();
+    let median = median(&mut values);
+    let value = statistic(settings.statistic, &mut values);
+    if !(value.is_finite() && value > 0.0) {
+        let dark = values.iter().filter(|&&v| v <= 0.0).count();
+        return Err(Error::Metering(format!(
+            "the {} diffusor irradiance is {value} W/m² ({dark} of {} diffusors receive no light): m = π/{} is undefined",
+            statistic_name(settings.statistic),
+            values.len(),
+            statistic_name(settings.statistic),
+        )));
+    }
+    let brightest = values.iter().copied().fold(0.0, f32::max);
+    let dark = values
+        .iter()
+        .filter(|&&v| v < DARK_FRACTION * brightest)
+        .count();
+    let mut warnings = Vec::new();
+    let total = diffusors.len() + missed;
+    if 2 * (dark + missed) > total {
+        warnings.push(format!(
+            "{} of {total} diffusors missed every surface ({missed}) or read under {} % of the brightest ({dark}): the {} meters the dark part and the lit part will clip; meter a region or named objects (metering.region, metering.objects) or a higher percentile (metering.statistic)",
+            dark + missed,
+            100.0 * DARK_FRACTION,
+            statistic_name(settings.statistic),
+        ));
+    }
     Ok(Metering {
+        statistic_interval: bootstrap_interval(settings.statistic, &values),
         diffusors,
         missed,
+        excluded,
+        dark,
         median_irradiance: median,
-        scale: PI / median,
+        statistic: settings.statistic,
+        statistic_irradiance: value,
+        scale: PI / value,
         exposure_bias: settings.exposure_bias,
+        clip: settings.clip,
+        warnings,
     })
+}
+
+/// The mean gather over a free diffusor's normals (one for a flat diffusor),
+/// with the standard error of that mean (the normals' gathers are independent).
+fn orientation_mean(gather: &FinalGather, d: &Placement) -> Gathered {
+    let k = d.normals.len() as f32;
+    let mut mean = Gathered::default();
+    let mut variance = Vec3::ZERO;
+    for (i, &n) in d.normals.iter().enumerate() {
+        let key = random::hash(d.key, &[i as u64]);
+        let g = gather.gather(d.point, n, u32::MAX, key);
+        mean.irradiance += g.irradiance / k;
+        mean.direct += g.direct / k;
+        mean.indirect += g.indirect / k;
+        variance += g.standard_error * g.standard_error / (k * k);
+    }
+    mean.standard_error = variance.powf(0.5);
+    mean
+}
+
+fn statistic_name(s: MeterStatistic) -> String {
+    match s {
+        MeterStatistic::Median => "median".to_owned(),
+        MeterStatistic::TrimmedMean(f) => format!("{} % trimmed mean", 100.0 * f),
+        MeterStatistic::Percentile(p) => format!("{p}th percentile"),
+    }
 }
 
 /// Where a diffusor sits, before it measures anything.
 struct Placement {
-    piece: u32,
-    /// On the surface, metres.
+    /// The piece it lies on; `None` in free space.
+    piece: Option<u32>,
+    /// Metres.
     point: Vec3,
-    /// Unit normal of the diffusing surface.
-    normal: Vec3,
-    /// Random-number key of its gather; `None` for a hand-placed diffusor.
-    key: Option<u64>,
+    /// Unit normals whose irradiance it averages: one for a flat diffusor,
+    /// [`ORIENTATIONS`] for a dome or a sphere.
+    normals: Vec<Vec3>,
+    /// Random-number key of its gathers.
+    key: u64,
 }
 
-/// Hand-placed diffusors, each located on the surface under it (within
-/// [`DIFFUSOR_REACH`] of the scene's diagonal, facing its normal).
-fn placed_diffusors(list: &[PlacedDiffusor], mesh: &Mesh) -> Result<Vec<Placement>> {
+/// Hand-placed diffusors: on a surface, each located on the surface under it
+/// (within [`DIFFUSOR_REACH`] of the scene's diagonal, facing its normal); in
+/// free space, oriented as asked.
+fn placed_diffusors(
+    list: &[PlacedDiffusor],
+    camera: &Camera,
+    mesh: &Mesh,
+) -> Result<Vec<Placement>> {
     let reach = DIFFUSOR_REACH * mesh.scene_diagonal;
     list.iter()
         .enumerate()
         .map(|(i, d)| {
-            let n = Vec3::from(d.normal).normalize();
             let p = Vec3::from(d.position);
-            let on = mesh.locate(p, n, reach).map_err(|why| {
-                let detail = match why {
-                    OffSurface::TooFar { nearest } => {
-                        format!("the nearest surface is {nearest:.3} m away")
-                    }
-                    OffSurface::FacingAway { .. } => {
-                        "the surfaces within it face elsewhere".to_owned()
-                    }
-                };
-                Error::Metering(format!(
-                    "metering.diffusors[{i}] at {p} (normal {n}) is not on a surface facing its normal within {reach:.3} m: {detail}"
-                ))
-            })?;
+            // Keys of their own: the grid's run from 0 up.
+            let key = random::hash(0x706c_6163_6564, &[i as u64]);
+            let to_eye = || {
+                let v = camera.eye - p;
+                if v.length_squared() > 0.0 {
+                    Ok(v.normalize())
+                } else {
+                    Err(Error::Metering(format!(
+                        "metering.diffusors[{i}] at {p} faces the camera but sits at its eye"
+                    )))
+                }
+            };
+            let (piece, point, normals) = match d.mount {
+                DiffusorMount::Surface(n) => {
+                    let n = Vec3::from(n).normalize();
+                    let on = mesh.locate(p, n, reach).map_err(|why| {
+                        let detail = match why {
+                            OffSurface::TooFar { nearest } => {
+                                format!("the nearest surface is {nearest:.3} m away")
+                            }
+                            OffSurface::FacingAway { .. } => {
+                                "the surfaces within it face elsewhere".to_owned()
+                            }
+                        };
+                        Error::Metering(format!(
+                            "metering.diffusors[{i}] at {p} (normal {n}) is not on a surface facing its normal within {reach:.3} m: {detail} (a diffusor in free space takes facing instead of normal)"
+                        ))
+                    })?;
+                    (Some(on.piece), on.point, vec![n])
+                }
+                DiffusorMount::Free(facing) => {
+                    let normals = match facing {
+                        Facing::Camera => vec![to_eye()?],
+                        Facing::Direction(v) => vec![Vec3::from(v).normalize()],
+                        Facing::DomeToCamera => orientations(Some(to_eye()?)),
+                        Facing::Dome(v) => orientations(Some(Vec3::from(v).normalize())),
+                        Facing::Sphere => orientations(None),
+                    };
+                    (None, p, normals)
+                }
+            };
             Ok(Placement {
-                piece: on.piece,
-                point: on.point,
-                normal: n,
-                key: None,
+                piece,
+                point,
+                normals,
+                key,
             })
         })
         .collect()
 }
 
-/// Diffusors where a `cols × rows` grid of camera rays through the pixel
-/// centres of the image's cells first meets the front of a surface, with its
-/// normal; and how many rays missed.
+/// [`ORIENTATIONS`] unit normals spread evenly (equal areas, Fibonacci spiral)
+/// over the hemisphere about `axis`, or over the whole sphere for `None`.
+pub fn orientations(axis: Option<Vec3>) -> Vec<Vec3> {
+    let frame = crate::sampling::Frame::any_about(axis.unwrap_or(Vec3::Z));
+    let golden = PI * (3.0 - 5f32.sqrt());
+    let k = ORIENTATIONS as f32;
+    (0..ORIENTATIONS)
+        .map(|i| {
+            let t = (i as f32 + 0.5) / k;
+            let z = if axis.is_some() {
+                1.0 - t
+            } else {
+                1.0 - 2.0 * t
+            };
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let phi = golden * i as f32;
+            frame.to_world(Vec3::new(r * phi.cos(), r * phi.sin(), z))
+        })
+        .collect()
+}
+
+/// The indices of the objects `names` lists (`None` for all objects); an error
+/// naming a name that matches no object.
+fn wanted_objects(names: Option<&[String]>, object_names: &[&str]) -> Result<Option<Vec<u32>>> {
+    let Some(names) = names else {
+        return Ok(None);
+    };
+    names
+        .iter()
+        .map(|name| {
+            object_names
+                .iter()
+                .position(|o| o == name)
+                .map(|i| i as u32)
+                .ok_or_else(|| {
+                    Error::Metering(format!(
+                        "metering.objects names '{name}', but no object is called that (the objects are: {})",
+                        object_names.join(", ")
+                    ))
+                })
+        })
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
+}
+
+/// Diffusors where a `cols × rows` grid of camera rays through the centres of
+/// the cells of the image (or of `settings.region`) first meets the front of a
+/// surface, with its normal; how many rays missed; and how many were left out
+/// for landing on objects not in `wanted`.
 fn grid_diffusors(
-    [cols, rows]: [u32; 2],
+    settings: &MeteringSettings,
     camera: &Camera,
     mesh: &Mesh,
     caster: &RayCaster,
-) -> Result<(Vec<Placement>, usize)> {
+    wanted: Option<&[u32]>,
+) -> Result<(Vec<Placement>, usize, usize)> {
+    let [cols, rows] = settings.grid;
+    let [left, top, right, bottom] = settings.region.unwrap_or([0.0, 0.0, 1.0, 1.0]);
     let mut placed = Vec::new();
-    let mut missed = 0;
+    let (mut missed, mut excluded) = (0, 0);
     for j in 0..rows {
         for i in 0..cols {
-            let sx = (i as f32 + 0.5) / cols as f32 * camera.width as f32;
-            let sy = (j as f32 + 0.5) / rows as f32 * camera.height as f32;
-            let dir = camera.ray_direction(sx, sy);
+            let fx = left + (i as f32 + 0.5) / cols as f32 * (right - left);
+            let fy = top + (j as f32 + 0.5) / rows as f32 * (bottom - top);
+            let dir = camera.ray_direction(fx * camera.width as f32, fy * camera.height as f32);
             match caster.closest_hit(camera.eye, dir, 0.0, f32::INFINITY) {
-                Some(h) if h.front => placed.push(Placement {
-                    piece: h.piece,
-                    point: h.point,
-                    normal: mesh.pieces[h.piece as usize].normal,
-                    key: Some((j * cols + i) as u64),
-                }),
+                Some(h) if h.front => {
+                    let object = mesh.patches[h.patch as usize].object;
+                    if wanted.is_some_and(|w| !w.contains(&object)) {
+                        excluded += 1;
+                        continue;
+                    }
+                    placed.push(Placement {
+                        piece: Some(h.piece),
+                        point: h.point,
+                        normals: vec![mesh.pieces[h.piece as usize].normal],
+                        key: (j * cols + i) as u64,
+                    })
+                }
                 _ => missed += 1,
             }
         }
     }
     if placed.is_empty() {
+        let why = if excluded > 0 {
+            format!(
+                "{excluded} met only objects that metering.objects does not name, {missed} met no surface's front"
+            )
+        } else {
+            "is the camera outside the scene or inside a wall?".to_owned()
+        };
         return Err(Error::Metering(format!(
-            "none of the {} grid rays from the camera at {} meets the front of a surface (is the camera outside the scene or inside a wall?)",
+            "none of the {} grid rays from the camera at {} meets the front of a metered surface ({why})",
             cols * rows,
             camera.eye
         )));
     }
-    Ok((placed, missed))
+    Ok((placed, missed, excluded))
 }
 
-/// The median of the diffusors' scalars, W·m⁻²; an error when it is not a
-/// positive number (m = π/median would be undefined).
-fn median_scalar(diffusors: &[Diffusor]) -> Result<f32> {
-    let mut values: Vec<f32> = diffusors.iter().map(|d| d.scalar).collect();
-    let median = median(&mut values);
-    if !(median.is_finite() && median > 0.0) {
-        let dark = diffusors.iter().filter(|d| d.scalar <= 0.0).count();
-        return Err(Error::Metering(format!(
-            "the median diffusor irradiance is {median} W/m² ({dark} of {} diffusors receive no light): m = π/median is undefined",
-            diffusors.len()
-        )));
+/// The statistic of a non-empty list (which it sorts), W·m⁻².
+pub fn statistic(kind: MeterStatistic, values: &mut [f32]) -> f32 {
+    match kind {
+        MeterStatistic::Median => median(values),
+        MeterStatistic::TrimmedMean(fraction) => trimmed_mean(values, fraction),
+        MeterStatistic::Percentile(p) => percentile(values, p),
     }
-    Ok(median)
 }
 
 /// Median of a non-empty list (mean of the two middle values for even counts).
@@ -220,6 +467,45 @@ pub fn median(values: &mut [f32]) -> f32 {
     } else {
         0.5 * (values[n / 2 - 1] + values[n / 2])
     }
+}
+
+/// Mean of a non-empty list after dropping ⌊fraction·n⌋ values at each end
+/// (fraction in [0, 0.5)); in f64, so long lists do not lose precision.
+pub fn trimmed_mean(values: &mut [f32], fraction: f32) -> f32 {
+    values.sort_by(f32::total_cmp);
+    let n = values.len();
+    let drop = ((fraction as f64 * n as f64).floor() as usize).min((n - 1) / 2);
+    let kept = &values[drop..n - drop];
+    (kept.iter().map(|&v| v as f64).sum::<f64>() / kept.len() as f64) as f32
+}
+
+/// The p-th percentile (p in [0, 100]) of a non-empty list, linear between the
+/// ranks: rank p/100·(n − 1), so 50 is the median for odd and even counts.
+pub fn percentile(values: &mut [f32], p: f32) -> f32 {
+    values.sort_by(f32::total_cmp);
+    let rank = (p / 100.0).clamp(0.0, 1.0) * (values.len() - 1) as f32;
+    let below = rank.floor() as usize;
+    let above = (below + 1).min(values.len() - 1);
+    let t = rank - below as f32;
+    values[below] + t * (values[above] - values[below])
+}
+
+/// The 95 % bootstrap interval of the statistic: the 2.5th and 97.5th
+/// percentiles of the statistic over [`BOOTSTRAP_RESAMPLES`] resamples (with
+/// replacement, drawn by hash, so deterministic) of the diffusors' values.
+pub fn bootstrap_interval(kind: MeterStatistic, values: &[f32]) -> [f32; 2] {
+    let n = values.len();
+    let mut sample = vec![0.0f32; n];
+    let mut stats: Vec<f32> = (0..BOOTSTRAP_RESAMPLES)
+        .map(|b| {
+            for (k, s) in sample.iter_mut().enumerate() {
+                let h = random::hash(DIFFUSOR_SEED, &[b as u64, k as u64]);
+                *s = values[(h % n as u64) as usize];
+            }
+            statistic(kind, &mut sample)
+        })
+        .collect();
+    [percentile(&mut stats, 2.5), percentile(&mut stats, 97.5)]
 }
 
 #[cfg(test)]
@@ -240,5 +526,88 @@ mod tests {
         for k in [MeterScalar::Luminance, MeterScalar::Mean, MeterScalar::Max] {
             assert!((scalar(k, e) - 5.0).abs() < 1e-5);
         }
+    }
+
+    #[test]
+    fn percentile_fifty_is_the_median_for_odd_and_even_counts() {
+        for list in [vec![3.0f32, 1.0, 2.0], vec![4.0, 1.0, 3.0, 2.0], vec![7.0]] {
+            assert_eq!(
+                percentile(&mut list.clone(), 50.0),
+                median(&mut list.clone())
+            );
+        }
+        let mut v = [0.0f32, 10.0, 20.0, 30.0, 40.0];
+        assert_eq!(percentile(&mut v, 0.0), 0.0);
+        assert_eq!(percentile(&mut v, 100.0), 40.0);
+        // Rank 0.9·4 = 3.6: 60 % of the way from 30 to 40.
+        assert!((percentile(&mut v, 90.0) - 36.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn trimmed_mean_drops_the_ends() {
+        let mut v = [1e9f32, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 0.0];
+        // 10 values, 10 % each end: drops 0 and 1e9, mean of 1 … 8.
+        assert!((trimmed_mean(&mut v, 0.1) - 4.5).abs() < 1e-6);
+        // Fraction 0 is the plain mean.
+        let mut w = [1.0f32, 2.0, 6.0];
+        assert!((trimmed_mean(&mut w, 0.0) - 3.0).abs() < 1e-6);
+        // Never drops everything: a fraction just under ½ keeps the middle.
+        let mut x = [1.0f32, 2.0, 3.0, 4.0];
+        assert!((trimmed_mean(&mut x, 0.49) - 2.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bootstrap_interval_brackets_the_median_and_narrows_with_more_diffusors() {
+        let values = |n: u64| -> Vec<f32> {
+            (0..n)
+                .map(|i| 1.0 + random::unit_f32(random::hash(5, &[i])))
+                .collect()
+        };
+        let few = values(25);
+        let many = values(2500);
+        let [lo, hi] = bootstrap_interval(MeterStatistic::Median, &few);
+        let m = median(&mut few.clone());
+        assert!(lo <= m && m <= hi, "{lo} {m} {hi}");
+        let [lo2, hi2] = bootstrap_interval(MeterStatistic::Median, &many);
+        // The width shrinks like 1/√n: 100× the diffusors, about a tenth of
+        // the width; a third is a loose bound for one random draw.
+        assert!(hi2 - lo2 < (hi - lo) / 3.0, "{} vs {}", hi2 - lo2, hi - lo);
+        // Deterministic.
+        assert_eq!(bootstrap_interval(MeterStatistic::Median, &few), [lo, hi]);
+        // One diffusor: no spread at all.
+        assert_eq!(
+            bootstrap_interval(MeterStatistic::Median, &[2.0]),
+            [2.0, 2.0]
+        );
+    }
+
+    /// The orientation set's response (1/K)Σ max(0, n_k·ω) against the exact
+    /// kernels, ¼ for the sphere and (1 + ω·d)/4 for the dome about d, over
+    /// 4096 directions ω spread over the sphere.
+    #[test]
+    fn orientation_sets_reproduce_the_dome_and_sphere_kernels() {
+        let d = Vec3::new(0.3, -0.5, 0.8).normalize();
+        let sphere = orientations(None);
+        let dome = orientations(Some(d));
+        assert_eq!(sphere.len(), ORIENTATIONS);
+        assert!(
+            dome.iter()
+                .all(|n| n.dot(d) > 0.0 && (n.length() - 1.0).abs() < 1e-5)
+        );
+        let response = |set: &[Vec3], w: Vec3| {
+            set.iter().map(|n| n.dot(w).max(0.0)).sum::<f32>() / set.len() as f32
+        };
+        let (mut worst_sphere, mut worst_dome) = (0.0f32, 0.0f32);
+        for i in 0..4096u64 {
+            let (a, b) = random::unit_pair(9, &[i]);
+            let z = 1.0 - 2.0 * a;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let w = Vec3::new(r * (2.0 * PI * b).cos(), r * (2.0 * PI * b).sin(), z);
+            worst_sphere = worst_sphere.max((response(&sphere, w) - 0.25).abs() / 0.25);
+            worst_dome = worst_dome.max((response(&dome, w) - (1.0 + w.dot(d)) / 4.0).abs() / 0.5);
+        }
+        println!("kernel error: sphere {worst_sphere:.4}, dome {worst_dome:.4} of the peak");
+        assert!(worst_sphere < ORIENTATION_KERNEL_ERROR, "{worst_sphere}");
+        assert!(worst_dome < ORIENTATION_KERNEL_ERROR, "{worst_dome}");
     }
 }

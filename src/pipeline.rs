@@ -11,7 +11,7 @@ use crate::meter::{Metering, meter};
 use crate::ray_caster::RayCaster;
 use crate::refine::{self, RefinementStats};
 use crate::report::{PhaseTimes, Report};
-use crate::scene::{GatherSettings, MeshingMode, MeteringMode, Scene};
+use crate::scene::{GatherSettings, MeshingMode, MeteringMode, MeteringSettings, Scene};
 use crate::solve::{Progress, ProgressiveSolver, Solution};
 use crate::view::{RadianceImage, rasterize};
 use glam::Vec3;
@@ -149,12 +149,19 @@ pub fn solve(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<S
 impl Solved {
     /// Places the scene's diffusors and computes m.
     pub fn meter(&self, scene: &Scene) -> Result<Metering> {
+        self.meter_with(&scene.metering, scene)
+    }
+
+    /// [`Solved::meter`] with `settings` in place of the scene's.
+    fn meter_with(&self, settings: &MeteringSettings, scene: &Scene) -> Result<Metering> {
+        let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
         meter(
-            &scene.metering,
+            settings,
             &scene.camera,
             &self.mesh,
             &self.caster,
             &self.solution,
+            &names,
         )
         .map_err(|e| e.in_file(&scene.source))
     }
@@ -165,22 +172,32 @@ impl Solved {
     }
 
     /// [`Solved::render`] with options.
+    ///
+    /// One E for the view and the diffusors: with a gather (`metering.gather`,
+    /// or `options.view_gather` in its place) both are gathered with it, the
+    /// view at every vertex and each diffusor where it sits; without one both
+    /// read the interpolated solution. So under homogeneous light a surface of
+    /// albedo a displays as a either way.
     pub fn render_with(self, scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         let mut times = self.times.clone();
         let t = Instant::now();
-        let metering = self.meter(scene)?;
+        let settings = MeteringSettings {
+            gather: options.view_gather.or(scene.metering.gather),
+            ..scene.metering.clone()
+        };
+        let metering = self.meter_with(&settings, scene)?;
         times.meter = t.elapsed().as_secs_f64();
 
         let t = Instant::now();
-        let radiance: Vec<Vec3> = match options.view_gather {
+        let radiance: Vec<Vec3> = match settings.gather {
             None => (0..self.mesh.vertices.len())
                 .map(|v| self.solution.radiance(&self.mesh, v))
                 .collect(),
-            Some(settings) => gathered_radiance(
+            Some(gather) => gathered_radiance(
                 &self.mesh,
                 &self.caster,
                 &self.solution,
-                settings,
+                gather,
                 scene.solver.seed,
             ),
         };
@@ -213,7 +230,8 @@ pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<
 /// Choices of a render beyond the scene file.
 #[derive(Clone, Debug, Default)]
 pub struct RenderOptions {
-    /// Show a final gather at every vertex instead of the solution's values.
+    /// Gather with these settings in place of `metering.gather`: the view at
+    /// every vertex and the diffusors alike.
     pub view_gather: Option<GatherSettings>,
 }
 

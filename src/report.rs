@@ -116,6 +116,9 @@ impl Report {
                 scene.solver.max_shots, scene.solver.residual
             ));
         }
+        if let Some(m) = metering {
+            notes.extend(m.warnings.iter().cloned());
+        }
         Report {
             version: env!("CARGO_PKG_VERSION"),
             scene: scene.source.display().to_string(),

@@ -215,14 +215,75 @@ pub fn print_solve(mesh: &Mesh, stats: &SolveStats, refinement: Option<&Refineme
     }
 }
 
-/// Prints the metering result.
+/// Prints the metering result: one summary line, then any warning.
 pub fn print_metering(metering: &Metering) {
+    let [lo, hi] = metering.statistic_interval;
     eprintln!(
-        "metering: {} diffusors, median irradiance {:.4} W/m², m = {:.5}",
+        "metering: {} diffusors ({} missed, {} dark, {} on other objects), {:?} irradiance {:.4} W/m² (95 % bootstrap {:.4} … {:.4}), median {:.4} W/m², m = {:.5}, exposure bias c = {:.4}",
         metering.diffusors.len(),
+        metering.missed,
+        metering.dark,
+        metering.excluded,
+        metering.statistic,
+        metering.statistic_irradiance,
+        lo,
+        hi,
         metering.median_irradiance,
-        metering.scale
+        metering.scale,
+        metering.exposure_bias,
     );
+    for w in &metering.warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// The incident-metering flags of `render`; they override the scene file's
+/// `metering` settings.
+#[derive(Args)]
+pub struct MeterArgs {
+    /// Exposure in stops: the exposure bias c = 2^EV (overrides
+    /// metering.exposure_bias; 0 is c = 1, +1 twice as bright).
+    #[arg(long, value_name = "EV", allow_hyphen_values = true)]
+    pub exposure: Option<f32>,
+    /// Automatic diffusor grid: N (N × N) or NxM (N columns, M rows)
+    /// (overrides metering.grid).
+    #[arg(long, value_name = "N[xM]", value_parser = parse_grid)]
+    pub meter_grid: Option<[u32; 2]>,
+    /// Scalar of a diffusor's RGB irradiance (overrides metering.scalar).
+    #[arg(long, value_enum, value_name = "SCALAR")]
+    pub meter_scalar: Option<diffusor::scene::MeterScalar>,
+    /// Statistic of the diffusors that sets m: median, trimmed-mean:F or
+    /// percentile:P (overrides metering.statistic).
+    #[arg(long, value_name = "STATISTIC")]
+    pub meter_statistic: Option<diffusor::scene::MeterStatistic>,
+    /// How display values above 1 are clipped: per channel (hard), keeping the
+    /// hue (hue), or a soft shoulder (soft) (overrides metering.clip).
+    #[arg(long, value_enum, value_name = "MODE")]
+    pub clip: Option<diffusor::scene::Clip>,
+}
+
+impl MeterArgs {
+    /// `overrides` with the metering flags added.
+    pub fn add_to(&self, overrides: Overrides) -> Overrides {
+        Overrides {
+            exposure_bias: self.exposure.map(f32::exp2),
+            meter_grid: self.meter_grid,
+            meter_scalar: self.meter_scalar,
+            meter_statistic: self.meter_statistic,
+            clip: self.clip,
+            ..overrides
+        }
+    }
+}
+
+/// `N` or `NxM`: a grid's columns and rows (their range is the scene's to check).
+fn parse_grid(s: &str) -> Result<[u32; 2], String> {
+    let parse = |v: &str| v.trim().parse::<u32>().ok();
+    match s.split_once(['x', 'X']) {
+        None => parse(s).map(|n| [n, n]),
+        Some((c, r)) => parse(c).zip(parse(r)).map(|(c, r)| [c, r]),
+    }
+    .ok_or_else(|| format!("'{s}': expected N or NxM (columns x rows), whole numbers"))
 }
 
 /// Prints the energy bookkeeping and the solve rate (`-v`).

@@ -1,7 +1,7 @@
 //! `diffusor render`: solve (or load a saved solution), meter, rasterize, write.
 
 use super::progress::Verbosity;
-use super::{CameraArgs, SolveArgs, load_with};
+use super::{CameraArgs, MeterArgs, SolveArgs, load_with};
 use clap::Args;
 use diffusor::scene::{MeteringMode, Overrides};
 use diffusor::{Error, pipeline, scene::GatherSettings, view};
@@ -30,9 +30,12 @@ pub struct RenderArgs {
     #[arg(long, value_name = "FILE")]
     pub solution: Option<PathBuf>,
     /// Show a final gather at every vertex with this many indirect rays (direct
-    /// light exact with shadow rays) instead of the solution's own values.
+    /// light exact with shadow rays) instead of the solution's own values, and
+    /// measure the diffusors by the same gather (overrides metering.gather).
     #[arg(long, value_name = "SAMPLES")]
     pub gather: Option<u32>,
+    #[command(flatten)]
+    pub meter: MeterArgs,
     /// Metering: incident (default), or a reflected-light baseline for
     /// comparison: mean, log-average, ward, fixed:M (overrides metering.mode).
     #[arg(long, value_name = "MODE")]
@@ -47,7 +50,10 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     let t = Instant::now();
     let overrides = Overrides {
         metering: args.metering,
-        ..args.camera.add_to(args.solve.overrides())
+        gather: args.gather.map(GatherSettings::with_indirect),
+        ..args
+            .meter
+            .add_to(args.camera.add_to(args.solve.overrides()))
     };
     let scene = load_with(&args.solve, &overrides)?;
     let load_time = t.elapsed().as_secs_f64();
@@ -58,10 +64,8 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         }
         None => super::solve_with_progress(&scene, &args.solve)?,
     };
-    let options = pipeline::RenderOptions {
-        view_gather: args.gather.map(GatherSettings::with_indirect),
-    };
-    let mut rendered = solved.render_with(&scene, &options)?;
+    // --gather is metering.gather now: the view and the diffusors gather alike.
+    let mut rendered = solved.render(&scene)?;
     rendered.times.load = load_time;
 
     let t = Instant::now();

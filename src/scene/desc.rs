@@ -7,8 +7,8 @@
 //! `docs/scene-format.md` documents every field with its unit and default.
 
 use super::settings::{
-    EstimatorKind, FarFieldRule, GatherSettings, MeshingMode, MeterScalar, MeteringMode,
-    SourceRadiosity,
+    Clip, EstimatorKind, Facing, FarFieldRule, GatherSettings, MeshingMode, MeterScalar,
+    MeterStatistic, MeteringMode, SourceRadiosity,
 };
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -267,10 +267,15 @@ impl Default for SolverDesc {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DiffusorDesc {
-    /// Position, metres; it should lie on (or within a few millimetres of) a surface.
+    /// Position, metres: on (or within a few millimetres of) a surface when
+    /// `normal` is given, anywhere when `facing` is.
     pub position: [f32; 3],
-    /// Normal of the white diffusing surface.
-    pub normal: [f32; 3],
+    /// Normal of the white diffusing surface, for a diffusor on a surface.
+    #[serde(default)]
+    pub normal: Option<[f32; 3]>,
+    /// Orientation of a diffusor in free space (measured by a final gather).
+    #[serde(default)]
+    pub facing: Option<Facing>,
 }
 
 /// Incident light metering settings.
@@ -296,6 +301,19 @@ pub struct MeteringDesc {
     /// Incident metering (default) or a reflected-light baseline to compare.
     #[serde(default)]
     pub mode: MeteringMode,
+    /// The statistic of the diffusors' scalars that sets m.
+    #[serde(default)]
+    pub statistic: MeterStatistic,
+    /// Spot metering: the automatic grid covers only this image rectangle,
+    /// (left, top, right, bottom) as fractions of the image.
+    #[serde(default)]
+    pub region: Option<[f32; 4]>,
+    /// Subject metering: only automatic diffusors on these named objects count.
+    #[serde(default)]
+    pub objects: Option<Vec<String>>,
+    /// How display values above 1 are clipped.
+    #[serde(default)]
+    pub clip: Clip,
 }
 
 fn default_grid() -> [u32; 2] {
@@ -311,6 +329,10 @@ impl Default for MeteringDesc {
             diffusors: None,
             gather: None,
             mode: Default::default(),
+            statistic: Default::default(),
+            region: None,
+            objects: None,
+            clip: Default::default(),
         }
     }
 }

@@ -17,8 +17,9 @@ mod shapes;
 
 pub use overrides::Overrides;
 pub use settings::{
-    EstimatorKind, FarFieldRule, GatherSettings, MAX_ELEMENTS, Meshing, MeshingMode, MeterScalar,
-    MeteringMode, MeteringSettings, PlacedDiffusor, SolverSettings, SourceRadiosity,
+    Clip, DiffusorMount, EstimatorKind, Facing, FarFieldRule, GatherSettings, MAX_ELEMENTS,
+    Meshing, MeshingMode, MeterScalar, MeterStatistic, MeteringMode, MeteringSettings,
+    PlacedDiffusor, SOFT_CLIP_KNEE, SolverSettings, SourceRadiosity,
 };
 
 use crate::camera::Camera;

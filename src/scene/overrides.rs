@@ -5,7 +5,9 @@
 //! names both: `solver.residual (--residual): 2 must be in (0, 1)`.
 
 use super::desc::{CameraDesc, SceneDesc};
-use super::settings::{EstimatorKind, MeshingMode, MeteringMode};
+use super::settings::{
+    Clip, EstimatorKind, GatherSettings, MeshingMode, MeterScalar, MeterStatistic, MeteringMode,
+};
 use crate::error::Error;
 
 /// Values that replace the scene file's settings; `None` keeps the file's.
@@ -36,6 +38,18 @@ pub struct Overrides {
     pub visibility_stride: Option<u32>,
     /// `--metering`: `metering.mode`.
     pub metering: Option<MeteringMode>,
+    /// `--exposure EV`: `metering.exposure_bias` = 2^EV.
+    pub exposure_bias: Option<f32>,
+    /// `--meter-grid`: `metering.grid`, columns × rows.
+    pub meter_grid: Option<[u32; 2]>,
+    /// `--meter-scalar`: `metering.scalar`.
+    pub meter_scalar: Option<MeterScalar>,
+    /// `--meter-statistic`: `metering.statistic`.
+    pub meter_statistic: Option<MeterStatistic>,
+    /// `--clip`: `metering.clip`.
+    pub clip: Option<Clip>,
+    /// `--gather`: `metering.gather` (the view and the diffusors alike).
+    pub gather: Option<GatherSettings>,
     /// `--width`: `camera.width`, pixels.
     pub width: Option<u32>,
     /// `--height`: `camera.height`, pixels.
@@ -66,7 +80,14 @@ impl Overrides {
         set(&mut solver.estimator, self.estimator);
         set(&mut solver.shooting_rays, self.shooting_rays);
         set(&mut solver.visibility_stride, self.visibility_stride);
-        set(&mut desc.metering.mode, self.metering);
+        let metering = &mut desc.metering;
+        set(&mut metering.mode, self.metering);
+        set(&mut metering.exposure_bias, self.exposure_bias);
+        set(&mut metering.grid, self.meter_grid);
+        set(&mut metering.scalar, self.meter_scalar);
+        set(&mut metering.statistic, self.meter_statistic);
+        set(&mut metering.clip, self.clip);
+        set_some(&mut metering.gather, self.gather);
     }
 
     /// Writes the camera values into `camera`.
@@ -123,6 +144,17 @@ impl Overrides {
                 "--visibility-stride",
             ),
             (self.metering.is_some(), "metering.mode", "--metering"),
+            (
+                self.exposure_bias.is_some(),
+                "metering.exposure_bias",
+                "--exposure",
+            ),
+            (self.meter_grid.is_some(), "metering.grid", "--meter-grid"),
+            (
+                self.meter_statistic.is_some(),
+                "metering.statistic",
+                "--meter-statistic",
+            ),
             (self.width.is_some(), "camera", "--width"),
             (self.height.is_some(), "camera", "--height"),
             (self.eye.is_some(), "camera", "--eye"),

@@ -10,7 +10,7 @@
 //! Every error names the setting as the scene file spells it (`solver.residual`);
 //! [`super::Overrides`] adds the flag when a command-line value was at fault.
 
-use super::desc::{MeshDesc, MeteringDesc, SolverDesc};
+use super::desc::{DiffusorDesc, MeshDesc, MeteringDesc, SolverDesc};
 use crate::error::{Error, Result};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -76,6 +76,89 @@ pub enum MeterScalar {
     Mean,
     /// max(r, g, b).
     Max,
+}
+
+/// Which statistic of the diffusors' scalars sets m = π / statistic.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq)]
+pub enum MeterStatistic {
+    /// The median (the method's eq. 7.8; the mean of the two middle values for
+    /// an even count).
+    #[default]
+    Median,
+    /// The mean after dropping this fraction (in [0, 0.5)) of the diffusors at
+    /// each end: the method's first idea, the truncated mean.
+    TrimmedMean(f32),
+    /// The p-th percentile (p in [0, 100], linear between ranks): 50 is the
+    /// median; a high p meters for the lit part of a mostly dark scene.
+    Percentile(f32),
+}
+
+/// The command line's spelling: `median`, `trimmed-mean:F` or `percentile:P`.
+/// Only the syntax is checked here; the range with the scene's other settings.
+impl std::str::FromStr for MeterStatistic {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "median" {
+            return Ok(Self::Median);
+        }
+        let number = |prefix: &str| s.strip_prefix(prefix).and_then(|v| v.parse::<f32>().ok());
+        if let Some(f) = number("trimmed-mean:") {
+            return Ok(Self::TrimmedMean(f));
+        }
+        if let Some(p) = number("percentile:") {
+            return Ok(Self::Percentile(p));
+        }
+        Err(format!(
+            "'{s}': expected median, trimmed-mean:F (0 ≤ F < 0.5) or percentile:P (0 ≤ P ≤ 100)"
+        ))
+    }
+}
+
+/// How a display value above 1 is brought into [0, 1].
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, clap::ValueEnum)]
+pub enum Clip {
+    /// Each channel clipped to 1 on its own (the method's clip): a saturated
+    /// colour above 1 shifts towards the clipped channels' hue.
+    #[default]
+    Hard,
+    /// All channels divided by the largest when it exceeds 1: the hue is kept,
+    /// the brightness clipped.
+    Hue,
+    /// A soft shoulder: the largest channel s is kept below the knee
+    /// ([`SOFT_CLIP_KNEE`]) and rolled off above it towards 1, all channels
+    /// scaled alike (hue kept); continuous with a continuous slope.
+    Soft,
+}
+
+/// Where [`Clip::Soft`]'s shoulder starts: display values up to this are shown
+/// exactly.
+pub const SOFT_CLIP_KNEE: f32 = 0.8;
+
+/// How a free-space diffusor is oriented (`facing` of a hand-placed diffusor).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+pub enum Facing {
+    /// A flat diffusor whose normal points at the camera's eye (the
+    /// photographer's meter held at the subject, towards the lens).
+    Camera,
+    /// A flat diffusor with this normal (finite, non-zero).
+    Direction([f32; 3]),
+    /// A dome towards the camera: the mean irradiance over all normals in the
+    /// hemisphere about the direction to the eye.
+    DomeToCamera,
+    /// A dome about this axis (finite, non-zero).
+    Dome([f32; 3]),
+    /// A sphere: the mean irradiance over all normals, (1/4)∫L dω.
+    Sphere,
+}
+
+/// Where a hand-placed diffusor sits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DiffusorMount {
+    /// On the surface under `position`, with this normal (finite, non-zero).
+    Surface([f32; 3]),
+    /// In free space, measured by a final gather.
+    Free(Facing),
 }
 
 /// Which metering turns radiance into display values (the formulas are in
@@ -316,14 +399,15 @@ impl Default for SolverSettings {
     }
 }
 
-/// A hand-placed diffusor, checked: finite position and a finite, non-zero
-/// (not necessarily unit) normal.
+/// A hand-placed diffusor, checked: a finite position; a finite, non-zero (not
+/// necessarily unit) normal or direction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlacedDiffusor {
-    /// Position, metres; it should lie on (or within a few millimetres of) a surface.
+    /// Position, metres: on (or within a few millimetres of) a surface for
+    /// [`DiffusorMount::Surface`], anywhere for [`DiffusorMount::Free`].
     pub position: [f32; 3],
-    /// Normal of the white diffusing surface.
-    pub normal: [f32; 3],
+    /// On a surface or in free space.
+    pub mount: DiffusorMount,
 }
 
 /// Incident light metering settings, checked (`metering` in the scene file).
@@ -342,6 +426,17 @@ pub struct MeteringSettings {
     pub gather: Option<GatherSettings>,
     /// Incident metering, or a reflected-light baseline to compare.
     pub mode: MeteringMode,
+    /// The statistic of the diffusors' scalars that sets m.
+    pub statistic: MeterStatistic,
+    /// Spot metering: the automatic grid covers only this part of the image,
+    /// (left, top, right, bottom) as fractions of its width and height,
+    /// 0 ≤ left < right ≤ 1, 0 ≤ top < bottom ≤ 1.
+    pub region: Option<[f32; 4]>,
+    /// Subject metering: only automatic diffusors on these objects count
+    /// (names checked against the scene's objects when metering).
+    pub objects: Option<Vec<String>>,
+    /// How display values above 1 are clipped.
+    pub clip: Clip,
 }
 
 impl MeteringSettings {
@@ -367,27 +462,53 @@ impl MeteringSettings {
                 format!("Fixed({scale}): the scale M must be finite and > 0"),
             ));
         }
+        match m.statistic {
+            MeterStatistic::TrimmedMean(f) if !(0.0..0.5).contains(&f) => {
+                return Err(Error::invalid(
+                    "metering.statistic",
+                    format!(
+                        "TrimmedMean({f}): the fraction dropped at each end must be in [0, 0.5)"
+                    ),
+                ));
+            }
+            MeterStatistic::Percentile(p) if !(0.0..=100.0).contains(&p) => {
+                return Err(Error::invalid(
+                    "metering.statistic",
+                    format!("Percentile({p}): p must be in [0, 100]"),
+                ));
+            }
+            _ => {}
+        }
+        if let Some(r @ [left, top, right, bottom]) = m.region
+            && !(r.iter().all(|v| v.is_finite())
+                && 0.0 <= left
+                && left < right
+                && right <= 1.0
+                && 0.0 <= top
+                && top < bottom
+                && bottom <= 1.0)
+        {
+            return Err(Error::invalid(
+                "metering.region",
+                format!(
+                    "{r:?} must be (left, top, right, bottom) fractions of the image with 0 ≤ left < right ≤ 1 and 0 ≤ top < bottom ≤ 1"
+                ),
+            ));
+        }
+        if let Some(objects) = &m.objects
+            && objects.is_empty()
+        {
+            return Err(Error::invalid(
+                "metering.objects",
+                "the list is empty: name at least one object, or leave it out to meter every object",
+            ));
+        }
         let diffusors = match &m.diffusors {
             None => None,
             Some(list) => Some(
                 list.iter()
                     .enumerate()
-                    .map(|(i, d)| {
-                        let n = Vec3::from(d.normal);
-                        if !Vec3::from(d.position).is_finite()
-                            || !n.is_finite()
-                            || n.length_squared() == 0.0
-                        {
-                            return Err(Error::invalid(
-                                format!("metering.diffusors[{i}]"),
-                                "position must be finite and normal finite and non-zero",
-                            ));
-                        }
-                        Ok(PlacedDiffusor {
-                            position: d.position,
-                            normal: d.normal,
-                        })
-                    })
+                    .map(|(i, d)| checked_diffusor(i, d))
                     .collect::<Result<Vec<_>>>()?,
             ),
         };
@@ -398,8 +519,57 @@ impl MeteringSettings {
             diffusors,
             gather: m.gather,
             mode: m.mode,
+            statistic: m.statistic,
+            region: m.region,
+            objects: m.objects.clone(),
+            clip: m.clip,
         })
     }
+}
+
+/// Checks one hand-placed diffusor: a finite position and exactly one of a
+/// surface normal or a free-space facing, its vector finite and non-zero.
+fn checked_diffusor(i: usize, d: &DiffusorDesc) -> Result<PlacedDiffusor> {
+    let context = || format!("metering.diffusors[{i}]");
+    let usable = |v: [f32; 3]| {
+        let v = Vec3::from(v);
+        v.is_finite() && v.length_squared() > 0.0
+    };
+    if !Vec3::from(d.position).is_finite() {
+        return Err(Error::invalid(context(), "position must be finite"));
+    }
+    let mount = match (d.normal, d.facing) {
+        (Some(n), None) if usable(n) => DiffusorMount::Surface(n),
+        (Some(_), None) => {
+            return Err(Error::invalid(
+                context(),
+                "normal must be finite and non-zero",
+            ));
+        }
+        (None, Some(f @ (Facing::Direction(v) | Facing::Dome(v)))) if !usable(v) => {
+            return Err(Error::invalid(
+                context(),
+                format!("facing {f:?}: the direction must be finite and non-zero"),
+            ));
+        }
+        (None, Some(f)) => DiffusorMount::Free(f),
+        (Some(_), Some(_)) => {
+            return Err(Error::invalid(
+                context(),
+                "give either normal (a diffusor on a surface) or facing (a diffusor in free space), not both",
+            ));
+        }
+        (None, None) => {
+            return Err(Error::invalid(
+                context(),
+                "give normal (a diffusor on a surface) or facing (a diffusor in free space)",
+            ));
+        }
+    };
+    Ok(PlacedDiffusor {
+        position: d.position,
+        mount,
+    })
 }
 
 impl Default for MeteringSettings {

@@ -13,5 +13,6 @@ mod cornell_box;
 mod final_gather;
 mod form_factors;
 mod furnace;
+mod metering;
 mod metering_baselines;
 mod sharp_shadow;
