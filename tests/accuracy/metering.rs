@@ -179,7 +179,9 @@ fn spot_room(metering: &str) -> String {
 /// bounds bound the median itself.
 #[test]
 fn m_matches_the_reference_median_in_strong_gradients() {
-    let scene = support::scene(&spot_room(&format!("(grid: (5, 5), gather: {GATHER})")));
+    let scene = support::scene(&spot_room(
+        "(grid: (5, 5), gather: (direct_samples: 16, indirect_samples: 256))",
+    ));
     let r = pipeline::render(&scene, |_| true).unwrap();
     let reference = Reference::new(&r.mesh, &r.caster, 99);
     let (mut lo, mut hi, mut refs) = (Vec::new(), Vec::new(), Vec::new());
@@ -189,7 +191,7 @@ fn m_matches_the_reference_median_in_strong_gradients() {
         let n = Vec3::from(d.normal);
         let piece = support::piece_at(&r.mesh, p, n, 1e-3);
         let patch = r.mesh.pieces[piece as usize].patch;
-        let est = reference.irradiance(p, n, Some(patch), 4096, i as u64);
+        let est = reference.irradiance(p, n, Some(patch), 16384, i as u64);
         let e_ref = diffusor::color::luminance(est.value());
         let se_ref = diffusor::color::luminance(est.error());
         let se = diffusor::color::luminance(Vec3::from(d.standard_error));
@@ -198,6 +200,10 @@ fn m_matches_the_reference_median_in_strong_gradients() {
         lo.push(e_ref - tol);
         hi.push(e_ref + tol);
         refs.push(e_ref);
+        println!(
+            "diffusor {i}: gathered {:.4} ± {se:.4} (indirect {indirect:.4}), reference {e_ref:.4} ± {se_ref:.4}",
+            d.scalar
+        );
         spread = (spread.0.min(e_ref), spread.1.max(e_ref));
     }
     let (lo, hi) = (
