@@ -12,7 +12,7 @@ use crate::meter::{Metering, meter};
 use crate::ray_caster::RayCaster;
 use crate::refine::{self, RefinementStats};
 use crate::report::{PhaseTimes, Report};
-use crate::scene::{GatherSettings, MeshingMode, MeteringMode, Scene};
+use crate::scene::{GatherSettings, MeshingMode, MeteringMode, MeteringSettings, Scene};
 use crate::solve::{Progress, ProgressiveSolver, Solution};
 use crate::view::{RadianceImage, Samples, rasterize};
 use glam::Vec3;
@@ -150,17 +150,25 @@ pub fn solve(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<S
 impl Solved {
     /// Places the scene's diffusors and computes m.
     pub fn meter(&self, scene: &Scene) -> Result<Metering> {
-        self.meter_through(scene, &scene.camera)
+        self.meter_through(&scene.metering, scene, &scene.camera)
     }
 
-    /// Places the scene's diffusors as seen through `camera` and computes m.
-    pub fn meter_through(&self, scene: &Scene, camera: &Camera) -> Result<Metering> {
+    /// Places the diffusors `settings` asks for as seen through `camera` and
+    /// computes m.
+    pub fn meter_through(
+        &self,
+        settings: &MeteringSettings,
+        scene: &Scene,
+        camera: &Camera,
+    ) -> Result<Metering> {
+        let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
         meter(
-            &scene.metering,
+            settings,
             camera,
             &self.mesh,
             &self.caster,
             &self.solution,
+            &names,
         )
         .map_err(|e| e.in_file(&scene.source))
     }
@@ -171,12 +179,19 @@ impl Solved {
     }
 
     /// [`Solved::render`] with options.
+    ///
+    /// One E for the view and the diffusors: with a gather (`metering.gather`,
+    /// or `options.view_gather` in its place) both are gathered with it, the
+    /// view at every vertex and each diffusor where it sits; without one both
+    /// read the interpolated solution. So under homogeneous light a surface of
+    /// albedo a displays as a either way.
     pub fn render_with(self, scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         let mut times = self.times.clone();
+        let settings = options.metering(scene);
         let t = Instant::now();
-        let radiance = self.vertex_radiance(scene, options);
+        let radiance = self.vertex_radiance(scene, &settings);
         times.raster = t.elapsed().as_secs_f64();
-        let view = self.view(scene, &scene.camera, &radiance, options.samples)?;
+        let view = self.view(scene, &settings, &scene.camera, &radiance, options.samples)?;
         times.meter = view.meter_seconds;
         times.raster += view.raster_seconds;
 
@@ -194,38 +209,40 @@ impl Solved {
     }
 
     /// The radiance L = Le + ρ·E/π the view shows at every vertex: the
-    /// solution's, or a final gather's (`options.view_gather`).
-    pub fn vertex_radiance(&self, scene: &Scene, options: &RenderOptions) -> Vec<Vec3> {
-        match options.view_gather {
+    /// solution's, or a final gather's when `settings` (from
+    /// [`RenderOptions::metering`]) gathers, as its diffusors then do.
+    pub fn vertex_radiance(&self, scene: &Scene, settings: &MeteringSettings) -> Vec<Vec3> {
+        match settings.gather {
             None => (0..self.mesh.vertices.len())
                 .map(|v| self.solution.radiance(&self.mesh, v))
                 .collect(),
-            Some(settings) => gathered_radiance(
+            Some(gather) => gathered_radiance(
                 &self.mesh,
                 &self.caster,
                 &self.solution,
-                settings,
+                gather,
                 scene.solver.seed,
             ),
         }
     }
 
-    /// Meters and rasterizes one view of this solution through `camera` (the
-    /// scene's, or a camera path's frame), showing `radiance` per vertex.
+    /// Meters (with `settings`) and rasterizes one view of this solution
+    /// through `camera` (the scene's, or a camera path's frame), showing
+    /// `radiance` per vertex.
     pub fn view(
         &self,
         scene: &Scene,
+        settings: &MeteringSettings,
         camera: &Camera,
         radiance: &[Vec3],
         samples: Samples,
     ) -> Result<View> {
         let t = Instant::now();
-        let metering = self.meter_through(scene, camera)?;
+        let metering = self.meter_through(settings, scene, camera)?;
         let meter_seconds = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let image = rasterize(camera, &self.mesh, radiance, samples);
-        let (mapping, metering_mode) =
-            Mapping::choose(scene.metering.mode, &metering, &image.pixels);
+        let (mapping, metering_mode) = Mapping::choose(settings.mode, &metering, &image.pixels);
         Ok(View {
             metering,
             mapping,
@@ -263,10 +280,22 @@ pub fn render(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<
 /// Choices of a render beyond the scene file.
 #[derive(Clone, Debug, Default)]
 pub struct RenderOptions {
-    /// Show a final gather at every vertex instead of the solution's values.
+    /// Gather with these settings in place of `metering.gather`: the view at
+    /// every vertex and the diffusors alike.
     pub view_gather: Option<GatherSettings>,
     /// Samples per pixel along each axis (default 4 × 4, box-filtered).
     pub samples: Samples,
+}
+
+impl RenderOptions {
+    /// The scene's metering settings with these options' gather in place of
+    /// `metering.gather`: what the view and its diffusors both use.
+    pub fn metering(&self, scene: &Scene) -> MeteringSettings {
+        MeteringSettings {
+            gather: self.view_gather.or(scene.metering.gather),
+            ..scene.metering.clone()
+        }
+    }
 }
 
 /// [`render`] with options.

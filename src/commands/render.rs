@@ -1,7 +1,7 @@
 //! `diffusor render`: solve (or load a saved solution), meter, rasterize, write.
 
 use super::progress::Verbosity;
-use super::{CameraArgs, SolveArgs, load_with};
+use super::{CameraArgs, MeterArgs, SolveArgs, load_with};
 use clap::Args;
 use diffusor::scene::{MeteringMode, Overrides};
 use diffusor::{Error, pipeline, scene::GatherSettings, view};
@@ -32,9 +32,12 @@ pub struct RenderArgs {
     #[arg(long, value_name = "FILE")]
     pub solution: Option<PathBuf>,
     /// Show a final gather at every vertex with this many indirect rays (direct
-    /// light exact with shadow rays) instead of the solution's own values.
+    /// light exact with shadow rays) instead of the solution's own values, and
+    /// measure the diffusors by the same gather (overrides metering.gather).
     #[arg(long, value_name = "SAMPLES")]
     pub gather: Option<u32>,
+    #[command(flatten)]
+    pub meter: MeterArgs,
     /// Metering: incident (default), or a reflected-light baseline for
     /// comparison: mean, log-average, ward, fixed:M (overrides metering.mode).
     #[arg(long, value_name = "MODE")]
@@ -70,7 +73,10 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     let t = Instant::now();
     let overrides = Overrides {
         metering: args.metering,
-        ..args.camera.add_to(args.solve.overrides())
+        gather: args.gather.map(GatherSettings::with_indirect),
+        ..args
+            .meter
+            .add_to(args.camera.add_to(args.solve.overrides()))
     };
     let scene = load_with(&args.solve, &overrides)?;
     // A bad camera path is refused before anything is solved.
@@ -83,8 +89,10 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         }
         None => super::solve_with_progress(&scene, &args.solve)?,
     };
+    // --gather is metering.gather (set in the overrides above): the view and
+    // the diffusors gather alike.
     let options = pipeline::RenderOptions {
-        view_gather: args.gather.map(GatherSettings::with_indirect),
+        view_gather: None,
         samples: view::Samples::new(args.samples)?,
     };
     if let Some(path) = &camera_path {

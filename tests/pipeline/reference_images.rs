@@ -65,10 +65,10 @@ fn solve(scene: &Scene) -> Solved {
 /// The metered 8-bit display pixels of the scene's view, optionally with the
 /// wireframe drawn over them, as `diffusor render` writes them.
 fn display(scene: &Scene, solved: &Solved, wireframe: bool) -> Vec<u8> {
-    let options = pipeline::RenderOptions::default();
-    let radiance = solved.vertex_radiance(scene, &options);
+    let settings = pipeline::RenderOptions::default().metering(scene);
+    let radiance = solved.vertex_radiance(scene, &settings);
     let v = solved
-        .view(scene, &scene.camera, &radiance, Samples::DEFAULT)
+        .view(scene, &settings, &scene.camera, &radiance, Samples::DEFAULT)
         .expect("renders");
     let mut pixels = view::display_pixels(&v.image, &v.mapping);
     if wireframe {

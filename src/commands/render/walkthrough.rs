@@ -88,17 +88,18 @@ pub fn run(
     let quiet = args.solve.verbosity() < Verbosity::Normal;
     // First every frame's m (a hundred rays each), so that a smoothed m can
     // look ahead; then each frame is drawn and written.
+    let settings = options.metering(scene);
     let meterings: Vec<Metering> = cameras
         .iter()
-        .map(|c| solved.meter_through(scene, c))
+        .map(|c| solved.meter_through(&settings, scene, c))
         .collect::<Result<_, _>>()?;
     let m: Vec<f32> = meterings.iter().map(|x| x.scale).collect();
     let shown = camera_path::smooth_scale(&m, sigma);
-    let radiance = solved.vertex_radiance(scene, options);
+    let radiance = solved.vertex_radiance(scene, &settings);
     let digits = cameras.len().saturating_sub(1).to_string().len().max(4);
     let mut records = Vec::with_capacity(cameras.len());
     for (f, camera) in cameras.iter().enumerate() {
-        let v = solved.view(scene, camera, &radiance, options.samples)?;
+        let v = solved.view(scene, &settings, camera, &radiance, options.samples)?;
         let mapping = if v.metering_mode == MeteringMode::Incident {
             Mapping::incident(&Metering {
                 scale: shown[f],
@@ -117,7 +118,7 @@ pub fn run(
             view::write_raw(&numbered(hdr, f, digits), &v.image)?;
         }
         let mean_value_scale = match Mapping::for_pixels(MeteringMode::Mean, &v.image.pixels, 1.0) {
-            Some(Mapping::Linear { scale }) => Some(scale),
+            Some(Mapping::Linear { scale, .. }) => Some(scale),
             _ => None,
         };
         records.push(FrameRecord {
