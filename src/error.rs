@@ -30,7 +30,7 @@ pub enum Error {
         message: String,
     },
 
-    /// An OBJ or MTL file could not be parsed.
+    /// A model file (OBJ, MTL, glTF) could not be parsed or means nothing.
     #[error("{path}: {message}")]
     Obj {
         /// The OBJ (or MTL) file.

@@ -13,9 +13,14 @@ pub struct InfoArgs {
     pub scene: PathBuf,
     #[command(flatten)]
     pub mesh: super::MeshArgs,
-    /// List every object (by default the first 20).
+    /// List every object (by default the first 20) and every warning (by
+    /// default summarised by kind).
     #[arg(short, long)]
     pub verbose: bool,
+    /// Refuse what a forgiving OBJ/glTF import would assume: its first
+    /// warning becomes the error.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 /// Objects listed without --verbose.
@@ -24,6 +29,12 @@ const LISTED: usize = 20;
 /// Runs `diffusor info`: prints to stdout, so it can be piped.
 pub fn run(args: InfoArgs) -> Result<(), Error> {
     let scene = Scene::load_with(&args.scene, &args.mesh.overrides())?;
+    let verbosity = if args.verbose {
+        super::progress::Verbosity::Verbose
+    } else {
+        super::progress::Verbosity::Normal
+    };
+    super::check_import(&scene, args.strict, verbosity)?;
     let mesh = Mesh::build(&scene, scene.element_size).map_err(|e| e.in_file(&scene.source))?;
     print!("{}", describe(&scene, &mesh, args.verbose));
     Ok(())
@@ -143,9 +154,21 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
         "solver:   residual {}, max_shots {}, shooter_cells {}, far_field {:?}, ambient {}, seed {}",
         v.residual, v.max_shots, v.shooter_cells, v.far_field, v.ambient, v.seed
     );
-    let _ = writeln!(s, "warnings: {}", mesh.warnings.len());
-    for w in &mesh.warnings {
+    let _ = writeln!(
+        s,
+        "warnings: {} (import), {} (mesh)",
+        scene.warnings.len(),
+        mesh.warnings.len()
+    );
+    for w in super::mesh_warning_lines(&mesh.warnings, all) {
         let _ = writeln!(s, "  {w}");
+    }
+    if !scene.punctual_lights.is_empty() {
+        let _ = writeln!(
+            s,
+            "punctual lights: {} (not used: point/spot lights are not supported yet)",
+            scene.punctual_lights.len()
+        );
     }
     s
 }

@@ -91,9 +91,15 @@ pub struct SolveArgs {
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
-    /// Print more: a line per decade of unshot power, the energy bookkeeping.
+    /// Print more: a line per decade of unshot power, the energy bookkeeping,
+    /// every warning on its own line (by default they are summarised by kind).
     #[arg(short, long, conflicts_with = "quiet")]
     pub verbose: bool,
+    /// Refuse what a forgiving OBJ/glTF import would assume (a default
+    /// material, a clamped reflectance, Latin-1 text, ...): its first warning
+    /// becomes the error.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 impl SolveArgs {
@@ -180,12 +186,91 @@ pub fn load_with(args: &SolveArgs, overrides: &Overrides) -> Result<Scene, Error
             .build_global()
             .map_err(|e| Error::invalid("--threads", e.to_string()))?;
     }
-    Scene::load_with(&args.scene, overrides)
+    let scene = Scene::load_with(&args.scene, overrides)?;
+    check_import(&scene, args.strict, args.verbosity())?;
+    Ok(scene)
 }
 
-/// Prints the mesh's warnings and what the solve did (`render` and `solve` alike).
-pub fn print_solve(mesh: &Mesh, stats: &SolveStats, refinement: Option<&RefinementStats>) {
-    for w in &mesh.warnings {
+/// With `strict`, refuses a scene whose import assumed anything; else prints
+/// what it assumed to stderr, summarised by kind (each one when verbose).
+pub fn check_import(
+    scene: &Scene,
+    strict: bool,
+    verbosity: progress::Verbosity,
+) -> Result<(), Error> {
+    if strict && let Some(e) = diffusor::scene::strict_error(&scene.warnings) {
+        return Err(e);
+    }
+    match verbosity {
+        progress::Verbosity::Quiet => {}
+        progress::Verbosity::Verbose => {
+            for w in &scene.warnings {
+                eprintln!("warning: {}", w.describe());
+            }
+        }
+        _ => {
+            let lines = diffusor::scene::summary(&scene.warnings);
+            for line in &lines {
+                eprintln!("warning: {line}");
+            }
+            if lines.len() < scene.warnings.len() {
+                eprintln!(
+                    "warning: (-v lists each of the {} warnings)",
+                    scene.warnings.len()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The mesh's warnings, grouped by what they say with the numbers left out
+/// (a 1 368-face model can skip hundreds of faces for one reason): each group
+/// one line with its count and first instance, or, when `all`, every warning.
+pub fn mesh_warning_lines(warnings: &[String], all: bool) -> Vec<String> {
+    if all {
+        return warnings.to_vec();
+    }
+    let mut groups: Vec<(String, Vec<&String>)> = Vec::new();
+    for w in warnings {
+        // "object 'x' face 12: degenerate ...": the kind is what follows the place.
+        let note = w.split_once(": ").map_or(w.as_str(), |(_, n)| n);
+        let kind: String = note
+            .split('\'')
+            .enumerate()
+            .map(|(i, part)| if i % 2 == 1 { "…" } else { part })
+            .collect::<Vec<_>>()
+            .join("'")
+            .chars()
+            .filter(|c| !c.is_ascii_digit())
+            .collect();
+        match groups.iter_mut().find(|(k, _)| *k == kind) {
+            Some((_, list)) => list.push(w),
+            None => groups.push((kind, vec![w])),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(_, list)| match list.as_slice() {
+            [one] => (*one).clone(),
+            [first, ..] => format!(
+                "{} faces like this one (-v lists each): {first}",
+                list.len()
+            ),
+            [] => unreachable!("groups are never empty"),
+        })
+        .collect()
+}
+
+/// Prints the mesh's warnings (grouped unless `verbose`) and what the solve
+/// did (`render` and `solve` alike).
+pub fn print_solve(
+    mesh: &Mesh,
+    stats: &SolveStats,
+    refinement: Option<&RefinementStats>,
+    verbose: bool,
+) {
+    for w in mesh_warning_lines(&mesh.warnings, verbose) {
         eprintln!("warning: {w}");
     }
     eprintln!(

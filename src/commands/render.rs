@@ -93,6 +93,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             &rendered.mesh,
             &rendered.solution.stats,
             rendered.refinement.as_ref(),
+            args.solve.verbosity() >= Verbosity::Verbose,
         );
         super::print_metering(&rendered.metering);
         let s = &report.seconds;

@@ -57,6 +57,7 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
             &solved.mesh,
             &solved.solution.stats,
             solved.refinement.as_ref(),
+            args.solve.verbosity() >= Verbosity::Verbose,
         );
         if args.solve.verbosity() >= Verbosity::Verbose {
             print_energy(&solved.solution.stats);

@@ -1,20 +1,28 @@
 //! Scene: what the user described, checked and in world space.
 //!
-//! A RON file ([`desc::SceneDesc`]) or a bare OBJ is read, command-line
+//! A RON file ([`desc::SceneDesc`]), a bare OBJ or a glTF model is read, command-line
 //! [`Overrides`] are written into it, every reference is resolved (OBJ paths,
 //! material names), every number is checked (finite coordinates, reflectance in
 //! [0, 1), emission ≥ 0, the settings' ranges in [`settings`]) and every face is
 //! moved into world space. What comes out, a [`Scene`], is plain data the
 //! mesher can trust; the stages read its settings as the validated types
 //! re-exported here, never the description.
+//!
+//! The RON scene is the user's own file and is strict. Third-party models (OBJ
+//! with MTL, glTF) are read as forgivingly as the best importers read them:
+//! what was assumed is an [`ImportWarning`] in [`Scene::warnings`].
 
 pub mod desc;
+mod gltf;
+mod import_warnings;
 mod obj;
 mod obj_scan;
 mod overrides;
 pub mod settings;
 mod shapes;
 
+pub use gltf::PunctualLight;
+pub use import_warnings::{ImportWarning, WarningKind, strict_error, summary};
 pub use overrides::Overrides;
 pub use settings::{
     EstimatorKind, FarFieldRule, GatherSettings, MAX_ELEMENTS, Meshing, MeshingMode, MeterScalar,
@@ -27,6 +35,36 @@ use desc::{CameraDesc, MaterialDesc, ObjectDesc, SceneDesc, ShapeDesc, Transform
 use glam::{Mat4, Vec3};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// The reflectance of the default material, per channel: what faces of a
+/// third-party model get when their material is missing or unknown. A neutral
+/// grey tints nothing; 0.5 sits mid-way between black and white in reflected
+/// light, within the range of common interior surfaces (plaster, concrete,
+/// wood ≈ 0.3–0.8), and, below Blender's 0.8, keeps a model made only of it
+/// converging in few shots (the light left after n bounces is ρⁿ).
+pub const DEFAULT_REFLECTANCE: f32 = 0.5;
+
+/// The largest reflectance allowed: the largest f32 below 1 (reflectance is
+/// in [0, 1)). A third-party `Kd` or base colour of 1 or more is clamped to it.
+pub const MAX_REFLECTANCE: f32 = 1.0 - f32::EPSILON / 2.0;
+
+/// `rgb` with every finite channel ≥ 1 set to [`MAX_REFLECTANCE`], and, if any
+/// was, the original values for a warning ("1 1 1"). Other bad values are left
+/// for [`Material::checked`] to refuse.
+fn clamp_reflectance(rgb: [f32; 3]) -> ([f32; 3], String) {
+    if !rgb.iter().any(|r| r.is_finite() && *r >= 1.0) {
+        return (rgb, String::new());
+    }
+    let original = format!("{} {} {}", rgb[0], rgb[1], rgb[2]);
+    let clamped = rgb.map(|r| {
+        if r.is_finite() && r >= 1.0 {
+            MAX_REFLECTANCE
+        } else {
+            r
+        }
+    });
+    (clamped, original)
+}
 
 /// A Lambertian material.
 #[derive(Clone, Debug, PartialEq)]
@@ -65,6 +103,16 @@ impl Material {
             reflectance: Vec3::from(reflectance),
             emission: Vec3::from(emission),
         })
+    }
+
+    /// The default material of a model's faces that have none
+    /// ([`DEFAULT_REFLECTANCE`], no emission), named `<object>/(default grey)`.
+    fn default_grey(object_name: &str) -> Self {
+        Self {
+            name: format!("{object_name}/(default grey)"),
+            reflectance: Vec3::splat(DEFAULT_REFLECTANCE),
+            emission: Vec3::ZERO,
+        }
     }
 
     /// Whether the material emits light.
@@ -112,10 +160,26 @@ pub struct Scene {
     pub solver: SolverSettings,
     /// Metering settings.
     pub metering: MeteringSettings,
+    /// What a forgiving import of an OBJ/MTL or glTF model assumed, in file
+    /// order (empty for a scene of built-in shapes).
+    pub warnings: Vec<ImportWarning>,
+    /// A glTF model's `KHR_lights_punctual` lights, in world space. Not lit
+    /// yet: the solver has no point lights (a warning says so).
+    pub punctual_lights: Vec<PunctualLight>,
+}
+
+/// What a model file or a scene's objects make: faces, materials and what the
+/// import assumed.
+struct Model {
+    materials: Vec<Material>,
+    objects: Vec<SceneObject>,
+    warnings: Vec<ImportWarning>,
+    punctual_lights: Vec<PunctualLight>,
 }
 
 impl Scene {
-    /// Reads a scene from a `.ron` scene file or a bare `.obj`.
+    /// Reads a scene from a `.ron` scene file, a bare `.obj`, or a glTF model
+    /// (`.gltf` or `.glb`), by extension.
     pub fn load(path: &Path) -> Result<Self> {
         Self::load_with(path, &Overrides::default())
     }
@@ -127,6 +191,17 @@ impl Scene {
             .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
         if is_obj {
             return Self::from_desc_with(bare_obj(path), path, Path::new(""), overrides);
+        }
+        let is_gltf = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+        if is_gltf {
+            let imported = gltf::load(path)?;
+            let mut desc = bare_model();
+            desc.camera = imported.camera;
+            overrides.apply(&mut desc);
+            return Self::assembled(desc, path, overrides, imported.model)
+                .map_err(|e| overrides.name_flags(e).in_file(path));
         }
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
             path: path.to_owned(),
@@ -156,15 +231,41 @@ impl Scene {
     }
 
     fn checked(desc: SceneDesc, source: &Path, base: &Path, overrides: &Overrides) -> Result<Self> {
-        let scene_error = |message| Error::invalid(source.display().to_string(), message);
         let mut materials = Materials::checked(&desc.materials)?;
         if desc.objects.is_empty() {
-            return Err(scene_error("the scene has no objects"));
+            return Err(Error::invalid(
+                source.display().to_string(),
+                "the scene has no objects",
+            ));
         }
         let mut objects = Vec::new();
+        let mut warnings = Vec::new();
         for o in &desc.objects {
-            objects.extend(object(o, base, &mut materials)?);
+            objects.extend(object(o, base, &mut materials, &mut warnings)?);
         }
+        let model = Model {
+            materials: materials.list,
+            objects,
+            warnings,
+            punctual_lights: Vec::new(),
+        };
+        Self::assembled(desc, source, overrides, model)
+    }
+
+    /// The scene of a description's settings and camera over `model`'s objects.
+    fn assembled(
+        desc: SceneDesc,
+        source: &Path,
+        overrides: &Overrides,
+        model: Model,
+    ) -> Result<Self> {
+        let scene_error = |message| Error::invalid(source.display().to_string(), message);
+        let Model {
+            materials,
+            objects,
+            warnings,
+            punctual_lights,
+        } = model;
         let (min, max) = bounds(&objects).ok_or_else(|| scene_error("the scene has no faces"))?;
         let diagonal = (max - min).length();
         if !(diagonal.is_finite() && diagonal > 0.0) {
@@ -182,13 +283,15 @@ impl Scene {
         }
         Ok(Self {
             source: source.to_owned(),
-            materials: materials.list,
+            materials,
             objects,
             camera,
             element_size,
             meshing,
             solver,
             metering: MeteringSettings::checked(&desc.metering)?,
+            warnings,
+            punctual_lights,
         })
     }
 
@@ -206,7 +309,6 @@ fn bare_obj(path: &Path) -> SceneDesc {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "model".into());
     SceneDesc {
-        materials: BTreeMap::new(),
         objects: vec![ObjectDesc {
             name,
             shape: ShapeDesc::Obj(path.to_string_lossy().into_owned()),
@@ -214,6 +316,16 @@ fn bare_obj(path: &Path) -> SceneDesc {
             material: None,
             material_overrides: BTreeMap::new(),
         }],
+        ..bare_model()
+    }
+}
+
+/// The description around a model file: no materials or objects of its own,
+/// default settings, no camera.
+fn bare_model() -> SceneDesc {
+    SceneDesc {
+        materials: BTreeMap::new(),
+        objects: Vec::new(),
         camera: None,
         mesh: Default::default(),
         solver: Default::default(),
@@ -255,7 +367,12 @@ impl Materials {
 
 /// The objects one scene-file object makes (several for an OBJ with groups),
 /// in world space.
-fn object(o: &ObjectDesc, base: &Path, materials: &mut Materials) -> Result<Vec<SceneObject>> {
+fn object(
+    o: &ObjectDesc,
+    base: &Path,
+    materials: &mut Materials,
+    warnings: &mut Vec<ImportWarning>,
+) -> Result<Vec<SceneObject>> {
     let who = format!("object '{}'", o.name);
     let transform = transform_matrix(&o.transform, &who)?;
     let forced = o
@@ -270,7 +387,14 @@ fn object(o: &ObjectDesc, base: &Path, materials: &mut Materials) -> Result<Vec<
             for (mtl, scene_mat) in &o.material_overrides {
                 overrides.insert(mtl.clone(), materials.index(scene_mat, &who)?);
             }
-            obj::load(&path, &o.name, forced, &overrides, &mut materials.list)?
+            obj::load(
+                &path,
+                &o.name,
+                forced,
+                &overrides,
+                &mut materials.list,
+                warnings,
+            )?
         }
         other => {
             let material = forced.ok_or_else(|| {

@@ -1,9 +1,17 @@
-//! Wavefront OBJ/MTL input through tobj.
+//! Wavefront OBJ/MTL input through tobj, as forgiving as the best importers.
 //!
 //! Faces are loaded untriangulated so that planar quads and polygons stay whole
 //! patches. `Kd` is the diffuse reflectance and `Ke` the emitted radiance in
 //! W·sr⁻¹·m⁻²; every other MTL statement is ignored by a diffuse solver.
+//!
+//! What other tools accept is accepted with an [`ImportWarning`] saying what was
+//! assumed: faces without a material, an unknown `usemtl` name or a missing MTL
+//! file get the default grey ([`super::DEFAULT_REFLECTANCE`]); `Kd` ≥ 1 is
+//! clamped to [`super::MAX_REFLECTANCE`]; bytes that are not UTF-8 are read as
+//! Latin-1; points and lines are skipped. A file that cannot mean anything (an
+//! index out of range, a bad number, no faces) is still refused with its line.
 
+use super::import_warnings::{ImportWarning, WarningKind};
 use super::{Face, Material, SceneObject, obj_scan};
 use crate::error::{Error, Result};
 use glam::Vec3;
@@ -12,13 +20,15 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Loads the objects of one OBJ file. MTL materials are appended to `materials`
-/// unless `forced` replaces them all or `overrides` maps them to scene materials.
+/// unless `forced` replaces them all or `overrides` maps them to scene materials;
+/// what was assumed is appended to `warnings`.
 pub(super) fn load(
     path: &Path,
     object_name: &str,
     forced: Option<usize>,
     overrides: &BTreeMap<String, usize>,
     materials: &mut Vec<Material>,
+    warnings: &mut Vec<ImportWarning>,
 ) -> Result<Vec<SceneObject>> {
     if !path.is_file() {
         return Err(Error::Obj {
@@ -30,18 +40,17 @@ pub(super) fn load(
         path: path.to_owned(),
         source,
     })?;
-    let text = obj_scan::utf8(path, &bytes)?;
-    let parsed = parse(path, text)?;
-    let mtl_materials = match (&parsed.mtl, forced) {
-        (_, Some(_)) => Vec::new(),
-        (Ok(list), None) => list.clone(),
-        (Err(e), None) => {
+    let text = obj_scan::normalised(&obj_scan::decode(path, &bytes, warnings)?);
+    let parsed = parse(path, &text, forced.is_none(), warnings)?;
+    let mtl_materials = match forced {
+        Some(_) => Vec::new(),
+        None => parsed.mtl.map_err(|e| {
             // The MTL's own error names the MTL file (and line); say what it is for.
-            return Err(Error::invalid(
+            Error::invalid(
                 format!("{}: its MTL file", path.display()),
                 format!("{e}; fix it or give the object a `material`"),
-            ));
-        }
+            )
+        })?,
     };
     let mtl_index = add_mtl_materials(
         path,
@@ -50,19 +59,38 @@ pub(super) fn load(
         &parsed.mtl_files,
         overrides,
         materials,
+        warnings,
     )?;
+    if forced.is_none() {
+        let defined: Vec<&str> = mtl_materials.iter().map(|m| m.name.as_str()).collect();
+        obj_scan::default_material_uses(path, &text, &defined, warnings);
+    }
+    obj_scan::points_and_lines(path, &text, warnings);
 
+    let mut default_material = None;
     let mut objects = Vec::new();
     for model in &parsed.models {
         // A group without faces (only vertices, points or lines) adds nothing.
         if model.mesh.indices.is_empty() {
             continue;
         }
-        let material = match forced {
-            Some(m) => m,
-            None => model_material(path, text, model, &mtl_index, &mtl_materials)?,
+        let material = match (forced, model.mesh.material_id) {
+            (Some(m), _) => m,
+            (None, Some(id)) => *mtl_index.get(id).ok_or_else(|| Error::Obj {
+                path: path.to_owned(),
+                message: format!(
+                    "object '{}' uses material #{id}, which the MTL does not define",
+                    model.name
+                ),
+            })?,
+            // No `usemtl` yet, or one naming no material: the scan above has
+            // said which, with its line.
+            (None, None) => *default_material.get_or_insert_with(|| {
+                materials.push(Material::default_grey(object_name));
+                materials.len() - 1
+            }),
         };
-        let faces = model_faces(path, text, model, material)?;
+        let faces = model_faces(path, &text, model, material)?;
         let name = if model.name.is_empty() || model.name == "unnamed_object" {
             format!("{object_name}#{}", objects.len())
         } else {
@@ -88,10 +116,26 @@ struct Parsed {
     mtl_files: Vec<(PathBuf, String)>,
 }
 
-/// Parses OBJ text with tobj. MTL files are read here rather than by tobj so
-/// that a problem can name the MTL file and line, and so that what would panic
-/// tobj never reaches it.
-fn parse(path: &Path, text: &str) -> Result<Parsed> {
+/// The files of an `mtllib` statement: its whole text if that names a file
+/// (names may hold spaces), else each word (the statement may list several).
+fn mtllib_files(dir: &Path, names: &str) -> Vec<String> {
+    if dir.join(names).is_file() || !names.contains(char::is_whitespace) {
+        vec![names.to_owned()]
+    } else {
+        names.split_whitespace().map(str::to_owned).collect()
+    }
+}
+
+/// Parses normalised OBJ text with tobj. MTL files are read here rather than
+/// by tobj so that a problem can name the MTL file and line, so that what
+/// would panic tobj never reaches it, and so that a missing one is a warning
+/// (when `with_mtl`: an object with its own `material` reads no MTL).
+fn parse(
+    path: &Path,
+    text: &str,
+    with_mtl: bool,
+    warnings: &mut Vec<ImportWarning>,
+) -> Result<Parsed> {
     let options = tobj::LoadOptions {
         triangulate: false,
         single_index: false,
@@ -99,9 +143,29 @@ fn parse(path: &Path, text: &str) -> Result<Parsed> {
         ignore_lines: true,
     };
     let dir = path.parent().unwrap_or(Path::new("."));
+    let missing: RefCell<Vec<ImportWarning>> = RefCell::new(Vec::new());
+    let for_tobj = obj_scan::for_tobj(text, |line, names| {
+        let (found, lost): (Vec<String>, Vec<String>) = mtllib_files(dir, names)
+            .into_iter()
+            .partition(|f| !with_mtl || dir.join(f).is_file());
+        missing
+            .borrow_mut()
+            .extend(lost.into_iter().map(|f| ImportWarning {
+                kind: WarningKind::MissingMtl,
+                file: path.to_owned(),
+                line: Some(line),
+                detail: format!("`mtllib {f}`: no such file {}", dir.join(&f).display()),
+            }));
+        found
+    });
+    warnings.extend(missing.into_inner());
     let mtl_files: RefCell<Vec<(PathBuf, String)>> = RefCell::new(Vec::new());
     let mtl_problem: RefCell<Option<Error>> = RefCell::new(None);
+    let mtl_warnings: RefCell<Vec<ImportWarning>> = RefCell::new(Vec::new());
     let load_mtl = |name: &Path| -> tobj::MTLLoadResult {
+        if !with_mtl {
+            return tobj::load_mtl_buf(&mut &b""[..]);
+        }
         let mtl_path = dir.join(name);
         let checked = std::fs::read(&mtl_path)
             .map_err(|source| Error::Io {
@@ -109,7 +173,8 @@ fn parse(path: &Path, text: &str) -> Result<Parsed> {
                 source,
             })
             .and_then(|b| {
-                let t = obj_scan::utf8(&mtl_path, &b)?.to_owned();
+                let t = obj_scan::decode(&mtl_path, &b, &mut mtl_warnings.borrow_mut())?;
+                let t = obj_scan::normalised_mtl(&t);
                 obj_scan::check_mtl(&mtl_path, &t)?;
                 Ok(t)
             });
@@ -125,7 +190,6 @@ fn parse(path: &Path, text: &str) -> Result<Parsed> {
             }
         }
     };
-    let for_tobj = obj_scan::without_texcoords_and_normals(text);
     let (models, mtl) =
         tobj::load_obj_buf(&mut for_tobj.as_bytes(), &options, load_mtl).map_err(|e| {
             match obj_scan::locate_obj_error(text, &e) {
@@ -140,6 +204,7 @@ fn parse(path: &Path, text: &str) -> Result<Parsed> {
                 },
             }
         })?;
+    warnings.extend(mtl_warnings.into_inner());
     let mtl = match (mtl, mtl_problem.into_inner()) {
         (Err(_), Some(problem)) => Err(problem),
         (Err(e), None) => Err(Error::Obj {
@@ -165,6 +230,7 @@ fn add_mtl_materials(
     mtl_files: &[(PathBuf, String)],
     overrides: &BTreeMap<String, usize>,
     materials: &mut Vec<Material>,
+    warnings: &mut Vec<ImportWarning>,
 ) -> Result<Vec<usize>> {
     let mut mtl_index = Vec::new();
     for m in mtl_materials {
@@ -173,21 +239,31 @@ fn add_mtl_materials(
             continue;
         }
         let name = format!("{object_name}/{}", m.name);
-        let kd = m.diffuse.unwrap_or([0.0; 3]);
         let ke = m.emissive.unwrap_or([0.0; 3]);
+        let defined_at = mtl_files
+            .iter()
+            .find_map(|(p, t)| Some((p, obj_scan::newmtl_line(t, &m.name)?)));
+        let (kd, clamped) = super::clamp_reflectance(m.diffuse.unwrap_or([0.0; 3]));
+        if !clamped.is_empty() {
+            let (file, line) = match defined_at {
+                Some((p, line)) => (p.clone(), Some(line)),
+                None => (path.to_owned(), None),
+            };
+            warnings.push(ImportWarning {
+                kind: WarningKind::ReflectanceClamped,
+                file,
+                line,
+                detail: format!("material '{}': Kd {clamped}", m.name),
+            });
+        }
         mtl_index.push(materials.len());
-        let material = Material::checked(&name, kd, ke).map_err(|e| {
-            match mtl_files
-                .iter()
-                .find_map(|(p, t)| Some((p, obj_scan::newmtl_line(t, &m.name)?)))
-            {
-                Some((p, line)) => Error::ObjLine {
-                    path: p.clone(),
-                    line,
-                    message: e.to_string(),
-                },
-                None => e,
-            }
+        let material = Material::checked(&name, kd, ke).map_err(|e| match defined_at {
+            Some((p, line)) => Error::ObjLine {
+                path: p.clone(),
+                line,
+                message: e.to_string(),
+            },
+            None => e,
         })?;
         materials.push(material);
     }
@@ -203,43 +279,6 @@ fn add_mtl_materials(
         }
     }
     Ok(mtl_index)
-}
-
-/// The scene material of a model's faces: its `usemtl` material's.
-fn model_material(
-    path: &Path,
-    text: &str,
-    model: &tobj::Model,
-    mtl_index: &[usize],
-    mtl_materials: &[tobj::Material],
-) -> Result<usize> {
-    if let Some(id) = model.mesh.material_id {
-        return mtl_index.get(id).copied().ok_or_else(|| Error::Obj {
-            path: path.to_owned(),
-            message: format!(
-                "object '{}' uses material #{id}, which the MTL does not define",
-                model.name
-            ),
-        });
-    }
-    let defined: Vec<&str> = mtl_materials.iter().map(|m| m.name.as_str()).collect();
-    if let Some((line, name)) = obj_scan::usemtl_names(text)
-        .into_iter()
-        .find(|(_, n)| !defined.contains(&n.as_str()))
-    {
-        return Err(Error::ObjLine {
-            path: path.to_owned(),
-            line,
-            message: format!(
-                "`usemtl {name}`: no MTL file defines it (defined: {})",
-                defined.join(", ")
-            ),
-        });
-    }
-    Err(Error::invalid(
-        format!("{}: object '{}'", path.display(), model.name),
-        "faces have no material (no `usemtl`); give the object a `material`",
-    ))
 }
 
 /// A model's faces (polygons as written, not triangulated), all of `material`.

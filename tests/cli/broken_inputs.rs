@@ -84,11 +84,7 @@ fn obj_and_mtl_errors_give_file_and_line() {
         ("short-kd.obj", "short-kd.mtl:2: `Kd 0.5 0.5`"),
         ("bad-index.obj", "bad-index.obj:7: `f` corner 99"),
         ("nan-vertex.obj", "nan-vertex.obj:2: `v nan 0 0`"),
-        ("unknown-usemtl.obj", "unknown-usemtl.obj:6: `usemtl nope`"),
-        (
-            "bad-kd.obj",
-            "bad-kd.mtl:1: material 'bad-kd/m': red reflectance 1.5",
-        ),
+        ("bad-kd-number.obj", "bad-kd-number.mtl:2: `Kd 0.5 zz 0.5`"),
         (
             "unknown-field.ron",
             "unknown-field.ron:12:30: Unexpected field named `colour`",
