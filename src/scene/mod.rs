@@ -21,7 +21,7 @@ mod overrides;
 pub mod settings;
 mod shapes;
 
-pub use gltf::PunctualLight;
+pub use gltf::{PunctualKind, PunctualLight};
 pub use import_warnings::{ImportWarning, WarningKind, strict_error, summary};
 pub use overrides::Overrides;
 pub use settings::{

@@ -10,6 +10,7 @@ mod broken_inputs;
 mod cli_interrupt;
 mod cli_output;
 mod fuzz_regressions;
+mod gltf_input;
 mod obj_input;
 mod probe_cli;
 mod scene_format_doc;

@@ -1,0 +1,212 @@
+//! glTF 2.0 input: the models of tests/corpus/gltf/ (written by its
+//! make_corpus.py), external and embedded buffers alike; broken files refused
+//! with their reason; a solve exported as .glb and read back.
+
+use diffusor::export::{ColorMode, ExportMesh};
+use diffusor::scene::{MeshingMode, Overrides, PunctualKind, Scene, WarningKind};
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+
+fn corpus(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/corpus/gltf")
+        .join(name)
+}
+
+fn kinds(scene: &Scene) -> Vec<WarningKind> {
+    let mut k: Vec<WarningKind> = scene.warnings.iter().map(|w| w.kind).collect();
+    k.sort();
+    k
+}
+
+/// Newell's normal of a face, unnormalised.
+fn normal(v: &[Vec3]) -> Vec3 {
+    (0..v.len()).fold(Vec3::ZERO, |n, i| n + v[i].cross(v[(i + 1) % v.len()]))
+}
+
+#[test]
+fn gltf_and_glb_load_nodes_materials_camera_and_lights() {
+    for file in ["room.gltf", "room.glb"] {
+        let scene = Scene::load(&corpus(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let names: Vec<(&str, usize)> = scene
+            .objects
+            .iter()
+            .map(|o| (o.name.as_str(), o.faces.len()))
+            .collect();
+        // Indexed triangles, a fan of 4 and a strip of 4: two triangles each;
+        // the wall's line primitive is skipped.
+        assert_eq!(names, [("Floor", 2), ("Lamp", 2), ("Wall", 2)], "{file}");
+        use WarningKind::*;
+        assert_eq!(
+            kinds(&scene),
+            [
+                // The lamp's base colour is glTF's default, white; the wall's
+                // is white too.
+                ReflectanceClamped,
+                ReflectanceClamped,
+                NotSurfaces,
+                TextureUnread,
+                PunctualLightsUnused
+            ],
+            "{file}: {:#?}",
+            scene.warnings
+        );
+        let material = |o: usize| &scene.materials[scene.objects[o].faces[0].material];
+        // 0.5 × the checker's mean: half its texels are sRGB 1 (linear 1),
+        // half 0; both decode exactly, so the product is exact.
+        assert_eq!(material(0).reflectance, Vec3::splat(0.25), "{file}");
+        assert_eq!(material(0).name, format!("room/checker"));
+        // emissiveFactor × emissiveStrength 8.
+        assert_eq!(material(1).emission, Vec3::new(8.0, 4.0, 2.0), "{file}");
+        // White base colour, texture missing: the factor alone, clamped.
+        assert!(material(2).reflectance.min_element() > 0.9999, "{file}");
+        // Node transforms: the lamp 1 m up facing down, the mirrored wall
+        // still facing +z, from x = 0 to 1.
+        let lamp = &scene.objects[1].faces[0].vertices;
+        assert!(lamp.iter().all(|v| v.y == 1.0), "{lamp:?}");
+        assert!(normal(lamp).y < 0.0);
+        let wall = &scene.objects[2].faces;
+        for f in wall {
+            assert!(normal(&f.vertices).normalize().abs_diff_eq(Vec3::Z, 1e-6));
+            assert!(f.vertices.iter().all(|v| (0.0..=1.0).contains(&v.x)));
+        }
+        // The camera node: eye, looking down −z, yfov 0.8 rad, aspect 1.5.
+        let c = &scene.camera;
+        assert_eq!(c.eye, Vec3::new(0.5, 0.5, 3.0));
+        assert!(c.forward.abs_diff_eq(Vec3::NEG_Z, 1e-6));
+        assert!((c.fov_y_degrees - 0.8f32.to_degrees()).abs() < 1e-4);
+        assert_eq!((c.width, c.height), (768, 512));
+        // The lights, in world space, in node order (depth first: the spot is
+        // a child of the lamp, the bulb a root after it).
+        let l = &scene.punctual_lights;
+        assert_eq!(l.len(), 2);
+        let (spot, bulb) = (&l[0], &l[1]);
+        assert_eq!(bulb.name, "bulb");
+        assert_eq!(bulb.kind, PunctualKind::Point);
+        assert_eq!(bulb.intensity, Vec3::new(100.0, 50.0, 50.0));
+        assert_eq!(bulb.position, Vec3::new(0.5, 0.5, -0.5));
+        assert_eq!(spot.name, "Spot");
+        assert_eq!(
+            spot.kind,
+            PunctualKind::Spot {
+                inner: 0.2,
+                outer: 0.5
+            }
+        );
+        assert!(spot.position.abs_diff_eq(Vec3::new(0.0, 0.9, 0.0), 1e-6));
+        assert!(spot.direction.abs_diff_eq(Vec3::NEG_Z, 1e-6));
+        assert_eq!(spot.range, Some(5.0));
+    }
+}
+
+/// Writes `room.gltf` with `edit` applied to its JSON into a fresh folder
+/// (with room.bin beside it) and loads it.
+fn load_edited(name: &str, edit: impl Fn(&mut serde_json::Value)) -> diffusor::Result<Scene> {
+    let dir = std::env::temp_dir().join(format!("diffusor-gltf-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(corpus("room.gltf")).unwrap()).unwrap();
+    edit(&mut json);
+    let path = dir.join(format!("{name}.gltf"));
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    std::fs::copy(corpus("room.bin"), dir.join("room.bin")).unwrap();
+    let result = Scene::load(&path);
+    std::fs::remove_dir_all(&dir).unwrap();
+    result
+}
+
+#[test]
+fn broken_gltf_files_are_refused_with_their_reason() {
+    let err = |name: &str, edit: &dyn Fn(&mut serde_json::Value)| {
+        load_edited(name, edit).unwrap_err().to_string()
+    };
+    let e = err("index-range", &|j| {
+        // The floor's POSITION shrunk to 2 vertices: its index 2 points past them.
+        j["accessors"][0]["count"] = 2.into();
+        j["accessors"][0]["max"] = serde_json::json!([1, 0, 0]);
+    });
+    assert!(
+        e.contains(
+            "index-range.gltf: mesh 'FloorMesh' primitive 0: index 2 is out of range (2 vertices)"
+        ),
+        "{e}"
+    );
+    let e = err("past-view", &|j| j["accessors"][0]["count"] = 400.into());
+    assert!(e.contains("runs past the end of its buffer view"), "{e}");
+    let e = err("no-bin", &|j| j["buffers"][0]["uri"] = "nothing.bin".into());
+    assert!(e.contains("no-bin.gltf: its buffers cannot be read"), "{e}");
+    let e = err("bad-ref", &|j| j["nodes"][0]["mesh"] = 9.into());
+    assert!(e.contains("bad-ref.gltf: not a valid glTF 2.0 file"), "{e}");
+    let e = err("no-triangles", &|j| {
+        j["scenes"][0]["nodes"] = serde_json::json!([3, 4]);
+    });
+    assert!(
+        e.contains("no-triangles.gltf: the default scene has no triangles"),
+        "{e}"
+    );
+    let e = err("negative", &|j| {
+        j["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] =
+            serde_json::json!([-0.5, 0.5, 0.5, 1]);
+    });
+    assert!(
+        e.contains("material 'negative/checker': red reflectance -0.5"),
+        "{e}"
+    );
+    // A model without emitters loads (for `diffusor info`).
+    let s = load_edited("dark", |j: &mut serde_json::Value| {
+        j["materials"][1] = serde_json::json!({"name": "lamp"});
+    })
+    .unwrap();
+    assert!(s.materials.iter().all(|m| !m.is_emitter()));
+}
+
+/// A solve exported as .glb and read back keeps the node names (and so the
+/// mesh names: the exporter names each mesh like its node), the exported
+/// triangle counts, and the exporter's one unlit white material.
+#[test]
+fn a_glb_export_reads_back_with_its_names_and_triangles() {
+    let overrides = Overrides {
+        meshing: Some(MeshingMode::Uniform),
+        element_size: Some(0.25),
+        ..Default::default()
+    };
+    let scene = Scene::load_with(&corpus("room.glb"), &overrides).unwrap();
+    let solved = diffusor::pipeline::solve(&scene, |_| true).unwrap();
+    let metering = solved.meter(&scene).unwrap();
+    let lit = ExportMesh::new(
+        &scene,
+        &solved.mesh,
+        &solved.solution,
+        ColorMode::Display,
+        Some(&metering),
+    )
+    .unwrap();
+    let out = std::env::temp_dir().join(format!("diffusor-roundtrip-{}.glb", std::process::id()));
+    lit.write(&out).unwrap();
+    let back = Scene::load(&out).unwrap();
+    std::fs::remove_file(&out).unwrap();
+    let exported: Vec<(&str, usize)> = lit
+        .objects
+        .iter()
+        .map(|o| (o.name.as_str(), o.triangles.len()))
+        .collect();
+    let read: Vec<(&str, usize)> = back
+        .objects
+        .iter()
+        .map(|o| (o.name.as_str(), o.faces.len()))
+        .collect();
+    assert_eq!(read, exported);
+    let names: Vec<&str> = exported.iter().map(|(n, _)| *n).collect();
+    assert_eq!(names, ["Floor", "Lamp", "Wall"]);
+    // The export is the element mesh, finer than the 2 input triangles.
+    assert!(exported[0].1 > 2, "{exported:?}");
+    // The lighting is in COLOR_0; the one material is white, which reads
+    // back clamped (and says so).
+    assert_eq!(back.materials.len(), 1);
+    assert!(back.materials[0].name.contains("lit vertex colours"));
+    assert!(
+        back.warnings
+            .iter()
+            .any(|w| w.kind == WarningKind::ReflectanceClamped)
+    );
+}
