@@ -85,8 +85,29 @@ pub(super) fn load(path: &Path) -> Result<Imported> {
         path: path.to_owned(),
         source,
     })?;
-    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(&bytes)
-        .map_err(|e| fail(format!("not a valid glTF 2.0 file: {e}")))?;
+    let invalid = |e: String| fail(format!("not a valid glTF 2.0 file: {e}"));
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| invalid(e.to_string()))?;
+    let json = document.into_json();
+    // gltf-json's validation indexes the accessors with a primitive's POSITION
+    // without a bounds check (a panic on a bad index): check every attribute
+    // first.
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            if let Some(index) = primitive
+                .attributes
+                .values()
+                .find(|i| i.value() >= json.accessors.len())
+            {
+                return Err(invalid(format!(
+                    "mesh {m} primitive {p}: accessor {} does not exist ({} accessors)",
+                    index.value(),
+                    json.accessors.len()
+                )));
+            }
+        }
+    }
+    let document = gltf::Document::from_json(json).map_err(|e| invalid(e.to_string()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let buffers = gltf::import_buffers(&document, Some(dir), blob)
         .map_err(|e| fail(format!("its buffers cannot be read: {e}")))?;
@@ -110,6 +131,7 @@ pub(super) fn load(path: &Path) -> Result<Imported> {
             .file_stem()
             .map_or_else(|| "model".into(), |s| s.to_string_lossy().into_owned()),
         buffers: &buffers,
+        json: document.as_json(),
         materials: Vec::new(),
         by_gltf_material: BTreeMap::new(),
         default_material: None,
@@ -206,6 +228,7 @@ struct Reader<'a> {
     dir: &'a Path,
     stem: String,
     buffers: &'a [gltf::buffer::Data],
+    json: &'a gltf::json::Root,
     materials: Vec<Material>,
     by_gltf_material: BTreeMap<usize, usize>,
     default_material: Option<usize>,
@@ -386,17 +409,23 @@ impl Reader<'_> {
     /// warning when it cannot be read.
     fn texture_mean(&mut self, texture: &gltf::Texture, material: &str, slot: &str) -> Vec3 {
         let image = texture.source();
-        let decoded = gltf::image::Data::from_source(image.source(), Some(self.dir), self.buffers);
-        match decoded.ok().and_then(|d| mean_linear_colour(&d)) {
+        // `Image::source` panics on an image with a view but no mimeType, or
+        // with neither a view nor a URI: those are unreadable textures too.
+        let json = &self.json.images[image.index()];
+        let readable = match (&json.buffer_view, &json.uri) {
+            (Some(_), _) => json.mime_type.is_some(),
+            (None, uri) => uri.is_some(),
+        };
+        let decoded = readable
+            .then(|| gltf::image::Data::from_source(image.source(), Some(self.dir), self.buffers))
+            .and_then(|d| d.ok());
+        match decoded.and_then(|d| mean_linear_colour(&d)) {
             Some(mean) => mean,
             None => {
                 let which = image
                     .name()
                     .map(str::to_owned)
-                    .or_else(|| match image.source() {
-                        gltf::image::Source::Uri { uri, .. } => Some(uri.to_owned()),
-                        gltf::image::Source::View { .. } => None,
-                    })
+                    .or_else(|| json.uri.clone())
                     .unwrap_or_else(|| format!("#{}", image.index()));
                 self.warn(
                     WarningKind::TextureUnread,

@@ -210,3 +210,42 @@ fn a_glb_export_reads_back_with_its_names_and_triangles() {
             .any(|w| w.kind == WarningKind::ReflectanceClamped)
     );
 }
+
+/// A deterministic stand-in for the `scene_gltf` fuzz target (fuzz/): every
+/// truncation of the corpus GLB and three replacements of each of its bytes
+/// (0, 0xFF, the low bit flipped), each loaded as the target loads it. Each
+/// must load (and mesh) or be refused naming the file; none may panic.
+#[test]
+fn mutated_glb_files_are_refused_or_loaded_never_a_panic() {
+    let original = std::fs::read(corpus("room.glb")).unwrap();
+    let dir = std::env::temp_dir().join(format!("diffusor-gltf-mutants-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("mutant.glb");
+    let mut loaded = 0;
+    let mut mutants: Vec<Vec<u8>> = (0..original.len())
+        .map(|n| original[..n].to_vec())
+        .collect();
+    for i in 0..original.len() {
+        for b in [0u8, 0xFF, original[i] ^ 1] {
+            let mut m = original.clone();
+            m[i] = b;
+            mutants.push(m);
+        }
+    }
+    for m in &mutants {
+        std::fs::write(&path, m).unwrap();
+        match Scene::load(&path) {
+            Ok(mut s) => {
+                loaded += 1;
+                let (lo, hi) = s.bounds();
+                s.element_size = s.element_size.max((hi - lo).length() / 20.0);
+                let _ = diffusor::mesh::Mesh::build(&s, s.element_size);
+            }
+            Err(e) => assert!(e.to_string().contains("mutant.glb"), "{e}"),
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+    // Bytes of the PNG, of unused padding and of most numbers change nothing
+    // fatal: some mutants must load, or the test would exercise only the refusal.
+    assert!(loaded > 100, "{loaded} of {} mutants loaded", mutants.len());
+}
