@@ -9,7 +9,7 @@ use std::path::PathBuf;
 /// Arguments of `diffusor info`.
 #[derive(Args)]
 pub struct InfoArgs {
-    /// Scene file (.ron) or a bare .obj.
+    /// Scene file (.ron), or a bare model: .obj, .gltf or .glb.
     pub scene: PathBuf,
     #[command(flatten)]
     pub mesh: super::MeshArgs,

@@ -61,7 +61,7 @@ impl MeshArgs {
 /// Settings shared by every command that solves; they override the scene file.
 #[derive(Args)]
 pub struct SolveArgs {
-    /// Scene file (.ron) or a bare .obj.
+    /// Scene file (.ron), or a bare model: .obj, .gltf or .glb.
     pub scene: PathBuf,
     /// Seed of the sample jitter (overrides solver.seed).
     #[arg(long)]

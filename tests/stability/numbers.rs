@@ -118,14 +118,21 @@ fn empty_and_missing_inputs_are_named() {
         Scene::load(&stability_path("bad/missing-obj.ron")),
         &["no-such-chair.obj", "no such OBJ file"],
     );
-    // A missing MTL is an error when the OBJ's materials are needed...
-    expect_err(
-        "missing MTL",
-        from_text(r#"(objects: [ (name: "thing", shape: Obj("missing-mtl.obj")) ])"#),
-        &["missing-mtl.obj", "MTL"],
+    // A missing MTL (a third-party file's problem, issue 15) gives the default
+    // grey with a warning naming the OBJ when its materials are needed...
+    let s = from_text(r#"(objects: [ (name: "thing", shape: Obj("missing-mtl.obj")) ])"#)
+        .expect("a missing MTL is forgiven");
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.kind == diffusor::scene::WarningKind::MissingMtl
+                && w.file.ends_with("missing-mtl.obj")),
+        "{:?}",
+        s.warnings
     );
-    // ...and harmless when the object's `material` replaces them.
-    assert!(from_text(&scene_with(GREY, "Obj(\"missing-mtl.obj\")")).is_ok());
+    // ...and no warning at all when the object's `material` replaces them.
+    let s = from_text(&scene_with(GREY, "Obj(\"missing-mtl.obj\")")).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     match Scene::load(&stability_path("bad/unknown-field.ron")) {
         Err(e @ Error::SceneSyntax { line, .. }) => {
             println!("unknown field: {e}");
