@@ -11,6 +11,7 @@ mod camera_path_cli;
 mod cli_interrupt;
 mod cli_output;
 mod fuzz_regressions;
+mod gltf_input;
 mod metering_flags;
 mod obj_input;
 mod probe_cli;
