@@ -168,4 +168,83 @@ mod tests {
         let m = Mapping::for_pixels(MeteringMode::Ward, &image(&[l]), 1.0).unwrap();
         assert!((m.display(Vec3::splat(l)).x - 0.5).abs() < 1e-4);
     }
+
+    fn metering(scale: f32, exposure_bias: f32) -> Metering {
+        Metering {
+            diffusors: Vec::new(),
+            missed: 0,
+            median_irradiance: std::f32::consts::PI / scale,
+            scale,
+            exposure_bias,
+        }
+    }
+
+    /// Incident metering is clip(c·m·L): the exposure bias c multiplies the
+    /// scale, so c = 2 doubles every display value below the clip and c = 1
+    /// leaves m alone.
+    #[test]
+    fn incident_mapping_is_c_times_m() {
+        let radiance = Vec3::new(0.01, 0.02, 0.04);
+        let plain = Mapping::incident(&metering(10.0, 1.0));
+        assert_eq!(plain, Mapping::Linear { scale: 10.0 });
+        let biased = Mapping::incident(&metering(10.0, 2.0));
+        assert_eq!(biased, Mapping::Linear { scale: 20.0 });
+        let (a, b) = (plain.display(radiance), biased.display(radiance));
+        assert!((b - 2.0 * a).abs().max_element() < 1e-7, "{a} {b}");
+        // Clipped at 1 per channel.
+        assert_eq!(biased.display(Vec3::splat(1.0)), Vec3::ONE);
+        // `choose` in incident mode is the same mapping, and a baseline with no
+        // lit pixel falls back to it, bias included.
+        let (chosen, mode) = Mapping::choose(MeteringMode::Incident, &metering(10.0, 2.0), &[]);
+        assert_eq!((chosen, mode), (biased, MeteringMode::Incident));
+        let (fallback, mode) =
+            Mapping::choose(MeteringMode::Mean, &metering(10.0, 2.0), &[Vec3::ZERO]);
+        assert_eq!((fallback, mode), (biased, MeteringMode::Incident));
+    }
+
+    /// Every baseline honours the exposure bias too: c = 2 doubles the linear
+    /// modes' scale and Reinhard's pre-scale.
+    #[test]
+    fn baselines_scale_with_the_exposure_bias() {
+        let img = image(&[0.5, 1.0, 2.0]);
+        for mode in [
+            MeteringMode::Mean,
+            MeteringMode::Ward,
+            MeteringMode::Fixed(3.0),
+        ] {
+            let one = Mapping::for_pixels(mode, &img, 1.0).unwrap();
+            let two = Mapping::for_pixels(mode, &img, 2.0).unwrap();
+            match (one, two) {
+                (Mapping::Linear { scale: a }, Mapping::Linear { scale: b }) => {
+                    assert!((b - 2.0 * a).abs() <= 1e-6 * b, "{mode:?}: {a} {b}")
+                }
+                other => panic!("{mode:?}: {other:?}"),
+            }
+        }
+        let one = Mapping::for_pixels(MeteringMode::LogAverage, &img, 1.0).unwrap();
+        let two = Mapping::for_pixels(MeteringMode::LogAverage, &img, 2.0).unwrap();
+        match (one, two) {
+            (Mapping::Reinhard { scale: a, .. }, Mapping::Reinhard { scale: b, .. }) => {
+                assert!((b - 2.0 * a).abs() <= 1e-6 * b, "{a} {b}")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// The baselines read luminance with the Rec. 709 weights: a pure red
+    /// image and a pure blue one of the same radiance have mean luminances in
+    /// the ratio 0.2126 / 0.0722, so mean-value metering scales blue
+    /// 0.2126/0.0722 = 2.94 × more (a red/blue swap of the weights would invert
+    /// that ratio).
+    #[test]
+    fn mean_metering_weighs_channels_by_luminance() {
+        let red = [Vec3::new(1.0, 0.0, 0.0)];
+        let blue = [Vec3::new(0.0, 0.0, 1.0)];
+        let scale = |px: &[Vec3]| match Mapping::for_pixels(MeteringMode::Mean, px, 1.0) {
+            Some(Mapping::Linear { scale }) => scale,
+            other => panic!("{other:?}"),
+        };
+        assert!((scale(&red) - 1.0 / (2.0 * 0.2126)).abs() < 1e-4);
+        assert!((scale(&blue) / scale(&red) - 0.2126 / 0.0722).abs() < 1e-4);
+    }
 }

@@ -241,4 +241,29 @@ mod tests {
             assert!((scalar(k, e) - 5.0).abs() < 1e-5);
         }
     }
+
+    /// The default scalar is luminance with the Rec. 709 weights, so coloured
+    /// light meters by its luminance, not by its channel sum or its largest
+    /// channel; each kind is checked on a light where all three differ.
+    #[test]
+    fn scalars_of_coloured_light() {
+        let e = Vec3::new(4.0, 2.0, 1.0);
+        let y = 0.2126 * 4.0 + 0.7152 * 2.0 + 0.0722;
+        assert!((scalar(MeterScalar::Luminance, e) - y).abs() < 1e-5);
+        assert!((scalar(MeterScalar::Mean, e) - 7.0 / 3.0).abs() < 1e-5);
+        assert_eq!(scalar(MeterScalar::Max, e), 4.0);
+        // Red and blue swapped give a different luminance (1.0276 vs 2.3428).
+        let swapped = Vec3::new(1.0, 2.0, 4.0);
+        let y_swapped = 0.2126 + 0.7152 * 2.0 + 0.0722 * 4.0;
+        assert!((scalar(MeterScalar::Luminance, swapped) - y_swapped).abs() < 1e-5);
+    }
+
+    /// The median, not the mean nor an off-by-one element: for an even count
+    /// the mean of the two middle values, whatever the input order.
+    #[test]
+    fn median_is_order_free_and_takes_the_middle_pair() {
+        assert_eq!(median(&mut [10.0, 0.0, 1.0, 2.0, 3.0, 100.0]), 2.5);
+        assert_eq!(median(&mut [5.0]), 5.0);
+        assert_eq!(median(&mut [2.0, 1.0]), 1.5);
+    }
 }
