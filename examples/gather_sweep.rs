@@ -10,7 +10,8 @@
 //!     cargo run --release --example gather_sweep -- docs/final-gather.png > docs/final-gather.csv
 //!
 //! The optional argument also draws error against time, one curve per method
-//! and mesh.
+//! and mesh. `-- --quick PNG` uses 20 points, 1 024 reference paths, two
+//! coarse meshes and two gather settings, for CI.
 
 use diffusor::chart;
 use diffusor::color::luminance;
@@ -114,19 +115,33 @@ fn gather_all(
 }
 
 fn main() {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let quick = args.first().map(String::as_str) == Some("--quick");
+    if quick {
+        args.remove(0);
+    }
+    let (count, paths, sizes, gathers): (usize, u32, &[f32], &[(u32, u32)]) = if quick {
+        (20, 1024, &[0.1, 0.05], &[(4, 16), (16, 64)])
+    } else {
+        (
+            100,
+            65_536,
+            &[0.05, 0.025, 0.0125],
+            &[(4, 16), (16, 64), (16, 256), (32, 1024), (64, 4096)],
+        )
+    };
     let scene =
         Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron")).unwrap();
     let geometry = Mesh::build(&scene, 0.05).unwrap();
-    let geometry_caster = RayCaster::new(&geometry);
-    let points = probe_points(&geometry, 100);
+    let points = probe_points(&geometry, count);
     let t = Instant::now();
-    let mc = Reference::new(&geometry, &geometry_caster, 17);
+    let mc = Reference::new(&geometry, 17);
     let (want, want_se): (Vec<f32>, Vec<f32>) = points
         .par_iter()
         .enumerate()
         .map(|(k, &(piece, p, n))| {
             let patch = geometry.pieces[piece as usize].patch;
-            let e = mc.irradiance(p, n, Some(patch), 65_536, k as u64);
+            let e = mc.irradiance(p, n, Some(patch), paths, k as u64);
             (luminance(e.value()), luminance(e.error()))
         })
         .unzip();
@@ -140,7 +155,7 @@ fn main() {
         "mesh_mm,elements,method,direct_samples,indirect_samples,solve_seconds,read_seconds,total_seconds,luminance_rel_rms"
     );
     let mut runs = Vec::new();
-    for size in [0.05f32, 0.025, 0.0125] {
+    for &size in sizes {
         let s = solved(&scene, size, 64, 1e-3);
         let t = Instant::now();
         let got: Vec<f32> = points
@@ -168,7 +183,7 @@ fn main() {
             )
         };
         row("interpolated", 0, 0, read, rel_rms(&got, &want));
-        for (d, i) in [(4u32, 16u32), (16, 64), (16, 256), (32, 1024), (64, 4096)] {
+        for &(d, i) in gathers {
             let (got, read) = gather_all(
                 &s,
                 &points,
@@ -180,7 +195,7 @@ fn main() {
             row("gather", d, i, read, rel_rms(&got, &want));
         }
     }
-    if let Some(path) = std::env::args().nth(1) {
+    if let Some(path) = args.first() {
         chart::draw(
             Path::new(&path),
             &runs,

@@ -69,7 +69,7 @@ pub fn run(args: ChartArgs) -> Result<(), Error> {
         }
     };
     let tol = probe::DEFAULT_TOLERANCE * mesh.scene_diagonal;
-    let reference = Reference::new(&mesh, &caster, scene.solver.seed);
+    let reference = Reference::new(&mesh, scene.solver.seed);
     let gathered = probe::probe_reference(&reference, &points, tol, args.reference_samples.max(2));
     let values: Vec<_> = gathered
         .iter()

@@ -238,14 +238,13 @@ fn read_reference(
     tolerance: f32,
     samples: u32,
 ) -> Probed {
-    let reference = Reference::new(&prepared.mesh, &prepared.caster, scene.solver.seed);
-    prepared.caster.take_ray_count();
+    let reference = Reference::new(&prepared.mesh, scene.solver.seed);
     let results = probe::probe_reference(&reference, points, tolerance, samples);
     Probed {
         results,
         solve: None,
         source: "reference".to_string(),
-        rays: prepared.caster.take_ray_count(),
+        rays: reference.take_ray_count(),
     }
 }
 

@@ -78,13 +78,12 @@ fn lamp_scene(emitter: &str, le: f32, floor_half: f32, element: f32) -> String {
 /// E/(π Le) at the origin (normal +y) from the solver and from the reference.
 fn factor_at_origin(text: &str, le: f32, samples: u32) -> (f64, f64, f64) {
     let s = scene(text);
-    let (mesh, caster, sol) = solve(&s);
+    let (mesh, _, sol) = solve(&s);
     let floor = 0u32;
     assert_eq!(mesh.patches[0].object, 0);
     let e = irradiance_at(&mesh, &sol, mesh.patches[0].pieces.start, Vec3::ZERO);
     let solver = e.x as f64 / (PI * le as f64);
-    let r =
-        Reference::new(&mesh, &caster, 11).irradiance(Vec3::ZERO, Vec3::Y, Some(floor), samples, 0);
+    let r = Reference::new(&mesh, 11).irradiance(Vec3::ZERO, Vec3::Y, Some(floor), samples, 0);
     let scale = PI * le as f64;
     (solver, r.irradiance[0] / scale, r.std_error[0] / scale)
 }
@@ -177,7 +176,7 @@ fn direct_irradiance_on_a_parallel_plane() {
         ],
     );
     let s = scene(&lamp_scene(&emitter, le, 1.5, 0.1));
-    let (mesh, caster, sol) = solve(&s);
+    let (mesh, _, sol) = solve(&s);
     let floor = &mesh.pieces[0];
     let rect64 = rect.map(|x| x as f64);
     let mut worst = 0.0f64;
@@ -198,7 +197,7 @@ fn direct_irradiance_on_a_parallel_plane() {
     );
     assert!(worst < tol);
     // The reference at a few points off the vertices.
-    let r = Reference::new(&mesh, &caster, 3);
+    let r = Reference::new(&mesh, 3);
     for (i, &(x, z)) in [(0.2f32, 0.1f32), (0.9, 0.5), (-0.55, -0.6), (1.3, 1.3)]
         .iter()
         .enumerate()
@@ -294,8 +293,15 @@ fn cie_room(rho: f32, element: f32) -> String {
     )
 }
 
+/// CIE 171:2006 TC 5.8. The mean with the ambient is **bookkeeping** as far as
+/// the ambient goes: Ē = (Φ − lost)/(S_T(1 − ρ)) algebraically (the ambient adds
+/// back exactly the unshot power), so it checks |lost|, the estimator's power
+/// closure, and nothing about where the light lands. The physics it stands for
+/// — power finally absorbed, and put in the right places — is checked
+/// pointwise by `furnace_box` (uniform field), `sphere_interior_with_interreflection`
+/// (closed form with interreflection) and the reference comparisons.
 #[test]
-fn cie_171_interreflection_room() {
+fn cie_171_room_power_closure() {
     let mut table = String::new();
     // Element sizes from the measured O(h²) closure error of the vertex
     // estimator (docs/accuracy.md): per-shot loss ≈ 0.054·h², Ē error ≤
@@ -461,6 +467,10 @@ fn sphere_interior_closure_and_uniform_form_factors() {
     println!(
         "sphere identity: {count} faces, worst relative deviation from A_j/(4πR'²) = {worst:.4}"
     );
+    // Every quad face of the far hemisphere was checked: 22 quad rings (the
+    // two polar rings are triangle caps) × 48 segments, half of them at ≥ 90°
+    // from j, which sits on the equator.
+    assert_eq!(count, 22 * 48 / 2, "faces checked");
     assert!(worst < 0.01);
 }
 
@@ -470,10 +480,10 @@ fn reference_and_solver_agree_in_the_cornell_box() {
     let s = Scene::load(Path::new("scenes/cornell-box.ron")).unwrap();
     let points = read_points(Path::new("docs/cornell-probe-points.csv")).unwrap();
     assert_eq!(points.len(), 20);
-    let (mesh, caster, sol) = solve(&s);
+    let (mesh, _, sol) = solve(&s);
     let tol = 1e-3 * mesh.scene_diagonal;
     let solved = probe_solution(&mesh, &sol, &points, tol);
-    let reference = Reference::new(&mesh, &caster, 1);
+    let reference = Reference::new(&mesh, 1);
     let gathered = probe_reference(&reference, &points, tol, 16384);
     let mut table = String::new();
     let mut bad = 0;
@@ -509,13 +519,19 @@ fn reference_and_solver_agree_in_the_cornell_box() {
 }
 
 /// The solver's own error allowance at the Cornell probe points, as a fraction
-/// of E (derivation in docs/accuracy.md): linear interpolation of the direct
-/// light, h²/(2d²) ≤ 0.65 % at the point nearest the light (h = 0.025 m,
-/// d = 0.22 m), plus the solver's indirect deficit, measured at 2–4 % of the
-/// indirect part, which is ≤ 40 % of E at these points (≤ 1.6 % of E).
+/// of E (docs/accuracy.md). Derived: linear interpolation of the direct light,
+/// h²/(2d²) ≤ 0.65 % at the point nearest the light (h = 0.025 m, d = 0.22 m).
+/// **Measured, not derived**: the solver's indirect deficit, 2–4 % of the
+/// indirect part (a black copy of the scene splits the direct part off), which
+/// is ≤ 40 % of E at these points (≤ 1.6 % of E); the remaining 0.25 % is
+/// margin. The shipped default pipeline's test (`default_pipeline.rs`) has a
+/// fully derived bound instead.
 const ALLOWANCE: f32 = 0.025;
 
-/// Tessellation error of the sphere identity for 15° faces.
+/// Tessellation error of the sphere identity for 15° faces. Partly measured:
+/// the flat-face deviation from A_j/(4πR'²) is measured at 0.65 % for 7.5°
+/// faces (`sphere_interior_closure_and_uniform_form_factors`), and scaled by
+/// the O(Δ²) law to 15° faces (× 4 = 2.6 %), rounded up to 3 %.
 const TESSELLATION: f64 = 0.03;
 
 #[test]
@@ -541,7 +557,7 @@ fn sphere_interior_with_interreflection() {
     )
     .replace("residual: 1e-9", "residual: 1e-4");
     let s = scene(&text);
-    let (mesh, caster, sol) = solve(&s);
+    let (mesh, _, sol) = solve(&s);
     let j = mesh
         .patches
         .iter()
@@ -553,8 +569,9 @@ fn sphere_interior_with_interreflection() {
         .iter()
         .sum::<Vec3>()
         / 4.0;
-    let reference = Reference::new(&mesh, &caster, 9);
+    let reference = Reference::new(&mesh, 9);
     let mut table = String::new();
+    let mut checked = 0;
     for (k, (pi, piece)) in mesh
         .pieces
         .iter()
@@ -581,8 +598,12 @@ fn sphere_interior_with_interreflection() {
             (est.irradiance[0] - expected).abs() < 4.0 * est.std_error[0] + TESSELLATION * expected,
             "{table}"
         );
+        checked += 1;
     }
     println!("{table}");
+    // Every 11th of the 10 × 24 quads is 22 faces, 11 of them at ≥ 90° from
+    // the emitter: a filter that skipped them all would pass unseen otherwise.
+    assert_eq!(checked, 11, "faces checked\n{table}");
 }
 
 #[test]
@@ -603,7 +624,7 @@ fn furnace_box() {
         )"
     );
     let s = scene(&text);
-    let (mesh, caster, sol) = solve(&s);
+    let (mesh, _, sol) = solve(&s);
     let exact = PI * le / (1.0 - rho as f64);
     let worst = (0..mesh.vertices.len())
         .map(|v| (sol.shown_irradiance(v).x as f64 / exact - 1.0).abs())
@@ -612,7 +633,7 @@ fn furnace_box() {
         "furnace: exact {exact:.5}; solver worst relative error over {} vertices {worst:.2e}\n",
         mesh.vertices.len()
     );
-    let reference = Reference::new(&mesh, &caster, 2);
+    let reference = Reference::new(&mesh, 2);
     let mut bad = 0;
     for (k, &(p, n)) in [
         (Vec3::new(0.5, 0.0, 0.3), Vec3::Y),

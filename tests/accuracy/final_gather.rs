@@ -246,7 +246,7 @@ fn gather_agrees_with_the_reference_in_penumbrae() {
         },
         5,
     );
-    let reference = Reference::new(&mesh, &caster, 9);
+    let reference = Reference::new(&mesh, 9);
     let light = mesh
         .pieces
         .iter()

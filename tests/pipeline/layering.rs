@@ -209,3 +209,33 @@ fn the_scan_finds_plain_grouped_and_inline_paths() {
     assert!(!may_import(Kind::Oracle, Kind::Stage(4)));
     assert!(may_import(Kind::Tool, Kind::Oracle));
 }
+
+/// The Monte Carlo reference is independent of the solver's ray casting and
+/// receiver placement (ARCHITECTURE.md, "What the oracles share with the
+/// solver"): outside its unit tests (which compare the two casters) no file of
+/// `src/reference/` names `ray_caster`, nor the mesh's receiver placement
+/// (`evaluation_point`, `piece_of_patch_near`, `RECEIVER_`).
+#[test]
+fn the_reference_casts_its_own_rays_from_its_own_points() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/reference");
+    let mut files = Vec::new();
+    rust_files(&dir, &mut files);
+    assert!(files.len() >= 2, "{files:?}");
+    let mut reads_the_mesh = false;
+    for file in &files {
+        let text = std::fs::read_to_string(file).unwrap();
+        let code = code_of(text.split("#[cfg(test)]").next().unwrap());
+        let imports = imported_modules(&code);
+        assert!(
+            !imports.iter().any(|m| m == "ray_caster"),
+            "{} imports the ray caster",
+            file.display()
+        );
+        for shared in ["evaluation_point", "piece_of_patch_near", "RECEIVER_"] {
+            assert!(!code.contains(shared), "{} uses {shared}", file.display());
+        }
+        reads_the_mesh |= imports.iter().any(|m| m == "mesh");
+    }
+    // The scan saw the imports it should: the reference does read the mesh.
+    assert!(reads_the_mesh);
+}

@@ -1,11 +1,13 @@
 //! An independent reference: Monte Carlo gathering of irradiance at a point.
 //!
 //! It shares only the geometry (the mesh's pieces, their patches' reflectance and
-//! emission, [`Mesh::evaluation_point`] for a start on a surface), the ray caster
-//! and the warps of [`crate::sampling`] with the solver: no elements, vertices,
-//! shots, form factors or interpolation, and nothing from `form_factor`, `solve`,
-//! `final_gather` or `meter`. So when it agrees with the solver, the agreement
-//! means something.
+//! emission) and the foundations [`crate::random`] and [`crate::sampling`] with
+//! the solver: it casts its rays with its own [`tracer`] (not
+//! [`crate::ray_caster`]), starts its paths at its own point on a surface
+//! ([`tracer::Tracer::start_point`], not the mesh's receiver placement), and
+//! uses no elements, vertices, shots, form factors or interpolation, nothing from
+//! `form_factor`, `solve`, `final_gather` or `meter`. So when it agrees with the
+//! solver, the agreement means something.
 //!
 //! ## The estimator
 //! Irradiance at x with unit normal n is E(x) = ∫ L(x, ω) cosθ dω. Every surface
@@ -35,14 +37,16 @@
 //! [`BLOCK`] in parallel; block sums are reduced in block order, so the result
 //! is bit-identical for any thread count.
 
+pub mod tracer;
+
 use crate::mesh::Mesh;
 use crate::random;
-use crate::ray_caster::RayCaster;
 use crate::sampling::{cosine_direction, uniform_triangle};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f32::consts::PI;
+use tracer::Tracer;
 
 /// Path length limit (bounces after the probe point). With ρ ≤ 0.95 the
 /// truncated indirect fraction is below 0.95^256 ≈ 2e-6.
@@ -55,9 +59,9 @@ pub const BLOCK: u32 = 256;
 /// This is the reference's own constant, not [`crate::mesh::RECEIVER_LIFT`],
 /// on purpose: an oracle should not share the solver's placement of its
 /// receivers, so that a change there cannot move both sides alike and hide. The
-/// value happens to be the same scale. Only the path's *start* on a surface uses
-/// the mesh's [`Mesh::evaluation_point`], so that both read the same point (a
-/// point on a shared edge would otherwise start its rays on the neighbour).
+/// value happens to be the same scale. A path's start on a surface is also the
+/// reference's own ([`Tracer::start_point`]: lifted by this and moved
+/// [`tracer::START_INSET`] towards the inside of its patch).
 pub const LIFT: f32 = 1e-6;
 
 /// An emitting triangle, for next-event estimation.
@@ -98,7 +102,7 @@ impl Estimate {
 /// The Monte Carlo gatherer over one mesh.
 pub struct Reference<'a> {
     mesh: &'a Mesh,
-    caster: &'a RayCaster,
+    tracer: Tracer,
     emitters: Vec<EmitterTriangle>,
     /// Cumulative probabilities of `emitters`.
     cdf: Vec<f32>,
@@ -106,7 +110,6 @@ pub struct Reference<'a> {
     /// sample on a patch of emission Le is (Le_r + Le_g + Le_b) / this.
     power_weight: f64,
     seed: u64,
-    lift: f32,
 }
 
 /// Purposes, mixed into the random keys so no two decisions share a number.
@@ -116,8 +119,9 @@ const BOUNCE_DIR: u64 = 3;
 const ROULETTE: u64 = 4;
 
 impl<'a> Reference<'a> {
-    /// A gatherer over `mesh`; `seed` fixes every random choice.
-    pub fn new(mesh: &'a Mesh, caster: &'a RayCaster, seed: u64) -> Self {
+    /// A gatherer over `mesh`; `seed` fixes every random choice. It builds its
+    /// own [`Tracer`] over the mesh's pieces.
+    pub fn new(mesh: &'a Mesh, seed: u64) -> Self {
         let mut emitters = Vec::new();
         for piece in &mesh.pieces {
             let patch = &mesh.patches[piece.patch as usize];
@@ -163,12 +167,11 @@ impl<'a> Reference<'a> {
         }
         Self {
             mesh,
-            caster,
+            tracer: Tracer::new(mesh, LIFT),
             emitters,
             cdf,
             power_weight: total,
             seed,
-            lift: LIFT * mesh.scene_diagonal,
         }
     }
 
@@ -221,16 +224,12 @@ impl<'a> Reference<'a> {
             random::hash(self.seed, &[index, sample as u64, bounce as u64, purpose])
         };
         let none = u32::MAX;
-        // On a surface, start where the solver's receivers sit: a point on an edge
-        // shared with another surface would otherwise start its rays on the
-        // neighbour's plane, and those rays would leave the scene through it.
-        let on_piece = patch
-            .map(|p| self.mesh.piece_of_patch_near(p, x))
-            .filter(|&piece| n.dot(self.mesh.pieces[piece as usize].normal) > 0.0);
-        let mut y = match on_piece {
-            Some(piece) => self.mesh.evaluation_point(piece, x),
-            None => x + n * self.lift,
-        };
+        // On a surface, start just inside it: a point on an edge shared with
+        // another surface would otherwise start its rays on the neighbour's
+        // plane, and those rays would leave the scene through it.
+        let mut y = patch
+            .and_then(|p| self.tracer.start_point(p, x, n))
+            .unwrap_or_else(|| self.tracer.lifted(x, n));
         let mut normal = n;
         let mut on = patch.unwrap_or(none);
         let mut beta = Vec3::ONE;
@@ -242,7 +241,7 @@ impl<'a> Reference<'a> {
             }
             let (a, b) = random::unit_pair(key(bounce, BOUNCE_DIR), &[]);
             let dir = cosine_direction(normal, a, b);
-            let Some(hit) = self.caster.closest_hit(y, dir, 0.0, f32::INFINITY) else {
+            let Some(hit) = self.tracer.closest_hit(y, dir) else {
                 break;
             };
             if !hit.front {
@@ -266,7 +265,7 @@ impl<'a> Reference<'a> {
             }
             beta /= q;
             normal = hit_normal;
-            y = hit.point + normal * self.lift;
+            y = self.tracer.lifted(hit.point, normal);
             on = hit.patch;
         }
         total
@@ -297,7 +296,7 @@ impl<'a> Reference<'a> {
         if cos_y <= 0.0 || cos_z <= 0.0 {
             return Vec3::ZERO;
         }
-        if self.caster.occluded(y, z, on, e.patch) {
+        if self.tracer.occluded(y, z, on, e.patch) {
             return Vec3::ZERO;
         }
         let pdf_area = e.probability / e.area;
@@ -318,6 +317,11 @@ impl<'a> Reference<'a> {
         let p_light = pdf_area * t * t / cos_z;
         let p_bsdf = cos_y / PI;
         p_bsdf * p_bsdf / (p_light * p_light + p_bsdf * p_bsdf)
+    }
+
+    /// Rays its paths cast since construction (or the last call).
+    pub fn take_ray_count(&self) -> u64 {
+        self.tracer.take_ray_count()
     }
 
     /// The mesh it gathers over.
@@ -346,8 +350,7 @@ mod tests {
     #[test]
     fn corner_of_a_lamp_matches_lambert_and_is_deterministic() {
         let mesh = Mesh::build(&scene(LAMP), 0.5).unwrap();
-        let caster = RayCaster::new(&mesh);
-        let r = Reference::new(&mesh, &caster, 7);
+        let r = Reference::new(&mesh, 7);
         // Under the lamp's corner at h = 1: F = 0.138532, E = π Le F.
         let est = r.irradiance(Vec3::ZERO, Vec3::Y, Some(1), 8192, 0);
         for c in 0..3 {
