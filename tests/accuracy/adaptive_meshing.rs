@@ -125,6 +125,8 @@ fn refinement_keeps_the_energy_books() {
         let s = &solved.solution.stats;
         let r = solved.refinement.as_ref().unwrap();
         assert!(r.splits > 0, "{name}: nothing was refined");
+        // Bookkeeping (true by construction: lost is the remainder); the
+        // physics, that the closed room's loss shrinks, is checked below.
         for c in 0..3 {
             let books = s.absorbed_power[c] + s.unshot_power[c] + s.lost_power[c];
             let error = (s.emitted_power[c] - books) / s.emitted_power[c];
@@ -243,6 +245,9 @@ fn refinement_does_not_chase_the_penumbra_sampling() {
         r.initial_elements, r.elements, r.rounds, r.noise_held, r.stop
     );
     assert_eq!(r.stop, RefinementStop::WithinTolerance, "{r:?}");
-    assert!(r.rounds <= MAX_ROUNDS, "{r:?}");
+    // `rounds <= MAX_ROUNDS` would hold by construction (the loop stops
+    // there); what matters is that it stopped well before: chasing the stairs
+    // ran into the limit.
+    assert!(r.rounds < MAX_ROUNDS, "{r:?}");
     assert!(r.elements > r.initial_elements, "it still refines: {r:?}");
 }

@@ -66,10 +66,14 @@ fn furnace_at_ninety_percent_reflectance() {
     furnace_holds(0.9);
 }
 
-/// Emitted = absorbed + unshot + lost, per channel, to 1e-6 relative, at every
-/// stage of an unconverged solve; and in a closed box almost nothing is lost.
+/// **Bookkeeping**: emitted = absorbed + unshot + lost, per channel, to 1e-6
+/// relative, at every stage of an unconverged solve. True by construction
+/// (lost is what a shot sent and no receiver took, so the identity only fails
+/// when a term is dropped or double-booked). The physics it stands for is the
+/// second check, that a closed box loses almost nothing (Σ_j F_ij = 1), and
+/// `furnace_holds`, every vertex at π Le/(1 − ρ).
 #[test]
-fn energy_bookkeeping_closes() {
+fn energy_books_balance_and_a_closed_box_loses_almost_nothing() {
     for shots in [1, 5, 40] {
         let text =
             furnace(0.7, 1.0, "").replace("max_shots: 100000", &format!("max_shots: {shots}"));
@@ -88,8 +92,10 @@ fn energy_bookkeeping_closes() {
                 rel < 1e-6,
                 "after {shots} shots, channel {c}: {emitted} vs {sum}"
             );
-            // Σ_j F_ij = 1 in a closed box: the estimator's quadrature error is all
-            // that may be "lost". 1e-3 of the emitted power is the bound asserted.
+            // Physics: Σ_j F_ij = 1 in a closed box, so the estimator's
+            // quadrature error is all that may be "lost". 1e-3 of the emitted
+            // power is the bound asserted (the CIE room's measured O(h²) closure,
+            // 0.054·h² per shot at h = 0.1 m, is 5e-4).
             let lost = s.lost_power[c] / emitted;
             println!("after {shots} shots: lost fraction {lost:+.2e}");
             assert!(lost.abs() < 1e-3, "after {shots} shots: lost {lost}");

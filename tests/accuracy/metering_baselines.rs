@@ -8,6 +8,8 @@ use crate::support;
 use diffusor::color::luminance;
 use diffusor::pipeline;
 use diffusor::scene::MeteringMode;
+use glam::Vec3;
+use std::f32::consts::PI;
 
 fn room(rho: f32, mode: &str) -> String {
     format!(
@@ -42,6 +44,49 @@ fn mean_display(rho: f32, mode: &str) -> f32 {
     shown.iter().sum::<f32>() / shown.len() as f32
 }
 
+/// The metering law itself, where it is exact: a grey card of albedo a at the
+/// diffusors' median irradiance E_med has radiance a·E_med/π and shows at
+/// c·m·a·E_med/π = a (m = π/E_med, c = 1). So the two middle diffusors, whose
+/// mean is the median, show a card of the room's albedo at exactly that albedo
+/// on average: 0.2 in the coal room, 0.9 in the snow room, a ratio of 0.2/0.9 =
+/// 0.222 (f32 rounding: 1e-5). Swapping m's numerator, dropping c or taking
+/// the mean instead of the median moves it.
+#[test]
+fn a_grey_card_at_the_median_diffusor_shows_its_albedo() {
+    for rho in [0.2f32, 0.9] {
+        let r = pipeline::render(&support::scene(&room(rho, "Incident")), |_| true).unwrap();
+        let mut scalars: Vec<f32> = r.metering.diffusors.iter().map(|d| d.scalar).collect();
+        scalars.sort_by(f32::total_cmp);
+        let n = scalars.len();
+        assert!(n >= 50, "{n} diffusors");
+        let middle: Vec<f32> = if n % 2 == 1 {
+            vec![scalars[n / 2]]
+        } else {
+            vec![scalars[n / 2 - 1], scalars[n / 2]]
+        };
+        let shown = middle
+            .iter()
+            .map(|&e| luminance(r.mapping.display(Vec3::splat(rho * e / PI))))
+            .sum::<f32>()
+            / middle.len() as f32;
+        println!("albedo {rho}: a card at the median diffusor shows {shown:.5}");
+        assert!((shown - rho).abs() < 1e-5, "albedo {rho} shows {shown}");
+    }
+}
+
+/// Whole images. Incident metering: the coal room's mean display luminance is
+/// below 0.4 of the snow room's. The exact figure is not a closed form (each
+/// room's pixels spread about its median differently: more interreflection
+/// evens out the snow room's light, and the snow room's brightest pixels clip),
+/// so this is a direction check with margin; the exact law is the grey-card
+/// test above, and the measured ratio (0.27) is reported by
+/// `cargo test --test accuracy metering_baselines:: -- --nocapture`.
+///
+/// Mean-value metering's coal ≈ snow is **bookkeeping**, true by construction:
+/// the scale is computed from the same pixels it is applied to, so both rooms'
+/// mean display value is 1/2 up to clipping whatever the albedo. It stays as a
+/// check that the mode is wired to the pixels; the scale's formula is
+/// `display_mapping::tests::mean_maps_the_mean_to_one_half_whatever_the_level`.
 #[test]
 fn incident_metering_keeps_coal_dark_and_reflected_metering_does_not() {
     let coal = mean_display(0.2, "Incident");
@@ -57,6 +102,7 @@ fn incident_metering_keeps_coal_dark_and_reflected_metering_does_not() {
         "mean: coal {coal:.3}, snow {snow:.3}, ratio {:.3}",
         coal / snow
     );
+    // Bookkeeping (see above): 1/2 each, less what clipping takes off.
     assert!(
         (coal - snow).abs() < 0.1 * snow,
         "mean: coal {coal} vs snow {snow}"
@@ -66,6 +112,35 @@ fn incident_metering_keeps_coal_dark_and_reflected_metering_does_not() {
         println!("{mode}: coal {c:.3}, snow {s:.3}, ratio {:.3}", c / s);
         assert!(c.is_finite() && s.is_finite() && c > 0.0);
     }
+}
+
+/// The exposure bias c scales what the pipeline displays: the same room at
+/// c = 2 shows every unclipped pixel at exactly twice its c = 1 value (same
+/// solve, same diffusors, so m is the same). Ignoring c in the display scale
+/// passes every other test here.
+#[test]
+fn exposure_bias_doubles_the_displayed_value() {
+    let render = |text: String| pipeline::render(&support::scene(&text), |_| true).unwrap();
+    let plain = render(room(0.2, "Incident"));
+    let biased = render(room(0.2, "Incident").replace(
+        "metering: (mode: Incident)",
+        "metering: (mode: Incident, exposure_bias: 2)",
+    ));
+    assert_eq!(biased.metering.exposure_bias, 2.0);
+    assert_eq!(plain.metering.scale, biased.metering.scale);
+    let mut compared = 0;
+    for (&a, &b) in plain.image.pixels.iter().zip(&biased.image.pixels) {
+        let (da, db) = (plain.mapping.display(a), biased.mapping.display(b));
+        if a.max_element() > 0.0 && db.max_element() < 1.0 {
+            assert!((db - 2.0 * da).abs().max_element() <= 1e-6, "{da} {db}");
+            compared += 1;
+        }
+    }
+    // Most of the coal room is below display 1/2 at c = 1.
+    assert!(
+        compared > plain.image.pixels.len() / 2,
+        "{compared} pixels compared"
+    );
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //!
 //! Inside the lit region and inside the umbra the uniform solution must match
 //! the closed form to a derived tolerance; across the floor its relative RMS
-//! must fall as the element size halves.
+//! must fall by at least √2 each time the element size halves.
 //! Adaptive meshing must leave no splittable leaf across the shadow's edges.
 
 use crate::support::scene_file;
@@ -170,8 +170,18 @@ fn floor_error_falls_as_the_uniform_mesh_is_refined() {
             100.0 * e
         );
     }
+    // Rate: while h is wider than the 25 mm penumbra, the error lives in a band
+    // about one element wide along the shadow's edges, where linear elements
+    // interpolate a step: the squared error there is ≤ E₀²/3 per unit area
+    // (the mean of (x/h − step)² over an element), so the band's share of the
+    // mean-square error is ∝ h and the RMS falls at least as √h: by √2 per
+    // halving (the smooth lit field's h² error and a resolved penumbra only
+    // fall faster). Measured: ÷1.9 and ÷2.2 (docs/meshing.md).
     for w in errors.windows(2) {
-        assert!(w[1].2 < w[0].2, "error did not fall: {errors:?}");
+        assert!(
+            w[1].2 * std::f64::consts::SQRT_2 < w[0].2,
+            "error fell slower than √h: {errors:?}"
+        );
     }
 }
 

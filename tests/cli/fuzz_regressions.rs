@@ -4,14 +4,25 @@
 //! tests/corpus/fuzz/scene_ron/*: RON text for parse_ron → Scene::from_desc.
 //! tests/corpus/fuzz/scene_obj/*: OBJ text, optionally "\n#MTL\n" and the text
 //! of fuzz.mtl, loaded as a bare OBJ.
+//!
+//! The RON fuzzer has found no crasher so far (fuzz/README.md, "Runs so far"),
+//! so its folder holds only `.gitkeep`. Rather than pass over an empty folder,
+//! the RON replay also runs the fuzzer's seeds (fuzz/seeds/scene_ron: the
+//! Cornell box and the broken-input corpus) through the fuzz target's path, and
+//! counts what it replayed.
 
 use diffusor::{mesh::Mesh, scene};
 use std::path::{Path, PathBuf};
 
 fn inputs(target: &str) -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/corpus/fuzz")
-        .join(target);
+    files_in(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/corpus/fuzz")
+            .join(target),
+    )
+}
+
+fn files_in(dir: &Path) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|d| d.map(|e| e.unwrap().path()).collect())
         .unwrap_or_default();
@@ -27,19 +38,47 @@ fn mesh_coarsely(scene: &mut scene::Scene) {
 }
 
 #[test]
-fn ron_crashers_do_not_panic() {
-    for input in inputs("scene_ron") {
-        let bytes = std::fs::read(&input).unwrap();
+fn ron_crashers_and_seeds_do_not_panic() {
+    let seeds = files_in(&Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/scene_ron"));
+    let mut found = inputs("scene_ron");
+    found.extend(seeds.iter().cloned());
+    // The seeds are the Cornell box and the broken corpus' RON files (39 of
+    // them today): far fewer means the folder moved and this replays nothing.
+    assert!(seeds.len() >= 35, "only {} RON seeds", seeds.len());
+    let (mut meshed, mut refused, mut not_text) = (0, 0, 0);
+    for input in &found {
+        let bytes = std::fs::read(input).unwrap();
         let Ok(text) = std::str::from_utf8(&bytes) else {
+            not_text += 1;
             continue;
         };
         let path = Path::new("fuzz.ron");
-        if let Ok(desc) = scene::parse_ron(text, path)
-            && let Ok(mut s) = scene::Scene::from_desc(desc, path, Path::new("/nonexistent/fuzz"))
+        match scene::parse_ron(text, path)
+            .and_then(|desc| scene::Scene::from_desc(desc, path, Path::new("/nonexistent/fuzz")))
         {
-            mesh_coarsely(&mut s);
+            Ok(mut s) => {
+                mesh_coarsely(&mut s);
+                meshed += 1;
+            }
+            Err(e) => {
+                // A refusal names the file at fault: the scene, or a file it
+                // names (an OBJ under the fake base directory).
+                let message = e.to_string();
+                assert!(
+                    message.contains("fuzz.ron") || message.contains("/nonexistent/fuzz"),
+                    "{}: {message}",
+                    input.display()
+                );
+                refused += 1;
+            }
         }
     }
+    assert_eq!(meshed + refused + not_text, found.len());
+    // Both paths ran: the Cornell box meshes, the broken inputs are refused.
+    assert!(
+        meshed >= 1 && refused >= 30,
+        "{meshed} meshed, {refused} refused"
+    );
 }
 
 #[test]
