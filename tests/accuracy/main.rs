@@ -10,6 +10,7 @@ mod support;
 mod adaptive_meshing;
 mod analytic;
 mod cornell_box;
+mod default_pipeline;
 mod final_gather;
 mod form_factors;
 mod furnace;
