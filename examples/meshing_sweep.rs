@@ -17,6 +17,8 @@
 //!
 //!     cargo run --release --example meshing_sweep -- docs/meshing.png > docs/meshing.csv
 //!
+//! (`-- --quick PNG` runs two coarse sizes and one tolerance, for CI.)
+//!
 //! writes one CSV row per run on stdout and the 2 × 2 chart (rows: scene;
 //! columns: error vs elements, error vs seconds) to the PNG. The Cornell
 //! points were written by
@@ -372,12 +374,17 @@ fn run(scene: &Scene, size: f32, tolerance: Option<f32>) -> (Solved, f64) {
     }
 }
 
-fn sweep<F>(name: &'static str, scene: &Scene, sizes: &[f32], mut error: F, runs: &mut Vec<Run>)
-where
+fn sweep<F>(
+    name: &'static str,
+    scene: &Scene,
+    (sizes, tolerances): (&[f32], &[f32]),
+    mut error: F,
+    runs: &mut Vec<Run>,
+) where
     F: FnMut(&Solved) -> (f64, Option<f64>, Option<f64>),
 {
     let mut settings: Vec<(f32, Option<f32>)> = sizes.iter().map(|&s| (s, None)).collect();
-    settings.extend(TOLERANCES.iter().map(|&t| (sizes[1], Some(t))));
+    settings.extend(tolerances.iter().map(|&t| (sizes[1], Some(t))));
     for (size, tolerance) in settings {
         let (solved, seconds) = run(scene, size, tolerance);
         let (e, raw, noise) = error(&solved);
@@ -553,6 +560,15 @@ fn main() {
         seed_study(n);
         return;
     }
+    // `--quick [PNG]`: two coarse sizes and one tolerance per scene, so that CI
+    // can run the whole example in seconds (.ci/docs-figures --quick).
+    let quick = args.first().map(String::as_str) == Some("--quick");
+    let args = if quick { &args[1..] } else { &args[..] };
+    let (cornell_sizes, shadow_sizes, tolerances): (&[f32], &[f32], &[f32]) = if quick {
+        (&[0.1, 0.05], &[0.2, 0.1], &[0.1])
+    } else {
+        (&CORNELL_SIZES, &SHADOW_SIZES, &TOLERANCES)
+    };
     let mut runs = Vec::new();
 
     let cornell = Scene::load(&root().join("scenes/cornell-box.ron")).unwrap();
@@ -560,7 +576,7 @@ fn main() {
     sweep(
         "cornell-box",
         &cornell,
-        &CORNELL_SIZES,
+        (cornell_sizes, tolerances),
         |s| {
             let e = cornell_error(s, &reference);
             if e.used != reference.points.len() {
@@ -576,7 +592,7 @@ fn main() {
     sweep(
         "sharp-shadow",
         &shadow,
-        &SHADOW_SIZES,
+        (shadow_sizes, tolerances),
         |s| (shadow_error(s, &points, &exact), None, None),
         &mut runs,
     );

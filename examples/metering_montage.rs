@@ -4,6 +4,8 @@
 //! log-average, Ward, fixed).
 //!
 //!     cargo run --release --example metering_montage -- docs/metering.png
+//!
+//! (`-- --quick PNG` draws small tiles on a coarse mesh, for CI.)
 
 use diffusor::color::srgb_u8;
 use diffusor::scene::MeteringMode;
@@ -11,9 +13,16 @@ use diffusor::{pipeline, scene::Scene};
 use std::path::{Path, PathBuf};
 
 fn main() -> Result<(), diffusor::Error> {
+    // `--quick PNG`: 32-pixel tiles on a 100 mm mesh, so that CI can run it in
+    // seconds (.ci/docs-figures --quick).
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let quick = args.first().map(String::as_str) == Some("--quick");
+    if quick {
+        args.remove(0);
+    }
     let out = PathBuf::from(
-        std::env::args()
-            .nth(1)
+        args.first()
+            .cloned()
             .unwrap_or_else(|| "docs/metering.png".into()),
     );
     let base = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"))?;
@@ -25,11 +34,11 @@ fn main() -> Result<(), diffusor::Error> {
         MeteringMode::Ward,
         MeteringMode::Fixed(8.6),
     ];
-    let size = 160u32;
+    let (size, element_size) = if quick { (32u32, 0.1) } else { (160u32, 0.04) };
     let mut canvas = image::RgbImage::new(size * rooms.len() as u32, size * modes.len() as u32);
     for (col, (name, factor)) in rooms.iter().enumerate() {
         let mut scene = base.clone();
-        scene.element_size = 0.04;
+        scene.element_size = element_size;
         scene.camera.width = size;
         scene.camera.height = size;
         for m in &mut scene.materials {
