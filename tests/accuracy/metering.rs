@@ -184,7 +184,7 @@ fn m_matches_the_reference_median_in_strong_gradients() {
         "(grid: (5, 5), gather: (direct_samples: 16, indirect_samples: 256))",
     ));
     let r = pipeline::render(&scene, |_| true).unwrap();
-    let reference = Reference::new(&r.mesh, &r.caster, 99);
+    let reference = Reference::new(&r.mesh, 99);
     let (mut lo, mut hi, mut refs) = (Vec::new(), Vec::new(), Vec::new());
     let mut spread = (f32::INFINITY, 0.0f32);
     for (i, d) in r.metering.diffusors.iter().enumerate() {
