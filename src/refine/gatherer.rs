@@ -15,30 +15,8 @@ use crate::scene::SolverSettings;
 use crate::solve::SolverState;
 use glam::Vec3;
 
-/// A gather that becomes a vertex's value samples each reflector with this
-/// many times its shooter cells.
+/// A gather samples each reflector with this many times its shooter cells.
 pub const GATHER_CELLS_FACTOR: usize = 4;
-
-/// The split tolerance at which a probe samples each reflector with
-/// `shooter_cells` cells (a factor of 1).
-///
-/// A probe only decides whether its leaf splits: its gather is compared with
-/// the interpolation against `tolerance` × the mean irradiance, so its noise
-/// need only be small against that threshold. Sampling noise falls as
-/// 1/√cells, so the cells a probe needs grow as 1/tolerance²: at this
-/// tolerance (the default, 0.05) one times the cells decides as well as four
-/// times (Cornell box, solver seeds 0–3: mean error 1.118 % against 1.146 %,
-/// in 0.67 of the time, docs/performance.md), and finer tolerances get up to
-/// [`GATHER_CELLS_FACTOR`], what they had before.
-pub const PROBE_TOLERANCE_AT_ONE: f32 = 0.05;
-
-/// How many times the shooter cells a probe at split tolerance `tolerance`
-/// samples each reflector with: (PROBE_TOLERANCE_AT_ONE / tolerance)²
-/// rounded up, within 1 ..= [`GATHER_CELLS_FACTOR`].
-pub fn probe_cells_factor(tolerance: f32) -> usize {
-    let f = (PROBE_TOLERANCE_AT_ONE / tolerance).powi(2).ceil();
-    (f.max(1.0) as usize).min(GATHER_CELLS_FACTOR)
-}
 
 /// Shooters are dominant when they are emitters with at least this share of the
 /// strongest emitter's power.
@@ -67,8 +45,7 @@ pub(super) struct Gatherer<'a> {
 pub(super) type Seen = [(Vec3, Vec3); MAX_DOMINANT];
 
 impl<'a> Gatherer<'a> {
-    /// A gatherer from the shots `state` has taken on `mesh`, sampling each
-    /// reflector with `reflector_factor` × `shooter_cells` cells; `round` keys
+    /// A gatherer from the shots `state` has taken on `mesh`; `round` keys
     /// the jitter of the patches that have not shot yet and of the resampling.
     pub(super) fn new(
         mesh: &'a Mesh,
@@ -76,7 +53,6 @@ impl<'a> Gatherer<'a> {
         settings: &SolverSettings,
         state: &SolverState,
         round: u64,
-        reflector_factor: usize,
     ) -> Self {
         // Already-shot irradiance E − ΔE: with ρ (and Le where the emission was
         // shot) it is the radiosity every past shot together has sent.
@@ -106,16 +82,14 @@ impl<'a> Gatherer<'a> {
                     random::hash(settings.seed, &[0x4e47_4154, round, j as u64])
                 });
                 // A reflector shot several times, each with its own jitter, so
-                // the vertices it lit average several sample patterns: a
-                // gather that becomes a vertex's value takes
-                // GATHER_CELLS_FACTOR times the cells to be as smooth (a
-                // probe, fewer: `probe_cells_factor`). An emitter shot its
-                // emission once, with this seed.
+                // the vertices it lit average several sample patterns: one
+                // gather of it takes GATHER_CELLS_FACTOR times the cells to be
+                // as smooth. An emitter shot its emission once, with this seed.
                 let emitter = mesh.patches[j as usize].emission.max_element() > 0.0;
                 let cells = if emitter {
                     settings.shooter_cells
                 } else {
-                    settings.shooter_cells * reflector_factor
+                    settings.shooter_cells * GATHER_CELLS_FACTOR
                 };
                 let shot = shot_of(j, cells, seed);
                 shot.vertex_radiosity
@@ -304,25 +278,8 @@ mod tests {
         let caster = RayCaster::new(&mesh);
         let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
         solver.run_until(|_| true);
-        let gatherer = Gatherer::new(
-            &mesh,
-            &caster,
-            &s.solver,
-            solver.state(),
-            1,
-            GATHER_CELLS_FACTOR,
-        );
+        let gatherer = Gatherer::new(&mesh, &caster, &s.solver, solver.state(), 1);
         check(&mesh, &solver, &gatherer);
-    }
-
-    #[test]
-    fn probes_take_more_cells_as_the_tolerance_tightens() {
-        assert_eq!(probe_cells_factor(PROBE_TOLERANCE_AT_ONE), 1);
-        assert_eq!(probe_cells_factor(0.1), 1);
-        // (0.05 / 0.035)² = 2.04 → 3.
-        assert_eq!(probe_cells_factor(0.035), 3);
-        assert_eq!(probe_cells_factor(0.025), GATHER_CELLS_FACTOR);
-        assert_eq!(probe_cells_factor(0.001), GATHER_CELLS_FACTOR);
     }
 
     #[test]

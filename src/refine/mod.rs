@@ -21,9 +21,7 @@ mod carry_over;
 mod gatherer;
 mod split_decision;
 
-pub use gatherer::{
-    DOMINANT_SHARE, GATHER_CELLS_FACTOR, MAX_DOMINANT, PROBE_TOLERANCE_AT_ONE, probe_cells_factor,
-};
+pub use gatherer::{DOMINANT_SHARE, GATHER_CELLS_FACTOR, MAX_DOMINANT};
 pub use split_decision::{NOISE_MARGIN, PARTLY_VISIBLE};
 
 use carry_over::{book_regathered, carry_over, new_vertices};
@@ -285,15 +283,12 @@ impl Rounds<'_> {
         mesh: &Mesh,
         solver: &ProgressiveSolver,
     ) -> std::result::Result<Split, RefinementStop> {
-        let factor = probe_cells_factor(self.meshing.tolerance);
-        let round = self.stats.rounds as u64;
         let gatherer = Gatherer::new(
             mesh,
             self.caster,
             self.settings,
             solver.state(),
-            round,
-            factor,
+            self.stats.rounds as u64,
         );
         let probed = probe_leaves(
             mesh,
@@ -317,21 +312,7 @@ impl Rounds<'_> {
             return Err(RefinementStop::ElementLimit);
         }
         let fresh = new_vertices(&refined, &old_to_new);
-        // A probe sampled more coarsely than a vertex's value must be is
-        // gathered again where it becomes a vertex.
-        let values = if factor == GATHER_CELLS_FACTOR {
-            self.gather_fresh(&refined, &fresh, Some(&probed), &gatherer)
-        } else {
-            let finer = Gatherer::new(
-                mesh,
-                self.caster,
-                self.settings,
-                solver.state(),
-                round,
-                GATHER_CELLS_FACTOR,
-            );
-            self.gather_fresh(&refined, &fresh, None, &finer)
-        };
+        let values = self.gather_fresh(&refined, &fresh, &probed, &gatherer);
         self.stats.splits += splits;
         Ok(Split {
             mesh: refined,
@@ -360,24 +341,19 @@ impl Rounds<'_> {
     }
 
     /// Irradiance at the `fresh` vertices of `refined`, W·m⁻²: a probed
-    /// node's gather is its vertex's value when `reused` holds the probes
-    /// (gathered as finely as a vertex needs), the rest are gathered now.
+    /// node's gather is its vertex's value, the rest are gathered now.
     fn gather_fresh(
         &mut self,
         refined: &Mesh,
         fresh: &[u32],
-        reused: Option<&Probed>,
+        probed: &Probed,
         gatherer: &Gatherer,
     ) -> Vec<Vec3> {
-        let probed_value = |v: u32| {
-            let vertex = &refined.vertices[v as usize];
-            reused.and_then(|p| p.values.get(&(vertex.piece, vertex.node)).copied())
-        };
         let gathered: Vec<Option<(Vec3, u64)>> = fresh
             .par_iter()
             .map_init(EdgeCache::default, |cache, &v| {
                 let vertex = &refined.vertices[v as usize];
-                match probed_value(v) {
+                match probed.values.get(&(vertex.piece, vertex.node)) {
                     Some(_) => None,
                     None => Some(gatherer.at(vertex.piece, vertex.position, cache)),
                 }
@@ -388,7 +364,10 @@ impl Rounds<'_> {
             .zip(&gathered)
             .map(|(&v, g)| match g {
                 Some((e, _)) => *e,
-                None => probed_value(v).expect("not gathered now, so probed"),
+                None => {
+                    let vertex = &refined.vertices[v as usize];
+                    probed.values[&(vertex.piece, vertex.node)]
+                }
             })
             .collect();
         let new_points = gathered.iter().flatten().count() as u64;
