@@ -7,7 +7,8 @@
 //!   stratified area samples with shadow rays, each weighted by its kernel
 //!   cosθ·cosθ'/r² (so V̂ = 1 reproduces the exact unoccluded value, and no sample
 //!   variance is spent on geometry). The sample count grows with the emitter's
-//!   solid angle seen from x.
+//!   solid angle seen from x. Point and spot lights add their exact
+//!   I(ω)·cosθ/r²·V, one shadow ray each ([`crate::form_factor::point_light`]).
 //! - **indirect**, by stratified cosine-distributed rays: E = π·mean(L_r), where L_r
 //!   is the *reflected* radiance ρ(E + ambient)/π the solution shows at the hit
 //!   point. Emission is never read here: it is all in the direct term, so nothing
@@ -17,6 +18,7 @@
 //! Every random number is a hash of (seed, point key, sample): deterministic for
 //! any thread count.
 
+use crate::form_factor::point_light;
 use crate::lambert;
 use crate::mesh::{Mesh, RECEIVER_LIFT};
 use crate::random;
@@ -101,6 +103,11 @@ impl<'a> FinalGather<'a> {
     fn direct(&self, x: Vec3, n: Vec3, own: u32, key: u64) -> (Vec3, Vec3) {
         let mut sum = Vec3::ZERO;
         let mut var = Vec3::ZERO;
+        for light in &self.mesh.point_lights {
+            let (e, cast) = point_light::irradiance_at(light, self.caster, x, n, own);
+            self.caster.count_rays(cast as u64);
+            sum += e;
+        }
         for &pi in &self.emitters {
             let piece = &self.mesh.pieces[pi as usize];
             let patch = &self.mesh.patches[piece.patch as usize];

@@ -163,10 +163,11 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
     for w in super::mesh_warning_lines(&mesh.warnings, all) {
         let _ = writeln!(s, "  {w}");
     }
-    if !scene.punctual_lights.is_empty() {
+    if !scene.point_lights.is_empty() || !scene.punctual_lights.is_empty() {
         let _ = writeln!(
             s,
-            "punctual lights: {} (not used: point/spot lights are not supported yet)",
+            "point/spot lights: {} lit ({} glTF punctual lights read)",
+            scene.point_lights.len(),
             scene.punctual_lights.len()
         );
     }

@@ -4,8 +4,10 @@
 //! unshot radiosity of the element under its sample point. A
 //! [`FormFactorEstimator`] turns a shot into the irradiance it delivers to every
 //! mesh vertex. One estimator per file; [`SourceToVertex`] is the default,
-//! [`Shooting`] (Monte Carlo shooting) the alternative.
+//! [`Shooting`] (Monte Carlo shooting) the alternative. Point and spot lights
+//! need no shot: [`point_light`] gives their exact direct irradiance.
 
+pub mod point_light;
 mod shooting;
 mod vertex;
 

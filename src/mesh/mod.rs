@@ -28,7 +28,7 @@ pub mod quadtree;
 pub mod surface;
 
 use crate::error::{Error, Result};
-use crate::scene::{MAX_ELEMENTS, Scene};
+use crate::scene::{MAX_ELEMENTS, PointLight, Scene};
 use glam::{Vec2, Vec3};
 use polygon::PieceShape;
 use quadtree::{Cell, NO_VERTEX};
@@ -303,6 +303,9 @@ pub struct Mesh {
     pub scene_diagonal: f32,
     /// Target element edge length used, metres.
     pub element_size: f32,
+    /// The scene's point and spot lights ([`Scene::point_lights`]): on no
+    /// patch, they shoot first ([`crate::form_factor::point_light`]).
+    pub point_lights: Vec<PointLight>,
 }
 
 impl Mesh {
@@ -321,6 +324,7 @@ impl Mesh {
             skipped_faces: 0,
             scene_diagonal: diagonal,
             element_size,
+            point_lights: scene.point_lights.clone(),
         };
         // Exact duplicates (same vertex set) are kept once: two coincident patches
         // would each shoot and receive, doubling that surface's power.

@@ -7,7 +7,7 @@
 //! also have to keep each shot's frozen radiosity field.
 
 use crate::color::luminance;
-use crate::form_factor::{EdgeCache, Shot, SourceToVertex};
+use crate::form_factor::{EdgeCache, Shot, SourceToVertex, point_light};
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
@@ -46,7 +46,8 @@ pub const DOMINANT_SHARE: f32 = 0.1;
 /// Dominant shooters watched for partial visibility at most (the strongest).
 pub const MAX_DOMINANT: usize = 4;
 /// Gathers irradiance at any surface point from every patch's already-shot
-/// radiosity Le·[shot] + ρ(E − ΔE), with the source-to-vertex estimator.
+/// radiosity Le·[shot] + ρ(E − ΔE), with the source-to-vertex estimator, plus
+/// the exact direct irradiance of the point lights that have shot.
 pub(super) struct Gatherer<'a> {
     mesh: &'a Mesh,
     caster: &'a RayCaster,
@@ -60,6 +61,9 @@ pub(super) struct Gatherer<'a> {
     /// The dominant shooters' shots again with other jitter: their visibility
     /// sampled anew, to measure its noise.
     resampled: Vec<Shot>,
+    /// How many of the mesh's point lights have shot (their direct light is
+    /// part of every gather).
+    point_lights: usize,
 }
 
 /// What a gather at a point saw of each dominant shooter: the irradiance it
@@ -160,6 +164,7 @@ impl<'a> Gatherer<'a> {
             reachable,
             dominant,
             resampled,
+            point_lights: state.point_lights_shot,
         }
     }
 
@@ -171,7 +176,8 @@ impl<'a> Gatherer<'a> {
         cache: &mut EdgeCache,
     ) -> (Vec3, u64, Seen) {
         let mut seen = [(Vec3::ZERO, Vec3::ZERO); MAX_DOMINANT];
-        let mut total = (Vec3::ZERO, 0);
+        let mut total =
+            point_light::gathered_at(self.mesh, self.caster, self.point_lights, piece, p);
         for (k, (shot, reach)) in self.shots.iter().zip(&self.reachable).enumerate() {
             let (e, tally) =
                 self.estimator

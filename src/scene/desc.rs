@@ -34,6 +34,35 @@ pub struct SceneDesc {
     /// Incident light metering settings.
     #[serde(default)]
     pub metering: MeteringDesc,
+    /// Point and spot lights (besides emitting materials).
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+}
+
+/// A point or spot light (see [`crate::scene::PointLight`] for the falloff).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum LightDesc {
+    /// Light from a point, the same in every direction.
+    Point {
+        /// Position, metres.
+        position: [f32; 3],
+        /// Radiant intensity per RGB channel, W·sr⁻¹, ≥ 0.
+        intensity: [f32; 3],
+    },
+    /// A cone of light with a smooth edge.
+    Spot {
+        /// Position, metres.
+        position: [f32; 3],
+        /// The axis the spot points along (any length > 0).
+        direction: [f32; 3],
+        /// Radiant intensity on the axis per RGB channel, W·sr⁻¹, ≥ 0.
+        intensity: [f32; 3],
+        /// Half-angle of full intensity, degrees, in (0, outer].
+        inner_angle_degrees: f32,
+        /// Half-angle beyond which there is no light, degrees, in [inner, 90].
+        outer_angle_degrees: f32,
+    },
 }
 
 /// A Lambertian material.

@@ -13,7 +13,10 @@
 //! value OBJ's `Ke` carries. A primitive without a material gets the default
 //! grey (glTF's own default, white, would be clamped to almost 1 and is no
 //! model's intent). The first perspective camera met in the walk is the view;
-//! `KHR_lights_punctual` lights are kept as [`PunctualLight`]s.
+//! `KHR_lights_punctual` lights are kept as [`PunctualLight`]s; the point and
+//! spot ones are lit as [`PointLight`]s ([`PunctualLight::as_point_light`]:
+//! candela / [`LUMENS_PER_WATT`] per channel), directional ones are not (a
+//! warning says so).
 //!
 //! A model can come from anywhere: every accessor read is checked against its
 //! buffer before the crate reads it, and a texture that is missing or cannot
@@ -21,6 +24,7 @@
 
 use super::desc::{CameraDesc, DEFAULT_IMAGE_SIZE};
 use super::import_warnings::{ImportWarning, WarningKind};
+use super::lights::{LUMENS_PER_WATT, PointLight, SpotCone};
 use super::{Face, Material, Model, SceneObject};
 use crate::error::{Error, Result};
 use glam::{Mat4, Vec3};
@@ -189,17 +193,21 @@ pub(super) fn load(path: &Path) -> Result<Imported> {
             "the default scene has no triangles (no node with a triangle mesh)".into(),
         ));
     }
-    if !lights.is_empty() {
+    let unlit: Vec<&PunctualLight> = lights
+        .iter()
+        .filter(|l| l.as_point_light().is_none())
+        .collect();
+    if !unlit.is_empty() {
         reader.warnings.push(ImportWarning {
             kind: WarningKind::PunctualLightsUnused,
             file: path.to_owned(),
             line: None,
             detail: format!(
                 "{} KHR_lights_punctual lights ({})",
-                lights.len(),
-                lights
+                unlit.len(),
+                unlit
                     .iter()
-                    .map(|l: &PunctualLight| l.name.as_str())
+                    .map(|l| l.name.as_str())
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
@@ -466,6 +474,43 @@ impl Reader<'_> {
             fov_y_degrees: p.yfov().to_degrees(),
             width,
             height,
+        })
+    }
+}
+
+impl PunctualLight {
+    /// The point or spot light this is, in W·sr⁻¹: `color` × `intensity` (cd)
+    /// / [`LUMENS_PER_WATT`] per channel; a spot's cone angles are clamped to
+    /// 0 ≤ inner ≤ outer ≤ π/2 as glTF requires. `range` is not used: the
+    /// light falls off as 1/r² everywhere. `None` for a directional light and
+    /// for a light whose numbers are not finite and ≥ 0 (or whose spot axis
+    /// is zero).
+    pub fn as_point_light(&self) -> Option<PointLight> {
+        let intensity = self.intensity / LUMENS_PER_WATT;
+        if !(self.position.is_finite() && intensity.is_finite() && intensity.min_element() >= 0.0) {
+            return None;
+        }
+        let spot = match self.kind {
+            PunctualKind::Directional => return None,
+            PunctualKind::Point => None,
+            PunctualKind::Spot { inner, outer } => {
+                if !(inner.is_finite() && outer.is_finite() && self.direction.length() > 0.5) {
+                    return None;
+                }
+                let outer = outer.clamp(0.0, std::f32::consts::FRAC_PI_2);
+                let inner = inner.clamp(0.0, outer);
+                Some(SpotCone {
+                    direction: self.direction.normalize(),
+                    cos_inner: inner.cos(),
+                    cos_outer: outer.cos(),
+                })
+            }
+        };
+        Some(PointLight {
+            name: self.name.clone(),
+            position: self.position,
+            intensity,
+            spot,
         })
     }
 }

@@ -26,7 +26,8 @@ pub enum WarningKind {
     NotSurfaces,
     /// A texture that is missing or cannot be decoded: the factor alone.
     TextureUnread,
-    /// glTF punctual lights, kept on the scene but not lit yet.
+    /// glTF directional lights (and unusable punctual ones), kept on the
+    /// scene but not lit.
     PunctualLightsUnused,
     /// A glTF camera diffusor cannot use (orthographic): the framing camera.
     CameraUnused,
@@ -46,7 +47,7 @@ impl WarningKind {
             WarningKind::NotSurfaces => "skipped: only faces take part in radiosity",
             WarningKind::TextureUnread => "used the factor alone",
             WarningKind::PunctualLightsUnused => {
-                "not used yet: point/spot lights are not supported"
+                "not lit: directional lights are not supported (point and spot lights are)"
             }
             WarningKind::CameraUnused => "used the framing camera",
         }
@@ -62,7 +63,7 @@ impl WarningKind {
             WarningKind::ReflectanceClamped => "materials with a reflectance ≥ 1",
             WarningKind::NotSurfaces => "points or lines",
             WarningKind::TextureUnread => "textures not read",
-            WarningKind::PunctualLightsUnused => "punctual lights",
+            WarningKind::PunctualLightsUnused => "punctual lights not lit",
             WarningKind::CameraUnused => "cameras not used",
         }
     }

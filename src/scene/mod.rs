@@ -15,6 +15,7 @@
 pub mod desc;
 mod gltf;
 mod import_warnings;
+mod lights;
 mod obj;
 mod obj_scan;
 mod overrides;
@@ -23,6 +24,7 @@ mod shapes;
 
 pub use gltf::{PunctualKind, PunctualLight};
 pub use import_warnings::{ImportWarning, WarningKind, strict_error, summary};
+pub use lights::{LUMENS_PER_WATT, PointLight, SpotCone};
 pub use overrides::Overrides;
 pub use settings::{
     Clip, DiffusorMount, EstimatorKind, Facing, FarFieldRule, GatherSettings, MAX_ELEMENTS,
@@ -164,9 +166,12 @@ pub struct Scene {
     /// What a forgiving import of an OBJ/MTL or glTF model assumed, in file
     /// order (empty for a scene of built-in shapes).
     pub warnings: Vec<ImportWarning>,
-    /// A glTF model's `KHR_lights_punctual` lights, in world space. Not lit
-    /// yet: the solver has no point lights (a warning says so).
+    /// A glTF model's `KHR_lights_punctual` lights, in world space, as the
+    /// file gave them (the point and spot ones are also in `point_lights`).
     pub punctual_lights: Vec<PunctualLight>,
+    /// Point and spot lights: the scene file's `lights`, then a glTF model's
+    /// point and spot lights converted to W·sr⁻¹ ([`LUMENS_PER_WATT`]).
+    pub point_lights: Vec<PointLight>,
 }
 
 /// What a model file or a scene's objects make: faces, materials and what the
@@ -273,6 +278,17 @@ impl Scene {
             return Err(scene_error("the scene's bounding box is empty or infinite"));
         }
         let camera = camera(desc.camera.as_ref(), overrides, min, max)?;
+        let mut point_lights = desc
+            .lights
+            .iter()
+            .enumerate()
+            .map(|(i, l)| PointLight::checked(i, l))
+            .collect::<Result<Vec<_>>>()?;
+        point_lights.extend(
+            punctual_lights
+                .iter()
+                .filter_map(PunctualLight::as_point_light),
+        );
         let element_size = settings::element_size(&desc.mesh, diagonal)?;
         let meshing = Meshing::checked(&desc.mesh, diagonal)?;
         let solver = SolverSettings::checked(&desc.solver)?;
@@ -293,6 +309,7 @@ impl Scene {
             metering: MeteringSettings::checked(&desc.metering)?,
             warnings,
             punctual_lights,
+            point_lights,
         })
     }
 
@@ -331,6 +348,7 @@ fn bare_model() -> SceneDesc {
         mesh: Default::default(),
         solver: Default::default(),
         metering: Default::default(),
+        lights: Vec::new(),
     }
 }
 

@@ -11,9 +11,15 @@
 //! where `lost` is the power a shot sent that no receiver took: what escapes
 //! through openings, plus the form factors' quadrature error (in a closed scene
 //! it is that error alone, and may have either sign).
+//!
+//! Point and spot lights ([`Mesh::point_lights`]) shoot first, once each, in
+//! order: a shot that delivers every vertex the light's exact direct irradiance
+//! ([`point_light`]), added to E and ΔE as a patch shot's is, so the surfaces
+//! it lit shoot on. A light's power Φ = ∫ I(ω) dω is emitted, and counts as
+//! unshot until it shoots; what no vertex took is lost.
 
 use crate::error::{Error, Result};
-use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex};
+use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex, point_light};
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
@@ -129,6 +135,9 @@ pub struct SolverState {
     /// re-gather of new vertices samples an emitter as its emission shot did,
     /// so that new and old vertices see the same shadow samples and agree).
     pub first_shot_seeds: Vec<Option<u64>>,
+    /// How many of the mesh's point lights have shot (they shoot first, in
+    /// order).
+    pub point_lights_shot: usize,
 }
 
 /// The progressive refinement solver.
@@ -174,11 +183,12 @@ impl<'a> ProgressiveSolver<'a> {
             .iter()
             .map(|p| PI * p.emission.as_dvec3() * p.area as f64)
             .collect();
-        let emitted: DVec3 = patch_power.iter().sum();
+        let emitted: DVec3 = patch_power.iter().sum::<DVec3>()
+            + mesh.point_lights.iter().map(|l| l.power()).sum::<DVec3>();
         if emitted.element_sum() <= 0.0 {
             return Err(Error::invalid(
                 "scene",
-                "nothing emits light: give a material an `emission` (or an MTL `Ke`)",
+                "nothing emits light: give a material an `emission` (or an MTL `Ke`), or add a light to `lights`",
             ));
         }
         let n = mesh.vertices.len();
@@ -199,6 +209,7 @@ impl<'a> ProgressiveSolver<'a> {
                 lost: DVec3::ZERO,
                 shots: 0,
                 first_shot_seeds: vec![None; mesh.patches.len()],
+                point_lights_shot: 0,
             },
             total_area: mesh.patches.iter().map(|p| p.area as f64).sum(),
             patch_magnitude: patch_power.clone(),
@@ -219,6 +230,7 @@ impl<'a> ProgressiveSolver<'a> {
         if state.irradiance.len() != mesh.vertices.len()
             || state.unshot.len() != mesh.vertices.len()
             || state.emission_pending.len() != mesh.patches.len()
+            || state.point_lights_shot > mesh.point_lights.len()
         {
             return Err(Error::invalid(
                 "solver state",
@@ -271,7 +283,10 @@ impl<'a> ProgressiveSolver<'a> {
     /// ambient term is off), W·m⁻².
     pub fn ambient(&self) -> Vec3 {
         if self.settings.ambient {
-            ambient_irradiance(self.mesh, self.patch_power.iter().sum())
+            ambient_irradiance(
+                self.mesh,
+                self.patch_power.iter().sum::<DVec3>() + self.pending_light_power(),
+            )
         } else {
             Vec3::ZERO
         }
@@ -280,11 +295,21 @@ impl<'a> ProgressiveSolver<'a> {
     /// Unshot power / emitted power, channels summed. With overshooting, unshot
     /// power may be negative; its magnitude counts.
     pub fn unshot_fraction(&self) -> f64 {
-        self.selection_power()
+        (self
+            .selection_power()
             .iter()
             .map(|p| p.abs().element_sum())
             .sum::<f64>()
+            + self.pending_light_power().element_sum())
             / self.state.emitted.element_sum()
+    }
+
+    /// The power of the point lights that have not shot yet, W per channel.
+    fn pending_light_power(&self) -> DVec3 {
+        self.mesh.point_lights[self.state.point_lights_shot..]
+            .iter()
+            .map(|l| l.power())
+            .sum()
     }
 
     /// What shooter selection and stopping look at: the unshot power, or with
@@ -297,9 +322,18 @@ impl<'a> ProgressiveSolver<'a> {
         }
     }
 
-    /// Takes one shot from the patch with the most unshot power (in magnitude).
+    /// Takes one shot: the next point light that has not shot, else the patch
+    /// with the most unshot power (in magnitude).
     pub fn shoot_once(&mut self, delta: &mut [Vec3]) {
         let mesh = self.mesh;
+        if let Some(light) = mesh.point_lights.get(self.state.point_lights_shot) {
+            point_light::distribute(light, mesh, self.caster, delta);
+            let received = self.receive(delta);
+            self.state.lost += light.power() - received;
+            self.state.point_lights_shot += 1;
+            self.state.shots += 1;
+            return;
+        }
         let (j, _) = self.selection_power().iter().enumerate().fold(
             (0, f64::NEG_INFINITY),
             |best, (i, p)| {
@@ -345,7 +379,15 @@ impl<'a> ProgressiveSolver<'a> {
         self.state.unshot[first..end].fill(Vec3::ZERO - over);
 
         self.estimator.distribute(&shot, mesh, self.caster, delta);
+        let received = self.receive(delta);
+        self.state.lost += removed - received;
+        self.state.shots += 1;
+    }
 
+    /// Adds what a shot delivered (`delta`, per vertex) to E and ΔE and to the
+    /// receiving patches' unshot power; returns the power received.
+    fn receive(&mut self, delta: &[Vec3]) -> DVec3 {
+        let mesh = self.mesh;
         let mut received = DVec3::ZERO;
         for (v, d) in delta.iter().enumerate() {
             if *d == Vec3::ZERO {
@@ -365,8 +407,7 @@ impl<'a> ProgressiveSolver<'a> {
                 self.patch_magnitude[patch] += rho * change * vertex.area_weight as f64;
             }
         }
-        self.state.lost += removed - received;
-        self.state.shots += 1;
+        received
     }
 
     /// Shoots until the residual, the shot limit, or until `observer` returns
@@ -411,7 +452,7 @@ impl<'a> ProgressiveSolver<'a> {
             let rho = mesh.patches[mesh.pieces[vertex.piece as usize].patch as usize].reflectance;
             absorbed += ((Vec3::ONE - rho) * *e).as_dvec3() * vertex.area_weight as f64;
         }
-        let unshot: DVec3 = self.patch_power.iter().sum();
+        let unshot: DVec3 = self.patch_power.iter().sum::<DVec3>() + self.pending_light_power();
         let unshot_fraction = self.unshot_fraction();
         let ambient = if self.settings.ambient {
             ambient_irradiance(mesh, unshot)

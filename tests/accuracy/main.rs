@@ -13,6 +13,7 @@ mod cornell_box;
 mod final_gather;
 mod form_factors;
 mod furnace;
+mod lights;
 mod metering;
 mod metering_baselines;
 mod sharp_shadow;
