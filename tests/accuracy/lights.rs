@@ -274,18 +274,21 @@ fn the_furnace_of_a_point_light_holds() {
     }
 }
 
-/// Adaptive meshing with a point light over a black plane and a black
-/// occluder: new vertices are given the light's exact direct term, so every
+/// Adaptive meshing with a point light over a grey floor and an occluder
+/// facing up: new vertices are given the light's exact direct term, so every
 /// lit vertex of the refined floor still matches I·cos θ/r² (1e-5, as on the
-/// plain plane), shadowed ones read 0, and refinement happened at the shadow.
+/// plain plane), shadowed ones read 0, and the floor was refined. Nothing
+/// faces the floor (the occluder's front is up, its back receives nothing),
+/// so its light is the point light's alone; it is grey because refinement
+/// measures errors in reflected luminance, which a black floor has none of.
 #[test]
 fn adaptive_meshing_keeps_the_closed_form_in_the_light() {
     let text = r#"(
         materials: { "black": (reflectance: (0, 0, 0)), "grey": (reflectance: (0.5, 0.5, 0.5)) },
         objects: [
-            (name: "floor", material: "black",
+            (name: "floor", material: "grey",
              shape: Quad([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)])),
-            (name: "occluder", material: "grey",
+            (name: "occluder", material: "black",
              shape: Quad([(-0.2, 0.5, -0.2), (-0.2, 0.5, 0.2), (0.2, 0.5, 0.2), (0.2, 0.5, -0.2)])),
         ],
         lights: [Point(position: (0.1, 1.2, 0.05), intensity: (3, 3, 3))],
@@ -295,16 +298,24 @@ fn adaptive_meshing_keeps_the_closed_form_in_the_light() {
     )"#;
     let scene = scene(text);
     let (mesh, caster) = prepare(&scene);
-    let before = mesh.vertices.len();
+    let floor_vertices = |m: &Mesh| {
+        (0..m.vertices.len())
+            .filter(|&v| m.pieces[m.vertices[v].piece as usize].patch == 0)
+            .count()
+    };
+    let before = floor_vertices(&mesh);
     let refined =
         diffusor::refine::solve(mesh, &caster, &scene.solver, &scene.meshing, |_| true).unwrap();
     let (mesh, s) = (&refined.mesh, &refined.solution);
     println!(
-        "{before} → {} vertices in {} rounds",
-        mesh.vertices.len(),
+        "{before} → {} floor vertices in {} rounds",
+        floor_vertices(mesh),
         refined.stats.rounds
     );
-    assert!(mesh.vertices.len() > before, "nothing was refined");
+    assert!(
+        floor_vertices(mesh) > 2 * before,
+        "the floor was hardly refined"
+    );
     let light = DVec3::new(0.1, 1.2, 0.05);
     let floor = 0u32;
     let (mut lit, mut dark, mut worst) = (0, 0, 0.0f64);

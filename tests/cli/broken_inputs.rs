@@ -89,6 +89,15 @@ fn obj_and_mtl_errors_give_file_and_line() {
             "unknown-field.ron",
             "unknown-field.ron:12:30: Unexpected field named `colour`",
         ),
+        (
+            "light-negative-intensity.ron",
+            "lights[2]: intensity [1.0, -1.0, 1.0] must be finite and ≥ 0",
+        ),
+        (
+            "light-spot-angles.ron",
+            "lights[0]: angles must satisfy 0 < inner_angle_degrees ≤ outer_angle_degrees ≤ 90",
+        ),
+        ("light-unknown-field.ron", "Unexpected field named `radius`"),
     ] {
         let run = Command::new(env!("CARGO_BIN_EXE_diffusor"))
             .args(["info"])

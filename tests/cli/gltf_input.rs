@@ -45,8 +45,8 @@ fn gltf_and_glb_load_nodes_materials_camera_and_lights() {
                 ReflectanceClamped,
                 ReflectanceClamped,
                 NotSurfaces,
+                // The point and spot lights are lit: no warning for them.
                 TextureUnread,
-                PunctualLightsUnused
             ],
             "{file}: {:#?}",
             scene.warnings
@@ -96,6 +96,20 @@ fn gltf_and_glb_load_nodes_materials_camera_and_lights() {
         assert!(spot.position.abs_diff_eq(Vec3::new(0.0, 0.9, 0.0), 1e-6));
         assert!(spot.direction.abs_diff_eq(Vec3::NEG_Z, 1e-6));
         assert_eq!(spot.range, Some(5.0));
+        // Both are lit, in W·sr⁻¹ (candela / 683), the spot with its cone.
+        let lit = &scene.point_lights;
+        assert_eq!(lit.len(), 2);
+        assert_eq!(lit[1].name, "bulb");
+        assert!(lit[1].spot.is_none());
+        assert!(
+            lit[1]
+                .intensity
+                .abs_diff_eq(Vec3::new(100.0, 50.0, 50.0) / 683.0, 1e-7)
+        );
+        let cone = lit[0].spot.expect("the spot keeps its cone");
+        assert!((cone.cos_inner - 0.2f32.cos()).abs() < 1e-7);
+        assert!((cone.cos_outer - 0.5f32.cos()).abs() < 1e-7);
+        assert!(cone.direction.abs_diff_eq(Vec3::NEG_Z, 1e-6));
     }
 }
 

@@ -18,4 +18,6 @@ fn documented_example_is_valid() {
     assert_eq!(scene.camera.width, 640);
     assert_eq!(scene.solver.seed, 1);
     assert!((scene.element_size - 0.1).abs() < 1e-7);
+    assert_eq!(scene.point_lights.len(), 1);
+    assert!(scene.point_lights[0].spot.is_some());
 }
