@@ -347,3 +347,16 @@ fn adaptive_meshing_keeps_the_closed_form_in_the_light() {
     assert!(lit > 50 && dark > 4);
     assert!(worst < 1e-5, "worst relative error {worst}");
 }
+
+/// The bundled scene lit by lights alone loads, and its power is theirs.
+#[test]
+fn the_bundled_point_light_scene_is_lit_by_its_lights_alone() {
+    let scene = crate::support::scene_file("scenes/point-light.ron");
+    assert_eq!(scene.point_lights.len(), 2);
+    assert!(scene.materials.iter().all(|m| !m.is_emitter()));
+    let (mesh, caster) = prepare(&scene);
+    let solver = ProgressiveSolver::new(&mesh, &caster, &scene.solver).unwrap();
+    let phi: DVec3 = scene.point_lights.iter().map(|l| l.power()).sum();
+    assert!(phi.x > 0.0);
+    assert!((solver.unshot_fraction() - 1.0).abs() < 1e-12);
+}
