@@ -360,3 +360,46 @@ fn the_bundled_point_light_scene_is_lit_by_its_lights_alone() {
     assert!(phi.x > 0.0);
     assert!((solver.unshot_fraction() - 1.0).abs() < 1e-12);
 }
+
+/// The final gather's direct term includes a point light exactly: on the
+/// black plane (no indirect light) a gathered point reads I·cos θ/r² at its
+/// evaluation point, 1e-5 relative as for the solver: one exact shadow ray,
+/// no sampling noise (the indirect part reads the black floor: zero).
+#[test]
+fn the_final_gather_adds_a_point_light_exactly() {
+    use diffusor::final_gather::FinalGather;
+    use diffusor::scene::GatherSettings;
+    use glam::Vec3;
+    let scene = black_floor(
+        "Point(position: (0.3, 0.7, -0.2), intensity: (10, 5, 2.5))",
+        "(element_size: 0.25, meshing: Uniform)",
+    );
+    let (mesh, caster) = prepare(&scene);
+    let solution = ProgressiveSolver::new(&mesh, &caster, &scene.solver)
+        .unwrap()
+        .run(|_| true);
+    let g = FinalGather::new(
+        &mesh,
+        &caster,
+        &solution,
+        GatherSettings::with_indirect(64),
+        1,
+    );
+    let floor = 0u32;
+    for (k, p) in [(0.1f32, 0.2f32), (-0.7, 0.6), (0.9, -0.9)]
+        .iter()
+        .enumerate()
+    {
+        let p = Vec3::new(p.0, 0.0, p.1);
+        let got = g.gather(p, Vec3::Y, floor, k as u64);
+        let x = mesh
+            .evaluation_point(mesh.piece_of_patch_near(floor, p), p)
+            .as_dvec3();
+        let d = DVec3::new(0.3, 0.7, -0.2) - x;
+        let r2 = d.length_squared();
+        let expected = 10.0 * (d.y / r2.sqrt()) / r2;
+        let err = (got.irradiance.x as f64 - expected).abs() / expected;
+        assert!(err < 1e-5, "at {p}: {} vs {expected}", got.irradiance.x);
+        assert_eq!(got.indirect, Vec3::ZERO);
+    }
+}
