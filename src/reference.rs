@@ -28,6 +28,10 @@
 //!   then β /= q (unbiased). Paths stop on a miss, on the back of a surface
 //!   (surfaces are one-sided: their back is black), or after [`MAX_BOUNCES`]
 //!   bounces (the only bias: at most ρ_max^MAX_BOUNCES of the indirect part).
+//! - point and spot lights ([`Mesh::point_lights`]) are deltas, which no
+//!   continuation ray can meet: each path vertex adds β · I(ω) cosθ_y / r²
+//!   for each light it sees (one shadow ray each), written here from the
+//!   light's definition, not taken from `form_factor`.
 //!
 //! ## Determinism
 //! Every random number is a pure function of (seed, point index, sample index,
@@ -237,6 +241,7 @@ impl<'a> Reference<'a> {
         let mut total = Vec3::ZERO;
         for bounce in 0..=MAX_BOUNCES {
             total += beta * self.next_event(y, normal, on, key(bounce, NEE_CHOICE));
+            total += beta * self.point_lights(y, normal, on);
             if bounce == MAX_BOUNCES {
                 break;
             }
@@ -270,6 +275,25 @@ impl<'a> Reference<'a> {
             on = hit.patch;
         }
         total
+    }
+
+    /// Direct irradiance at `y` (normal `n`, on patch `on`) from every point
+    /// and spot light: I(ω)·cosθ_y/r², if the segment to it is free.
+    fn point_lights(&self, y: Vec3, n: Vec3, on: u32) -> Vec3 {
+        let mut e = Vec3::ZERO;
+        for light in &self.mesh.point_lights {
+            let d = light.position - y;
+            let r2 = d.length_squared();
+            if r2 <= 0.0 {
+                continue;
+            }
+            let cos_y = n.dot(d) / r2.sqrt();
+            if cos_y <= 0.0 || self.caster.occluded(y, light.position, on, on) {
+                continue;
+            }
+            e += light.intensity_towards(-d / r2.sqrt()) * (cos_y / r2);
+        }
+        e
     }
 
     /// Direct irradiance estimate at `y` (normal `n`, on patch `on`) from one

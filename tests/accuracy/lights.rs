@@ -403,3 +403,69 @@ fn the_final_gather_adds_a_point_light_exactly() {
         assert_eq!(got.indirect, Vec3::ZERO);
     }
 }
+
+/// The Monte Carlo reference sees point lights too: on the black plane its
+/// paths end at the first vertex, so it reads I·cos θ/r² exactly (1e-5, as
+/// the solver), and in the lit box (ρ = 0.5) it agrees with the solver.
+///
+/// Box tolerance: 4 standard errors of the reference (σ ≈ 1 % of E with 4096
+/// paths) plus 0.5 % of E for the solver's own mesh error at h = 1/32 m,
+/// whose mean the furnace test above bounds at 1.5e-3. Measured: −1.2 … +1.1 %,
+/// each within 1.3 σ, so the reference cannot resolve the solver's error
+/// here; what the test checks is that neither misses or doubles the light.
+#[test]
+fn the_reference_agrees_with_the_solver_under_a_point_light() {
+    use diffusor::reference::Reference;
+    use glam::Vec3;
+    let scene = black_floor(
+        "Point(position: (0.3, 0.7, -0.2), intensity: (10, 5, 2.5))",
+        "(element_size: 0.25, meshing: Uniform)",
+    );
+    let (mesh, caster) = prepare(&scene);
+    let reference = Reference::new(&mesh, &caster, 5);
+    let p = Vec3::new(-0.4, 0.0, 0.3);
+    let got = reference.irradiance(p, Vec3::Y, Some(0), 16, 0);
+    let x = mesh
+        .evaluation_point(mesh.piece_of_patch_near(0, p), p)
+        .as_dvec3();
+    let d = DVec3::new(0.3, 0.7, -0.2) - x;
+    let r2 = d.length_squared();
+    let expected = 10.0 * (d.y / r2.sqrt()) / r2;
+    assert!((got.irradiance[0] - expected).abs() < 1e-5 * expected);
+    assert_eq!(got.std_error[0], 0.0);
+
+    let scene = lit_box(0.5, "", 0.03125);
+    let (mesh, s) = solved(&scene);
+    let caster = diffusor::ray_caster::RayCaster::new(&mesh);
+    let reference = Reference::new(&mesh, &caster, 5);
+    for (k, (p, n)) in [
+        (Vec3::new(0.5, 0.0, 0.5), Vec3::Y),
+        (Vec3::new(0.2, 1.0, 0.7), Vec3::NEG_Y),
+        (Vec3::new(1.0, 0.3, 0.2), Vec3::NEG_X),
+        (Vec3::new(0.6, 0.8, 0.0), Vec3::Z),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let solver = crate::support::irradiance(&mesh, &s, p, n).as_dvec3();
+        let piece = crate::support::piece_at(&mesh, p, n, 1e-4);
+        let patch = mesh.pieces[piece as usize].patch;
+        let r = reference.irradiance(p, n, Some(patch), 4096, k as u64);
+        for c in 0..3 {
+            let (e, sigma) = (r.irradiance[c], r.std_error[c]);
+            let diff = (solver[c] - e).abs();
+            if c == 0 {
+                println!(
+                    "at {p}: solver {:.4}, reference {e:.4} ± {sigma:.4}: {:+.2} %",
+                    solver[c],
+                    100.0 * (solver[c] - e) / e
+                );
+            }
+            assert!(
+                diff < 4.0 * sigma + 0.005 * e,
+                "at {p}, channel {c}: {} vs {e} ± {sigma}",
+                solver[c]
+            );
+        }
+    }
+}
