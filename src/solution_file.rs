@@ -7,7 +7,8 @@
 //! It does not store the mesh, only how adaptive meshing split it: the scene is
 //! meshed again (deterministically), the recorded splits are applied, and the
 //! file's fingerprint of the mesh it was solved on — vertex, element and patch
-//! counts, a hash of the vertex positions and one of the patches' materials —
+//! counts, a hash of the vertex positions and one of the patches' materials
+//! and the point lights (none: the materials' hash alone, as before lights) —
 //! must match, or the values would land on the wrong vertices. Refinement
 //! statistics ([`crate::refine::RefinementStats`]) are not kept.
 //!
@@ -87,6 +88,27 @@ impl Fingerprint {
                 materials.write(&c.to_le_bytes());
             }
         }
+        // A scene without lights hashes as files written before lights did.
+        for l in &mesh.point_lights {
+            let cone = l.spot.map_or([0.0; 5], |c| {
+                [
+                    c.direction.x,
+                    c.direction.y,
+                    c.direction.z,
+                    c.cos_inner,
+                    c.cos_outer,
+                ]
+            });
+            for c in l
+                .position
+                .to_array()
+                .into_iter()
+                .chain(l.intensity.to_array())
+                .chain(cone)
+            {
+                materials.write(&c.to_le_bytes());
+            }
+        }
         Self {
             vertices: mesh.vertices.len() as u64,
             elements: mesh.elements.len() as u64,
@@ -110,8 +132,9 @@ impl Fingerprint {
                     .then(|| "the vertex positions differ from the scene's".to_owned())
             })
             .or_else(|| {
-                (self.materials != mesh.materials)
-                    .then(|| "the surfaces' materials differ from the scene's".to_owned())
+                (self.materials != mesh.materials).then(|| {
+                    "the surfaces' materials or the lights differ from the scene's".to_owned()
+                })
             })
     }
 }
@@ -556,6 +579,22 @@ mod tests {
         recoloured.patches[1].reflectance.x = 0.25;
         let err = decode(&bytes, recoloured, p).unwrap_err();
         assert!(err.to_string().contains("materials"), "{err}");
+
+        // Lights added, or moved: their hash joins the materials'.
+        let mut lit = mesh.clone();
+        lit.point_lights.push(crate::scene::PointLight {
+            name: "lights[0]".into(),
+            position: Vec3::new(0.5, 0.5, 2.0),
+            intensity: Vec3::ONE,
+            spot: None,
+        });
+        let err = decode(&bytes, lit.clone(), p).unwrap_err();
+        assert!(err.to_string().contains("lights"), "{err}");
+        let lit_bytes = encode(&lit, &solution(&lit));
+        assert!(decode(&lit_bytes, lit.clone(), p).is_ok());
+        let mut moved_light = lit;
+        moved_light.point_lights[0].position.z += 1e-3;
+        assert!(decode(&lit_bytes, moved_light, p).is_err());
 
         let mut fewer = mesh.clone();
         fewer.vertices.pop();
