@@ -7,7 +7,7 @@
 //! also have to keep each shot's frozen radiosity field.
 
 use crate::color::luminance;
-use crate::form_factor::{EdgeCache, Shot, SourceToVertex};
+use crate::form_factor::{EdgeCache, Shot, SourceToVertex, point_light};
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
@@ -24,7 +24,8 @@ pub const DOMINANT_SHARE: f32 = 0.1;
 /// Dominant shooters watched for partial visibility at most (the strongest).
 pub const MAX_DOMINANT: usize = 4;
 /// Gathers irradiance at any surface point from every patch's already-shot
-/// radiosity Le·[shot] + ρ(E − ΔE), with the source-to-vertex estimator.
+/// radiosity Le·[shot] + ρ(E − ΔE), with the source-to-vertex estimator, plus
+/// the exact direct irradiance of the point lights that have shot.
 pub(super) struct Gatherer<'a> {
     mesh: &'a Mesh,
     caster: &'a RayCaster,
@@ -38,6 +39,9 @@ pub(super) struct Gatherer<'a> {
     /// The dominant shooters' shots again with other jitter: their visibility
     /// sampled anew, to measure its noise.
     resampled: Vec<Shot>,
+    /// How many of the mesh's point lights have shot (their direct light is
+    /// part of every gather).
+    point_lights: usize,
 }
 
 /// What a gather at a point saw of each dominant shooter: the irradiance it
@@ -134,6 +138,7 @@ impl<'a> Gatherer<'a> {
             reachable,
             dominant,
             resampled,
+            point_lights: state.point_lights_shot,
         }
     }
 
@@ -145,7 +150,8 @@ impl<'a> Gatherer<'a> {
         cache: &mut EdgeCache,
     ) -> (Vec3, u64, Seen) {
         let mut seen = [(Vec3::ZERO, Vec3::ZERO); MAX_DOMINANT];
-        let mut total = (Vec3::ZERO, 0);
+        let mut total =
+            point_light::gathered_at(self.mesh, self.caster, self.point_lights, piece, p);
         for (k, (shot, reach)) in self.shots.iter().zip(&self.reachable).enumerate() {
             let (e, tally) =
                 self.estimator
