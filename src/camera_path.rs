@@ -113,15 +113,7 @@ impl CameraPath {
 
 /// A camera path file's text parsed (not yet validated).
 pub fn parse(text: &str, path: &Path) -> Result<CameraPathDesc> {
-    ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-        .from_str(text)
-        .map_err(|e: ron::error::SpannedError| Error::SceneSyntax {
-            path: path.to_owned(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
-        })
+    crate::scene::parse_ron_as(text, path)
 }
 
 /// `error` with `what` (a key or frame) in front of its context.

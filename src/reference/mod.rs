@@ -287,7 +287,7 @@ impl<'a> Reference<'a> {
                 continue;
             }
             let cos_y = n.dot(d) / r2.sqrt();
-            if cos_y <= 0.0 || self.caster.occluded(y, light.position, on, on) {
+            if cos_y <= 0.0 || self.tracer.occluded(y, light.position, on, on) {
                 continue;
             }
             e += light.intensity_towards(-d / r2.sqrt()) * (cos_y / r2);

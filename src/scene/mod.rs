@@ -501,6 +501,12 @@ fn camera(
 
 /// Parses RON text, mapping errors to file:line:column.
 pub fn parse_ron(text: &str, path: &Path) -> Result<SceneDesc> {
+    parse_ron_as(text, path)
+}
+
+/// Parses RON text into any description type (a scene, a camera path) with
+/// the scene file's extensions, mapping errors to file:line:column.
+pub fn parse_ron_as<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
     ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .from_str(text)

@@ -421,12 +421,15 @@ fn the_reference_agrees_with_the_solver_under_a_point_light() {
         "Point(position: (0.3, 0.7, -0.2), intensity: (10, 5, 2.5))",
         "(element_size: 0.25, meshing: Uniform)",
     );
-    let (mesh, caster) = prepare(&scene);
-    let reference = Reference::new(&mesh, &caster, 5);
+    let (mesh, _) = prepare(&scene);
+    let reference = Reference::new(&mesh, 5);
     let p = Vec3::new(-0.4, 0.0, 0.3);
     let got = reference.irradiance(p, Vec3::Y, Some(0), 16, 0);
-    let x = mesh
-        .evaluation_point(mesh.piece_of_patch_near(0, p), p)
+    // Where the reference starts its path (its own start point, not the
+    // solver's evaluation point): the closed form is evaluated there.
+    let x = diffusor::reference::tracer::Tracer::new(&mesh, diffusor::reference::LIFT)
+        .start_point(0, p, Vec3::Y)
+        .expect("the floor faces up")
         .as_dvec3();
     let d = DVec3::new(0.3, 0.7, -0.2) - x;
     let r2 = d.length_squared();
@@ -436,8 +439,7 @@ fn the_reference_agrees_with_the_solver_under_a_point_light() {
 
     let scene = lit_box(0.5, "", 0.03125);
     let (mesh, s) = solved(&scene);
-    let caster = diffusor::ray_caster::RayCaster::new(&mesh);
-    let reference = Reference::new(&mesh, &caster, 5);
+    let reference = Reference::new(&mesh, 5);
     for (k, (p, n)) in [
         (Vec3::new(0.5, 0.0, 0.5), Vec3::Y),
         (Vec3::new(0.2, 1.0, 0.7), Vec3::NEG_Y),
