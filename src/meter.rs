@@ -395,7 +395,9 @@ fn wanted_objects(names: Option<&[String]>, object_names: &[&str]) -> Result<Opt
 }
 
 /// Diffusors where a `cols × rows` grid of camera rays through the centres of
-/// the cells of the image (or of `settings.region`) first meets the front of a
+/// the cells of the image (or of `settings.region`), or with
+/// `settings.jitter` through the point `random::unit_pair(seed, &[col, row])`
+/// of each cell, first meets the front of a
 /// surface, with its normal; how many rays missed; and how many were left out
 /// for landing on objects not in `wanted`.
 fn grid_diffusors(
@@ -406,13 +408,11 @@ fn grid_diffusors(
     wanted: Option<&[u32]>,
 ) -> Result<(Vec<Placement>, usize, usize)> {
     let [cols, rows] = settings.grid;
-    let [left, top, right, bottom] = settings.region.unwrap_or([0.0, 0.0, 1.0, 1.0]);
     let mut placed = Vec::new();
     let (mut missed, mut excluded) = (0, 0);
     for j in 0..rows {
         for i in 0..cols {
-            let fx = left + (i as f32 + 0.5) / cols as f32 * (right - left);
-            let fy = top + (j as f32 + 0.5) / rows as f32 * (bottom - top);
+            let [fx, fy] = grid_point(settings, i, j);
             let dir = camera.ray_direction(fx * camera.width as f32, fy * camera.height as f32);
             match caster.closest_hit(camera.eye, dir, 0.0, f32::INFINITY) {
                 Some(h) if h.front => {
@@ -447,6 +447,22 @@ fn grid_diffusors(
         )));
     }
     Ok((placed, missed, excluded))
+}
+
+/// Where the ray of grid cell (`col`, `row`) crosses the image, as fractions
+/// of its width and height: the cell's centre, or with `settings.jitter` the
+/// point `random::unit_pair(seed, &[col, row])` of the cell (the same in every
+/// run and for every thread count).
+pub fn grid_point(settings: &MeteringSettings, col: u32, row: u32) -> [f32; 2] {
+    let [cols, rows] = settings.grid;
+    let [left, top, right, bottom] = settings.region.unwrap_or([0.0, 0.0, 1.0, 1.0]);
+    let (u, v) = settings.jitter.map_or((0.5, 0.5), |seed| {
+        random::unit_pair(seed, &[col as u64, row as u64])
+    });
+    [
+        left + (col as f32 + u) / cols as f32 * (right - left),
+        top + (row as f32 + v) / rows as f32 * (bottom - top),
+    ]
 }
 
 /// The statistic of a non-empty list (which it sorts), W·m⁻².
@@ -511,6 +527,47 @@ pub fn bootstrap_interval(kind: MeterStatistic, values: &[f32]) -> [f32; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn jittered_grid_rays_stay_in_their_cells_and_no_jitter_keeps_the_centres() {
+        let mut settings = MeteringSettings {
+            grid: [7, 5],
+            region: Some([0.2, 0.1, 0.9, 0.6]),
+            ..MeteringSettings::default()
+        };
+        let cell = |i: u32, j: u32| {
+            let (w, h) = (0.7 / 7.0, 0.5 / 5.0);
+            [0.2 + i as f32 * w, 0.1 + j as f32 * h, w, h]
+        };
+        for j in 0..5 {
+            for i in 0..7 {
+                // Without jitter: today's rays, through the centres.
+                let [x0, y0, w, h] = cell(i, j);
+                let [fx, fy] = grid_point(&settings, i, j);
+                assert!((fx - (x0 + 0.5 * w)).abs() < 1e-6 && (fy - (y0 + 0.5 * h)).abs() < 1e-6);
+            }
+        }
+        let mut moved = 0;
+        for seed in 0..20 {
+            settings.jitter = Some(seed);
+            for j in 0..5 {
+                for i in 0..7 {
+                    let [x0, y0, w, h] = cell(i, j);
+                    let [fx, fy] = grid_point(&settings, i, j);
+                    assert!(
+                        (x0..=x0 + w).contains(&fx) && (y0..=y0 + h).contains(&fy),
+                        "seed {seed}, cell ({i}, {j}): ({fx}, {fy}) outside its cell"
+                    );
+                    assert_eq!(grid_point(&settings, i, j), [fx, fy], "deterministic");
+                    moved += usize::from((fx - (x0 + 0.5 * w)).abs() > 1e-3 * w);
+                }
+            }
+        }
+        assert!(
+            moved > 600,
+            "the jitter moves the rays ({moved} of 700 moved)"
+        );
+    }
 
     #[test]
     fn median_of_odd_and_even_lists() {

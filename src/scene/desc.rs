@@ -285,6 +285,10 @@ pub struct MeteringDesc {
     /// Automatic diffusor grid on the image plane, columns × rows.
     #[serde(default = "default_grid")]
     pub grid: [u32; 2],
+    /// Jitter seed of the automatic grid: each cell's ray passes through a
+    /// random point of the cell instead of its centre.
+    #[serde(default)]
+    pub jitter: Option<u64>,
     /// Exposure bias c: the display value is clip(c·m·L).
     #[serde(default = "one")]
     pub exposure_bias: f32,
@@ -324,6 +328,7 @@ impl Default for MeteringDesc {
     fn default() -> Self {
         Self {
             grid: default_grid(),
+            jitter: None,
             exposure_bias: 1.0,
             scalar: MeterScalar::default(),
             diffusors: None,

@@ -415,6 +415,10 @@ pub struct PlacedDiffusor {
 pub struct MeteringSettings {
     /// Automatic diffusor grid on the image plane, columns × rows, each 1 … 1024.
     pub grid: [u32; 2],
+    /// Jitter seed of the automatic grid: one ray per cell through the point
+    /// `random::unit_pair(seed, &[col, row])` of the cell; `None` = the
+    /// cells' centres.
+    pub jitter: Option<u64>,
     /// Exposure bias c (finite, > 0): the display value is clip(c·m·L).
     pub exposure_bias: f32,
     /// Scalar of the RGB irradiance used for the median.
@@ -495,6 +499,12 @@ impl MeteringSettings {
                 ),
             ));
         }
+        if m.jitter.is_some() && m.diffusors.is_some() {
+            return Err(Error::invalid(
+                "metering.jitter",
+                "jitters the automatic grid, which hand-placed metering.diffusors replace: give one or the other",
+            ));
+        }
         if let Some(objects) = &m.objects
             && objects.is_empty()
         {
@@ -514,6 +524,7 @@ impl MeteringSettings {
         };
         Ok(Self {
             grid: m.grid,
+            jitter: m.jitter,
             exposure_bias: m.exposure_bias,
             scalar: m.scalar,
             diffusors,
