@@ -8,13 +8,18 @@
 //! metering on a coal and a snow room, the lamp behind the camera),
 //! `metering-scalars.png` (7c: the three scalars and the clip modes under white
 //! and saturated light), `metering-exposure.png` (7d: a series in c) and
-//! `metering-backlit.png` (7e: a subject before a bright window).
+//! `metering-backlit.png` (7e: a subject before a bright window) and
+//! `metering-samples.png` with `metering-samples.csv` (7b: m against the number
+//! of diffusors beside the mean-value scale over as many pixel samples, spread
+//! over jitter seeds). Parts after the directory draw only those figures:
+//!
+//!     cargo run --release --example metering_claims -- docs 7b
 
 use diffusor::color::{luminance, srgb_u8};
 use diffusor::display_mapping::Mapping;
 use diffusor::meter::{self, Metering};
 use diffusor::pipeline::{self, Rendered};
-use diffusor::scene::{Clip, MeterScalar, MeteringMode, Scene, parse_ron};
+use diffusor::scene::{Clip, MeterScalar, MeteringMode, MeteringSettings, Scene, parse_ron};
 use glam::Vec3;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -26,13 +31,244 @@ static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 const SIZE: u32 = 160;
 
 fn main() -> Result<(), diffusor::Error> {
-    let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "docs".into()));
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let dir = PathBuf::from(args.first().cloned().unwrap_or_else(|| "docs".into()));
+    let parts: Vec<&str> = args.iter().skip(1).map(String::as_str).collect();
+    let wanted = |part: &str| parts.is_empty() || parts.contains(&part);
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| encode_error(&dir, "the shipped font does not parse"))?;
-    reflectance(&dir)?;
-    scalars(&dir)?;
-    exposure(&dir)?;
-    backlit(&dir)?;
+    if wanted("7a") {
+        reflectance(&dir)?;
+    }
+    if wanted("7b") {
+        samples(&dir)?;
+    }
+    if wanted("7c") {
+        scalars(&dir)?;
+    }
+    if wanted("7d") {
+        exposure(&dir)?;
+    }
+    if wanted("7e") {
+        backlit(&dir)?;
+    }
+    Ok(())
+}
+
+/// Grid sides n of 7b (n² diffusors or pixel samples; 10 is the default grid).
+const SIDES: [u32; 8] = [1, 2, 4, 8, 10, 16, 32, 64];
+/// Jitter seeds per n in 7b.
+const SEEDS: u64 = 16;
+
+/// 7b: on the Cornell box (100 mm elements, 256² pixels), for every n and
+/// jitter seed, incident m over an n × n jittered grid of diffusors and the
+/// mean-value scale ([`Mapping::for_pixels`]) over the pixels of the same
+/// jittered rays; each divided by its median over the seeds at 64².
+fn samples(dir: &Path) -> Result<(), diffusor::Error> {
+    let size = 256u32;
+    let mut scene =
+        Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"))?;
+    scene.element_size = 0.1;
+    scene.camera.width = size;
+    scene.camera.height = size;
+    let r = pipeline::render(&scene, |_| true)?;
+    let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
+    // rows[k][s] = (incident m, mean-value scale) for SIDES[k], seed s.
+    let mut rows: Vec<Vec<(f32, f32)>> = Vec::new();
+    for &n in &SIDES {
+        let mut row = Vec::new();
+        for seed in 0..SEEDS {
+            let settings = MeteringSettings {
+                grid: [n, n],
+                jitter: Some(seed),
+                ..scene.metering.clone()
+            };
+            // At n = 1 the one jittered ray may leave the open box: no m.
+            let m = match meter::meter(
+                &settings,
+                &scene.camera,
+                &r.mesh,
+                &r.caster,
+                &r.solution,
+                &names,
+            ) {
+                Ok(metering) => metering.scale,
+                Err(diffusor::Error::Metering(_)) => f32::NAN,
+                Err(e) => return Err(e),
+            };
+            let mut pixels = Vec::new();
+            for j in 0..n {
+                for i in 0..n {
+                    let [fx, fy] = meter::grid_point(&settings, i, j);
+                    let x = ((fx * size as f32) as u32).min(size - 1);
+                    let y = ((fy * size as f32) as u32).min(size - 1);
+                    pixels.push(r.image.pixels[(y * size + x) as usize]);
+                }
+            }
+            let mean = match Mapping::for_pixels(MeteringMode::Mean, &pixels, 1.0) {
+                Some(Mapping::Linear { scale, .. }) => scale,
+                // No lit sample (possible at n = 1): no mean-value scale.
+                _ => f32::NAN,
+            };
+            row.push((m, mean));
+        }
+        rows.push(row);
+    }
+    let finite_median = |mut v: Vec<f32>| {
+        v.retain(|x| x.is_finite());
+        meter::median(&mut v)
+    };
+    let last = rows.last().expect("SIDES is not empty");
+    let m64 = finite_median(last.iter().map(|p| p.0).collect());
+    let r64 = finite_median(last.iter().map(|p| p.1).collect());
+    let mut csv = String::from(
+        "n,samples,seed,incident_m,mean_value_scale,incident_normalised,mean_value_normalised\n",
+    );
+    // (n², [min, p10, median, p90, max]) per method.
+    let mut summary: Vec<(f64, [f32; 5], [f32; 5])> = Vec::new();
+    let five = |mut v: Vec<f32>| {
+        v.retain(|x| x.is_finite());
+        if v.is_empty() {
+            return [f32::NAN; 5];
+        }
+        [
+            meter::percentile(&mut v, 0.0),
+            meter::percentile(&mut v, 10.0),
+            meter::percentile(&mut v, 50.0),
+            meter::percentile(&mut v, 90.0),
+            meter::percentile(&mut v, 100.0),
+        ]
+    };
+    for (k, &n) in SIDES.iter().enumerate() {
+        for (seed, &(m, mean)) in rows[k].iter().enumerate() {
+            csv += &format!(
+                "{n},{},{seed},{m},{mean},{},{}\n",
+                n * n,
+                m / m64,
+                mean / r64
+            );
+        }
+        let none = rows[k].iter().filter(|p| !p.0.is_finite()).count();
+        let none_r = rows[k].iter().filter(|p| !p.1.is_finite()).count();
+        if none + none_r > 0 {
+            println!(
+                "7b n = {n}: {none} seeds without a diffusor, {none_r} without a lit pixel (left out)"
+            );
+        }
+        let inc = five(rows[k].iter().map(|p| p.0 / m64).collect());
+        let refl = five(rows[k].iter().map(|p| p.1 / r64).collect());
+        println!(
+            "7b n = {n:>2} ({:>4} samples): incident median {:.3}, 10–90 % {:.3}…{:.3}, min–max {:.3}…{:.3}; mean value median {:.3}, 10–90 % {:.3}…{:.3}, min–max {:.3}…{:.3}",
+            n * n,
+            inc[2],
+            inc[1],
+            inc[3],
+            inc[0],
+            inc[4],
+            refl[2],
+            refl[1],
+            refl[3],
+            refl[0],
+            refl[4]
+        );
+        summary.push(((n * n) as f64, inc, refl));
+    }
+    let csv_path = dir.join("metering-samples.csv");
+    diffusor::output_file::write_atomically(&csv_path, csv.as_bytes())?;
+    println!("wrote {}", csv_path.display());
+    plot_samples(&dir.join("metering-samples.png"), &summary)
+}
+
+/// 7b's chart: median and min–max band over the seeds against n², log x.
+fn plot_samples(path: &Path, summary: &[(f64, [f32; 5], [f32; 5])]) -> Result<(), diffusor::Error> {
+    let fail = |e: String| encode_error(path, &e);
+    let (width, height) = (900u32, 560u32);
+    let (lo, hi) = summary.iter().fold((1.0f32, 1.0f32), |(a, b), (_, i, r)| {
+        (a.min(i[0]).min(r[0]), b.max(i[4]).max(r[4]))
+    });
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "7b. Scale against the number of samples, Cornell box (16 jitter seeds each)",
+                ("sans-serif", 20),
+            )
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(72)
+            .build_cartesian_2d(
+                (0.8f64..5000.0).log_scale(),
+                ((lo / 1.2) as f64..(hi * 1.2) as f64).log_scale(),
+            )
+            .map_err(|e| fail(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("samples n² (diffusors, or pixels for the mean value; log)")
+            .y_desc("scale / its median at 64² (1 = converged; log)")
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.2}"))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
+        let series = [
+            ("incident m = π / median E", RGBColor(200, 60, 20), 0usize),
+            ("mean-value scale 1/(2·mean Y)", RGBColor(30, 90, 200), 1),
+        ];
+        for (name, color, which) in series {
+            let pick = |s: &(f64, [f32; 5], [f32; 5])| if which == 0 { s.1 } else { s.2 };
+            let upper: Vec<(f64, f64)> = summary.iter().map(|s| (s.0, pick(s)[4] as f64)).collect();
+            let lower: Vec<(f64, f64)> = summary.iter().map(|s| (s.0, pick(s)[0] as f64)).collect();
+            let band: Vec<(f64, f64)> = upper
+                .iter()
+                .copied()
+                .chain(lower.iter().rev().copied())
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    band,
+                    color.mix(0.18).filled(),
+                )))
+                .map_err(|e| fail(e.to_string()))?
+                .label(format!("{name}: min–max over seeds"))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.18).filled())
+                });
+            let median: Vec<(f64, f64)> =
+                summary.iter().map(|s| (s.0, pick(s)[2] as f64)).collect();
+            chart
+                .draw_series(LineSeries::new(median.clone(), color.stroke_width(2)))
+                .map_err(|e| fail(e.to_string()))?
+                .label(format!("{name}: median over seeds"))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            chart
+                .draw_series(median.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(|e| fail(e.to_string()))?;
+        }
+        chart
+            .configure_series_labels()
+            .label_font(("sans-serif", 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
+        root.present().map_err(|e| fail(e.to_string()))?;
+    }
+    let image = image::RgbImage::from_raw(width, height, buf).expect("buffer of the right size");
+    let mut bytes = Vec::new();
+    image
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| fail(e.to_string()))?;
+    diffusor::output_file::write_atomically(path, &bytes)?;
+    println!("wrote {}", path.display());
     Ok(())
 }
 
