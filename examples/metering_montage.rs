@@ -1,7 +1,8 @@
 //! docs/metering.png: the Cornell box as "coal" (every reflectance × 0.2), as it
 //! is, and as "snow" (every reflectance × 0.9/0.725, so the white walls reflect
 //! 0.9), under the same light; one row per metering mode (incident, mean,
-//! log-average, Ward, fixed).
+//! log-average, Ward, fixed). A title, each column's room and each row's
+//! mode are written on it.
 //!
 //!     cargo run --release --example metering_montage -- docs/metering.png
 //!
@@ -10,7 +11,11 @@
 use diffusor::color::srgb_u8;
 use diffusor::scene::MeteringMode;
 use diffusor::{pipeline, scene::Scene};
+use plotters::prelude::*;
+use plotters::style::FontStyle;
 use std::path::{Path, PathBuf};
+
+static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 fn main() -> Result<(), diffusor::Error> {
     // `--quick PNG`: 32-pixel tiles on a 100 mm mesh, so that CI can run it in
@@ -26,17 +31,21 @@ fn main() -> Result<(), diffusor::Error> {
             .unwrap_or_else(|| "docs/metering.png".into()),
     );
     let base = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"))?;
-    let rooms = [("coal", 0.2f32), ("as is", 1.0), ("snow", 0.9 / 0.725)];
+    let rooms = [
+        ("coal", "coal (ρ × 0.2)", 0.2f32),
+        ("as is", "as is", 1.0),
+        ("snow", "snow (white ρ = 0.9)", 0.9 / 0.725),
+    ];
     let modes = [
-        MeteringMode::Incident,
-        MeteringMode::Mean,
-        MeteringMode::LogAverage,
-        MeteringMode::Ward,
-        MeteringMode::Fixed(8.6),
+        (MeteringMode::Incident, "incident"),
+        (MeteringMode::Mean, "mean value"),
+        (MeteringMode::LogAverage, "log-average"),
+        (MeteringMode::Ward, "Ward"),
+        (MeteringMode::Fixed(8.6), "fixed m = 8.6"),
     ];
     let (size, element_size) = if quick { (32u32, 0.1) } else { (160u32, 0.04) };
     let mut canvas = image::RgbImage::new(size * rooms.len() as u32, size * modes.len() as u32);
-    for (col, (name, factor)) in rooms.iter().enumerate() {
+    for (col, (name, _, factor)) in rooms.iter().enumerate() {
         let mut scene = base.clone();
         scene.element_size = element_size;
         scene.camera.width = size;
@@ -45,7 +54,7 @@ fn main() -> Result<(), diffusor::Error> {
             m.reflectance = (m.reflectance * *factor).min(glam::Vec3::splat(0.99));
         }
         let rendered = pipeline::render(&scene, |_| true)?;
-        for (row, &mode) in modes.iter().enumerate() {
+        for (row, &(mode, _)) in modes.iter().enumerate() {
             let (mapping, _) = diffusor::display_mapping::Mapping::choose(
                 mode,
                 &rendered.metering,
@@ -66,6 +75,13 @@ fn main() -> Result<(), diffusor::Error> {
             }
         }
     }
+    let canvas = labelled(
+        &out,
+        &canvas,
+        size,
+        &rooms.map(|r| r.1),
+        &modes.map(|m| m.1),
+    )?;
     let mut bytes = Vec::new();
     canvas
         .write_to(
@@ -79,4 +95,67 @@ fn main() -> Result<(), diffusor::Error> {
     diffusor::output_file::write_atomically(&out, &bytes)?;
     println!("wrote {}", out.display());
     Ok(())
+}
+
+/// `tiles` (a grid of `size`-pixel images) with a title above, each column's
+/// room over it and each row's metering mode left of it.
+fn labelled(
+    out: &Path,
+    tiles: &image::RgbImage,
+    size: u32,
+    columns: &[&str],
+    rows: &[&str],
+) -> Result<image::RgbImage, diffusor::Error> {
+    let fail = |message: String| diffusor::Error::Encode {
+        path: out.to_owned(),
+        message,
+    };
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| fail("the shipped font does not parse".into()))?;
+    let (left, top, gap) = (120u32, 56u32, 8u32);
+    // Room for the column labels however small the tiles (--quick).
+    let pitch = (size + gap).max(150);
+    let width = (left + columns.len() as u32 * pitch).max(560);
+    let height = top + rows.len() as u32 * (size + gap);
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
+        let text = |s: &str, x: u32, y: u32, px: u32| {
+            root.draw(&Text::new(
+                s.to_owned(),
+                (x as i32, y as i32),
+                ("sans-serif", px).into_font(),
+            ))
+            .map_err(|e| fail(e.to_string()))
+        };
+        text(
+            "Cornell box: metering mode (rows) × reflectances (columns), same light",
+            8,
+            6,
+            16,
+        )?;
+        for (c, name) in columns.iter().enumerate() {
+            text(name, left + c as u32 * pitch, top - 22, 13)?;
+        }
+        for (r, name) in rows.iter().enumerate() {
+            let y0 = top + r as u32 * (size + gap);
+            text(name, 8, y0 + size / 2 - 7, 13)?;
+            for c in 0..columns.len() as u32 {
+                let x0 = left + c * pitch;
+                for y in 0..size {
+                    for x in 0..size {
+                        let p = tiles.get_pixel(c * size + x, r as u32 * size + y).0;
+                        root.draw_pixel(
+                            ((x0 + x) as i32, (y0 + y) as i32),
+                            &RGBColor(p[0], p[1], p[2]),
+                        )
+                        .map_err(|e| fail(e.to_string()))?;
+                    }
+                }
+            }
+        }
+        root.present().map_err(|e| fail(e.to_string()))?;
+    }
+    Ok(image::RgbImage::from_raw(width, height, buf).expect("buffer of the right size"))
 }
