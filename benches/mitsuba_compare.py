@@ -69,6 +69,9 @@ import time
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import radiance_compare  # noqa: E402  (the RON scene reader both benches share)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LUM = np.array([0.2126, 0.7152, 0.0722])
 LIFT_M = 1e-5
@@ -76,30 +79,10 @@ LIFT_M = 1e-5
 
 def parse_ron(path):
     """Materials, faces (world-coordinate polygons) and camera of a RON scene
-    made of Quad / Polygon objects with an optional scale / translate."""
+    made of Quad / Polygon objects with an optional scale / translate: the
+    faces as benches/radiance_compare.py reads them, plus the camera."""
+    materials, faces = radiance_compare.parse_ron(path)
     text = re.sub(r"//[^\n]*", "", open(path).read())
-    materials = {}
-    for m in re.finditer(r'"([^"]+)"\s*:\s*\(\s*reflectance:\s*\(([^)]*)\)\s*'
-                         r'(?:,\s*emission:\s*\(([^)]*)\))?', text):
-        rho = tuple(float(v) for v in m.group(2).split(","))
-        le = tuple(float(v) for v in m.group(3).split(",")) if m.group(3) else (0.0, 0.0, 0.0)
-        materials[m.group(1)] = (rho, le)
-    faces = []
-    obj_re = re.compile(r'\(\s*name:\s*"([^"]+)"(.*?)shape:\s*(Quad|Polygon)\(\[(.*?)\]\)\s*,?\s*\)', re.S)
-    for m in obj_re.finditer(text):
-        name, attrs, verts = m.group(1), m.group(2), m.group(4)
-        mat = re.search(r'material:\s*"([^"]+)"', attrs).group(1)
-        if "rotate" in attrs:
-            raise SystemExit(f"{path}: object {name}: rotate is not supported")
-        sm = re.search(r"scale:\s*([0-9.eE+-]+)", attrs)
-        scale = float(sm.group(1)) if sm else 1.0
-        tm = re.search(r"translate:\s*\(([^)]*)\)", attrs)
-        tr = tuple(float(v) for v in tm.group(1).split(",")) if tm else (0.0, 0.0, 0.0)
-        pts = [tuple(float(c) * scale + tr[i] for i, c in enumerate(v.split(",")))
-               for v in re.findall(r"\(([^()]*)\)", verts)]
-        faces.append((name, mat, pts))
-    if "Box(" in text or "Obj(" in text:
-        raise SystemExit(f"{path}: Box / Obj shapes are not supported")
     cam = {}
     cm = re.search(r"camera:\s*\((.*?)\)\s*,\s*mesh:", text, re.S) or re.search(r"camera:\s*\((.*)", text, re.S)
     if cm:
