@@ -259,15 +259,7 @@ fn plot_samples(path: &Path, summary: &[(f64, [f32; 5], [f32; 5])]) -> Result<()
             .map_err(|e| fail(e.to_string()))?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    let image = image::RgbImage::from_raw(width, height, buf).expect("buffer of the right size");
-    let mut bytes = Vec::new();
-    image
-        .write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )
-        .map_err(|e| fail(e.to_string()))?;
-    diffusor::output_file::write_atomically(path, &bytes)?;
+    diffusor::view::write_png_pixels(path, width, height, &buf)?;
     println!("wrote {}", path.display());
     Ok(())
 }
@@ -534,15 +526,7 @@ fn draw(
         text(footnote, 10, height - foot + 10, 13)?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    let image = image::RgbImage::from_raw(width, height, buf).expect("buffer of the right size");
-    let mut bytes = Vec::new();
-    image
-        .write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )
-        .map_err(|e| fail(e.to_string()))?;
-    diffusor::output_file::write_atomically(path, &bytes)?;
+    diffusor::view::write_png_pixels(path, width, height, &buf)?;
     println!("wrote {}", path.display());
     Ok(())
 }
