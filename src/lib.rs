@@ -10,7 +10,7 @@
 //! [`meter`] (white diffusors, m = π / median E) → [`view`] (rasterized) +
 //! [`display_mapping`] (metered, sRGB) → files ([`view`], [`export`],
 //! [`solution_file`], [`report`]); [`pipeline`] drives the stages. The oracles
-//! ([`reference`], [`analytic`]) and tools ([`probe`], [`error_metrics`],
+//! ([`reference`], [`analytic`]) and tools ([`probe`], [`grid`], [`error_metrics`],
 //! [`chart`]) sit above them; no stage imports them.
 //!
 //! Units: radiance L and emitted radiance Le in W·sr⁻¹·m⁻² per RGB channel;
@@ -40,6 +40,7 @@ pub mod error_metrics;
 pub mod export;
 pub mod final_gather;
 pub mod form_factor;
+pub mod grid;
 pub mod lambert;
 pub mod mesh;
 pub mod meter;
@@ -55,6 +56,7 @@ pub mod sampling;
 pub mod scene;
 pub mod solution_file;
 pub mod solve;
+pub mod units;
 pub mod view;
 
 pub use error::{Error, Result};

@@ -67,6 +67,15 @@ enum Command {
     ///
     /// Example: diffusor probe scenes/cornell-box.ron --points points.csv -o out.csv
     Probe(commands::probe::ProbeArgs),
+    /// Illuminance on the scene's calculation grids (`grids`): per point to a
+    /// CSV, and Ē, Emin, Emax, U0 = Emin/Ē, Emin/Emax per grid.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  diffusor grid scenes/office-grid.ron -o grids.csv\n",
+        "  diffusor grid scenes/office-grid.ron -o grids.csv --gather 1024 --report grids.json\n\n",
+        "Exit codes: 0 success, 1 bad input, 2 usage, 130 interrupted."
+    ))]
+    Grid(commands::grid::GridArgs),
     /// Sweep estimator × element size × cost level and chart error against time.
     ///
     /// Example: diffusor chart scenes/cornell-box.ron -o docs/speed-vs-accuracy.png --csv chart.csv
@@ -80,6 +89,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => commands::solve::run(args),
         Command::Info(args) => commands::info::run(args),
         Command::Probe(args) => commands::probe::run(args),
+        Command::Grid(args) => commands::grid::run(args),
         Command::Chart(args) => commands::chart::run(args),
     };
     match result {

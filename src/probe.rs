@@ -28,6 +28,7 @@ use crate::mesh::{Mesh, OffSurface};
 use crate::meter::irradiance_at;
 use crate::reference::Reference;
 use crate::solve::Solution;
+use crate::units::Units;
 use glam::Vec3;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -289,18 +290,39 @@ pub fn probe_reference(
         .collect()
 }
 
-/// The output CSV: the input columns, `E_r,E_g,E_b` (W·m⁻²), the standard
-/// errors `se_r,se_g,se_b` when given, `status` and `distance_m` (to the
-/// matched or nearest surface). Rows without a value have empty E fields.
+/// The output CSV of a radiometric scene: the input columns, `E_r,E_g,E_b`
+/// (W·m⁻²), the standard errors `se_r,se_g,se_b` when given, `status` and
+/// `distance_m` (to the matched or nearest surface). Rows without a value
+/// have empty E fields.
 pub fn to_csv(results: &[ProbeResult]) -> String {
+    to_csv_in(results, Units::Radiometric)
+}
+
+/// The output CSV in `units`: radiometric as [`to_csv`]; photometric with
+/// each channel ×683 and named so (`E_r_lx,E_g_lx,E_b_lx`, `se_r_lx,…`),
+/// and the illuminance `E_lux` = 683·Y(E) after the channels
+/// ([`crate::units`]).
+pub fn to_csv_in(results: &[ProbeResult], units: Units) -> String {
     let with_errors = results.iter().any(|r| r.std_error.is_some());
-    let mut s = String::from("x,y,z,nx,ny,nz,E_r,E_g,E_b");
+    let photometric = units == Units::Photometric;
+    let channels = |prefix: &str| {
+        if photometric {
+            format!("{prefix}_r_lx,{prefix}_g_lx,{prefix}_b_lx")
+        } else {
+            format!("{prefix}_r,{prefix}_g,{prefix}_b")
+        }
+    };
+    let mut s = format!("x,y,z,nx,ny,nz,{}", channels("E"));
+    if photometric {
+        let _ = write!(s, ",{}", units.weighted_irradiance_column());
+    }
     if with_errors {
-        s.push_str(",se_r,se_g,se_b");
+        let _ = write!(s, ",{}", channels("se"));
     }
     s.push_str(",status,distance_m\n");
     let triple = |s: &mut String, v: Option<Vec3>| match v {
         Some(v) => {
+            let v = units.irradiance_channels(v);
             let _ = write!(s, ",{},{},{}", v.x, v.y, v.z);
         }
         None => s.push_str(",,,"),
@@ -309,6 +331,14 @@ pub fn to_csv(results: &[ProbeResult]) -> String {
         let (p, n) = (r.point.position, r.point.normal);
         let _ = write!(s, "{},{},{},{},{},{}", p.x, p.y, p.z, n.x, n.y, n.z);
         triple(&mut s, r.irradiance);
+        if photometric {
+            match r.irradiance {
+                Some(e) => {
+                    let _ = write!(s, ",{}", units.illuminance(e));
+                }
+                None => s.push(','),
+            }
+        }
         if with_errors {
             triple(&mut s, r.std_error);
         }

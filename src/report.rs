@@ -1,11 +1,13 @@
 //! The machine-readable record of a run (`--report report.json`).
 
+use crate::color::REC709_LUMINANCE;
 use crate::display_mapping::Mapping;
 use crate::mesh::Mesh;
 use crate::meter::Metering;
 use crate::refine::RefinementStats;
-use crate::scene::{MeteringMode, Scene};
+use crate::scene::{MeterScalar, MeteringMode, Scene};
 use crate::solve::{Solution, SolveStats, StopReason};
+use crate::units::{LUMENS_PER_WATT, Units};
 use serde::Serialize;
 
 /// Seconds spent in each phase.
@@ -88,6 +90,25 @@ pub struct Report {
     pub warnings: Vec<String>,
     /// Remarks about this run (e.g. an interrupted solve).
     pub notes: Vec<String>,
+    /// The scene's units. Every other field is radiometric (W, W·m⁻²) as
+    /// named; with `Photometric` the `photometric` field restates them.
+    pub units: Units,
+    /// The photometric figures of a `units: Photometric` scene (683 × Y of
+    /// the radiometric ones, [`crate::units`]); `null` otherwise.
+    pub photometric: Option<PhotometricFigures>,
+}
+
+/// A photometric scene's report figures in photometric units.
+#[derive(Clone, Debug, Serialize)]
+pub struct PhotometricFigures {
+    /// Luminous flux emitted, lm: 683 × Y of the emitted power.
+    pub emitted_flux_lm: f64,
+    /// The diffusors' median irradiance as an illuminance, lx (683 × the
+    /// median of their Y); `null` without metering or with a
+    /// `metering.scalar` other than `Luminance`.
+    pub median_illuminance_lx: Option<f32>,
+    /// The ambient term as an illuminance, lx.
+    pub ambient_lx: f32,
 }
 
 impl Report {
@@ -145,6 +166,15 @@ impl Report {
             peak_memory_bytes: peak_memory_bytes(),
             warnings: mesh.warnings.clone(),
             notes,
+            units: scene.units,
+            photometric: (scene.units == Units::Photometric).then(|| PhotometricFigures {
+                emitted_flux_lm: LUMENS_PER_WATT as f64
+                    * glam::DVec3::from(s.emitted_power).dot(REC709_LUMINANCE.as_dvec3()),
+                median_illuminance_lx: metering
+                    .filter(|_| scene.metering.scalar == MeterScalar::Luminance)
+                    .map(|m| LUMENS_PER_WATT * m.median_irradiance),
+                ambient_lx: scene.units.illuminance(solution.ambient),
+            }),
         }
     }
 }

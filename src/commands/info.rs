@@ -1,7 +1,8 @@
 //! `diffusor info`: what a scene contains, without solving it.
 
 use clap::Args;
-use diffusor::scene::MeshingMode;
+use diffusor::color::REC709_LUMINANCE;
+use diffusor::scene::{LUMENS_PER_WATT, MeshingMode, Units};
 use diffusor::{Error, mesh::Mesh, scene::Scene};
 use std::f64::consts::PI;
 use std::path::PathBuf;
@@ -131,6 +132,16 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
         "emitted power: {:.6} {:.6} {:.6} W (r g b; Σ π·Le·A)",
         power[0], power[1], power[2]
     );
+    if scene.units == Units::Photometric {
+        let lm = LUMENS_PER_WATT as f64
+            * (0..3)
+                .map(|c| power[c] * REC709_LUMINANCE[c] as f64)
+                .sum::<f64>();
+        let _ = writeln!(
+            s,
+            "units:    Photometric (emission read in cd/m², intensity in cd, ÷ 683 per channel); luminous flux of the surfaces {lm:.3} lm (683 × Y of the power above)"
+        );
+    }
     let _ = writeln!(
         s,
         "bounding box: ({}, {}, {}) to ({}, {}, {}) m, diagonal {} m",
@@ -210,5 +221,41 @@ mod tests {
             "{out}"
         );
         assert!(out.contains("(0, 0, -1) to (2, 1, 0) m"), "{out}");
+    }
+
+    /// A photometric scene says so and gives its surfaces' luminous flux:
+    /// 683 cd/m² white over 1 m² is 1 W·sr⁻¹·m⁻² per channel, π W per
+    /// channel, 683·π = 2145.708 lm (Y of white is 1). A radiometric scene's
+    /// output has no `units:` line (it stays as it was).
+    #[test]
+    fn a_photometric_scene_states_its_units_and_flux() {
+        let text = |units: &str| {
+            format!(
+                r#"(
+                units: {units},
+                materials: {{ "lamp": (reflectance: (0.5, 0.5, 0.5), emission: (683, 683, 683)) }},
+                objects: [
+                    (name: "light", material: "lamp", shape: Quad([(0,1,0), (0,1,-1), (1,1,-1), (1,1,0)])),
+                ],
+            )"#
+            )
+        };
+        let describe_units = |units: &str| {
+            let desc = diffusor::scene::parse_ron(&text(units), Path::new("t.ron")).unwrap();
+            let scene = Scene::from_desc(desc, Path::new("t.ron"), Path::new(".")).unwrap();
+            let mesh = Mesh::build(&scene, scene.element_size).unwrap();
+            describe(&scene, &mesh, false)
+        };
+        let out = describe_units("Photometric");
+        assert!(out.contains("units:    Photometric"), "{out}");
+        let lm: f64 = out
+            .split("luminous flux of the surfaces ")
+            .nth(1)
+            .and_then(|rest| rest.split(' ').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{out}"));
+        let want = 683.0 * std::f64::consts::PI;
+        assert!(((lm - want) / want).abs() < 1e-5, "{lm} lm vs {want}");
+        assert!(!describe_units("Radiometric").contains("units:"));
     }
 }

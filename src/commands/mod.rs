@@ -1,6 +1,7 @@
 //! Arguments and loading shared by the subcommands.
 
 pub mod chart;
+pub mod grid;
 pub mod info;
 pub mod interrupt;
 pub mod probe;

@@ -21,7 +21,8 @@ pub struct ProbeArgs {
     /// Points CSV: x,y,z,nx,ny,nz per line (metres; optional header).
     #[arg(long)]
     pub points: PathBuf,
-    /// Output CSV: the points plus E_r,E_g,E_b (W/m²), status, distance_m.
+    /// Output CSV: the points plus E_r,E_g,E_b (W/m²; with units: Photometric
+    /// E_r_lx,E_g_lx,E_b_lx, each channel ×683, and E_lux), status, distance_m.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Write a JSON report of the run.
@@ -56,6 +57,9 @@ struct ProbeReport {
     normal_mismatch: usize,
     free_space: usize,
     tolerance_m: f32,
+    /// The scene's units: the CSV's E columns are W/m² (Radiometric) or
+    /// ×683 with E_lux (Photometric); `ambient` is always W/m².
+    units: diffusor::scene::Units,
     /// "solution (vertex)", "solution (shooting)" or "reference".
     source: String,
     reference_samples: Option<u32>,
@@ -155,7 +159,10 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
     };
 
     let t = Instant::now();
-    output_file::write_atomically(&args.output, probe::to_csv(&results).as_bytes())?;
+    output_file::write_atomically(
+        &args.output,
+        probe::to_csv_in(&results, scene.units).as_bytes(),
+    )?;
     secs.write = t.elapsed().as_secs_f64();
     let count = |s: Status| results.iter().filter(|r| r.located.status == s).count();
     let report = ProbeReport {
@@ -168,6 +175,7 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
         normal_mismatch: count(Status::NormalMismatch),
         free_space: count(Status::FreeSpace),
         tolerance_m: tolerance,
+        units: scene.units,
         source,
         reference_samples: args.reference,
         patches: mesh.patches.len(),

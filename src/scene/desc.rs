@@ -6,10 +6,12 @@
 //! unknown fields, so a misspelt setting is an error rather than silently ignored.
 //! `docs/scene-format.md` documents every field with its unit and default.
 
+use super::grids::GridDesc;
 use super::settings::{
     Clip, EstimatorKind, Facing, FarFieldRule, GatherSettings, MeshingMode, MeterScalar,
     MeterStatistic, MeteringMode, SourceRadiosity,
 };
+use crate::units::Units;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -37,6 +39,13 @@ pub struct SceneDesc {
     /// Point and spot lights (besides emitting materials).
     #[serde(default)]
     pub lights: Vec<LightDesc>,
+    /// The units of the materials' emission and the lights' intensity, and
+    /// of the reported results (default radiometric).
+    #[serde(default)]
+    pub units: Units,
+    /// Calculation grids: points where illuminance is read and summarised.
+    #[serde(default)]
+    pub grids: Vec<GridDesc>,
 }
 
 /// A point or spot light (see [`crate::scene::PointLight`] for the falloff).

@@ -16,7 +16,8 @@ use std::f64::consts::PI;
 /// The luminous efficacy that converts a glTF light's candela to W·sr⁻¹:
 /// I[W·sr⁻¹] = I[cd] / 683 per channel (683 lm/W, the definition of the
 /// candela at 555 nm; glTF's `color` × `intensity` is read as such per channel).
-pub const LUMENS_PER_WATT: f32 = 683.0;
+/// One constant with the scene file's `units: Photometric` ([`crate::units`]).
+pub use crate::units::LUMENS_PER_WATT;
 
 /// A spot light's cone.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -14,6 +14,7 @@
 
 pub mod desc;
 mod gltf;
+pub mod grids;
 mod import_warnings;
 mod lights;
 mod obj;
@@ -23,6 +24,7 @@ pub mod settings;
 mod shapes;
 
 pub use gltf::{PunctualKind, PunctualLight};
+pub use grids::{CalculationGrid, GridSpacing, GridSurface, Side};
 pub use import_warnings::{ImportWarning, WarningKind, strict_error, summary};
 pub use lights::{LUMENS_PER_WATT, PointLight, SpotCone};
 pub use overrides::Overrides;
@@ -34,6 +36,7 @@ pub use settings::{
 
 use crate::camera::Camera;
 use crate::error::{Error, Result};
+pub use crate::units::Units;
 use desc::{CameraDesc, MaterialDesc, ObjectDesc, SceneDesc, ShapeDesc, TransformDesc};
 use glam::{Mat4, Vec3};
 use std::collections::BTreeMap;
@@ -172,6 +175,11 @@ pub struct Scene {
     /// Point and spot lights: the scene file's `lights`, then a glTF model's
     /// point and spot lights converted to W·sr⁻¹ ([`LUMENS_PER_WATT`]).
     pub point_lights: Vec<PointLight>,
+    /// The units the scene file's emitters were written in and results are
+    /// reported in (everything above is radiometric already).
+    pub units: Units,
+    /// Calculation grids (`grids`), checked.
+    pub grids: Vec<CalculationGrid>,
 }
 
 /// What a model file or a scene's objects make: faces, materials and what the
@@ -238,6 +246,11 @@ impl Scene {
 
     fn checked(desc: SceneDesc, source: &Path, base: &Path, overrides: &Overrides) -> Result<Self> {
         let mut materials = Materials::checked(&desc.materials)?;
+        // Only the scene file's own materials are in its units: an OBJ's MTL
+        // `Ke`, appended below, stays W·sr⁻¹·m⁻².
+        for m in &mut materials.list {
+            m.emission *= desc.units.input_to_radiometric();
+        }
         if desc.objects.is_empty() {
             return Err(Error::invalid(
                 source.display().to_string(),
@@ -282,8 +295,13 @@ impl Scene {
             .lights
             .iter()
             .enumerate()
-            .map(|(i, l)| PointLight::checked(i, l))
+            .map(|(i, l)| {
+                let mut light = PointLight::checked(i, l)?;
+                light.intensity *= desc.units.input_to_radiometric();
+                Ok(light)
+            })
             .collect::<Result<Vec<_>>>()?;
+        let grids = grids::checked(&desc.grids, &objects)?;
         point_lights.extend(
             punctual_lights
                 .iter()
@@ -310,6 +328,8 @@ impl Scene {
             warnings,
             punctual_lights,
             point_lights,
+            units: desc.units,
+            grids,
         })
     }
 
@@ -349,6 +369,8 @@ fn bare_model() -> SceneDesc {
         solver: Default::default(),
         metering: Default::default(),
         lights: Vec::new(),
+        units: Units::default(),
+        grids: Vec::new(),
     }
 }
 
@@ -744,5 +766,40 @@ mod tests {
         assert_eq!(s.camera.eye, Vec3::new(0.5, 0.5, 3.0));
         assert_eq!(s.camera.fov_y_degrees, 30.0);
         assert!((s.camera.forward - Vec3::NEG_Z).length() < 1e-6);
+    }
+
+    /// `units: Photometric` divides the scene file's emission (cd/m²) and
+    /// intensity (cd) by 683 per channel; radiometric leaves them. Tolerance:
+    /// one f32 rounding of 1/683 and one of the product, 2.4e-7 relative.
+    #[test]
+    fn photometric_emitters_are_divided_by_683() {
+        let text = |units: &str| {
+            format!(
+                r#"(
+                units: {units},
+                materials: {{ "lamp": (reflectance: (0.5, 0.5, 0.5), emission: (683, 1366, 0)) }},
+                objects: [ (name: "q", shape: Quad([(0,0,0), (1,0,0), (1,1,0), (0,1,0)]), material: "lamp") ],
+                lights: [Point(position: (0, 0, 1), intensity: (6830, 0, 341.5))],
+            )"#
+            )
+        };
+        let s = parse(&text("Photometric")).unwrap();
+        assert_eq!(s.units, Units::Photometric);
+        let close =
+            |a: Vec3, b: Vec3| ((a - b) / b.max(Vec3::splat(1e-30))).abs().max_element() < 2.4e-7;
+        assert!(
+            close(s.materials[0].emission, Vec3::new(1.0, 2.0, 0.0)),
+            "{}",
+            s.materials[0].emission
+        );
+        assert!(close(
+            s.point_lights[0].intensity,
+            Vec3::new(10.0, 0.0, 0.5)
+        ));
+        let r = parse(&text("Radiometric")).unwrap();
+        assert_eq!(r.materials[0].emission, Vec3::new(683.0, 1366.0, 0.0));
+        assert_eq!(r.point_lights[0].intensity, Vec3::new(6830.0, 0.0, 341.5));
+        // The default is radiometric.
+        assert_eq!(parse(QUAD).unwrap().units, Units::Radiometric);
     }
 }

@@ -14,6 +14,7 @@ mod default_pipeline;
 mod final_gather;
 mod form_factors;
 mod furnace;
+mod grids;
 mod lights;
 mod metering;
 mod metering_baselines;

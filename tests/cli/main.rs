@@ -12,6 +12,7 @@ mod cli_interrupt;
 mod cli_output;
 mod fuzz_regressions;
 mod gltf_input;
+mod grid_cli;
 mod metering_flags;
 mod obj_input;
 mod probe_cli;

@@ -38,9 +38,8 @@ const RAY_CASTER: u32 = 3;
 fn kind(module: &str) -> Option<Kind> {
     use Kind::*;
     Some(match module {
-        "error" | "color" | "random" | "sampling" | "lambert" | "output_file" | "csv_columns" => {
-            Foundation
-        }
+        "error" | "color" | "random" | "sampling" | "lambert" | "output_file" | "csv_columns"
+        | "units" => Foundation,
         "scene" | "camera" | "camera_path" => Stage(1),
         "mesh" => Stage(2),
         "ray_caster" => Stage(RAY_CASTER),
@@ -53,7 +52,7 @@ fn kind(module: &str) -> Option<Kind> {
         "view" | "export" | "solution_file" | "report" => Stage(10),
         "pipeline" => Stage(11),
         "reference" | "analytic" => Oracle,
-        "probe" | "error_metrics" | "chart" => Tool,
+        "probe" | "error_metrics" | "chart" | "grid" => Tool,
         _ => return None,
     })
 }
