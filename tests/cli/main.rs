@@ -15,5 +15,6 @@ mod gltf_input;
 mod grid_cli;
 mod metering_flags;
 mod obj_input;
+mod photometric_units;
 mod probe_cli;
 mod scene_format_doc;
