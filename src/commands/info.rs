@@ -174,6 +174,24 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
     for w in super::mesh_warning_lines(&mesh.warnings, all) {
         let _ = writeln!(s, "  {w}");
     }
+    for g in &scene.grids {
+        let _ = match diffusor::grid::layout(g) {
+            Ok(l) => writeln!(
+                s,
+                "grid '{}': {}; {} × {} cells of {:.4} × {:.4} m (spacing ≤ {:.4} m, {}), {} points",
+                l.name,
+                l.description,
+                l.cells[0],
+                l.cells[1],
+                l.cell_m[0],
+                l.cell_m[1],
+                l.max_spacing_m,
+                l.spacing_rule,
+                l.points.len()
+            ),
+            Err(e) => writeln!(s, "{e}"),
+        };
+    }
     if !scene.point_lights.is_empty() || !scene.punctual_lights.is_empty() {
         let _ = writeln!(
             s,

@@ -301,3 +301,45 @@ fn the_bundled_office_scene_runs() {
     }
     assert_eq!(checked, 2);
 }
+
+/// The same grids with one thread and with two are the same bytes: every
+/// point's samples are keyed by (seed, grid, point), never by the thread
+/// (the office's panels are sampled area emitters, so there is noise to
+/// differ).
+#[test]
+fn grid_output_does_not_depend_on_the_thread_count() {
+    let d = dir();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/office-grid.ron");
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = d.join(format!("office-{threads}.csv"));
+        let run = Command::new(env!("CARGO_BIN_EXE_diffusor"))
+            .arg("grid")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .args([
+                "--element-size",
+                "0.5",
+                "--residual",
+                "0.05",
+                "--gather",
+                "64",
+            ])
+            .args(["--threads", threads, "-q"])
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        outputs.push(std::fs::read(&out).unwrap());
+    }
+    assert_eq!(outputs.len(), 2);
+    assert!(outputs[0].len() > 1000);
+    assert!(
+        outputs[0] == outputs[1],
+        "the CSVs differ between 1 and 2 threads"
+    );
+}
