@@ -14,6 +14,10 @@
 //!   point. Emission is never read here: it is all in the direct term, so nothing
 //!   is counted twice. The ambient term is read with the solution, so an
 //!   unconverged solution is not read as if it were converged.
+//! - **sky**: a ray of the indirect set that meets no surface reads the sky's
+//!   radiance L_sky(ω) there, so the same rays estimate the direct sky
+//!   irradiance π·mean(L_sky·V) (reported with `direct`: it is light no
+//!   surface reflected).
 //!
 //! Every random number is a hash of (seed, point key, sample): deterministic for
 //! any thread count.
@@ -35,7 +39,7 @@ use std::f32::consts::PI;
 pub struct Gathered {
     /// Direct + indirect.
     pub irradiance: Vec3,
-    /// From emitters.
+    /// From emitters, point lights and the sky.
     pub direct: Vec3,
     /// From the solution's reflected radiance.
     pub indirect: Vec3,
@@ -90,7 +94,8 @@ impl<'a> FinalGather<'a> {
                 .evaluation_point(self.mesh.piece_of_patch_near(own, x), x)
         };
         let (direct, direct_var) = self.direct(origin, n, own, key);
-        let (indirect, indirect_var) = self.indirect(origin, n, own, key);
+        let (indirect, indirect_var, sky, sky_var) = self.indirect(origin, n, own, key);
+        let (direct, direct_var) = (direct + sky, direct_var + sky_var);
         Gathered {
             irradiance: direct + indirect,
             direct,
@@ -170,39 +175,55 @@ impl<'a> FinalGather<'a> {
         (sum, var)
     }
 
-    /// Indirect irradiance and its variance.
-    fn indirect(&self, x: Vec3, n: Vec3, own: u32, key: u64) -> (Vec3, Vec3) {
+    /// Indirect irradiance and its variance, and the sky irradiance its
+    /// escaping rays read and that one's variance (the two are estimated by
+    /// the same rays; adding their variances bounds the sum's, since a ray
+    /// that escapes reflects nothing).
+    fn indirect(&self, x: Vec3, n: Vec3, own: u32, key: u64) -> (Vec3, Vec3, Vec3, Vec3) {
         let side = (self.settings.indirect_samples as f32)
             .sqrt()
             .ceil()
             .max(1.0) as u32;
         let count = side * side;
         if self.settings.indirect_samples == 0 {
-            return (Vec3::ZERO, Vec3::ZERO);
+            return (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
         }
         let frame = Frame::projected_axis(n);
         let mut sum = Vec3::ZERO;
         let mut sum2 = Vec3::ZERO;
+        let (mut sky_sum, mut sky_sum2) = (Vec3::ZERO, Vec3::ZERO);
         for j in 0..side {
             for i in 0..side {
                 let (a, c) = random::unit_pair(self.seed, &[key, 2, (j * side + i) as u64]);
                 let (u1, u2) = ((i as f32 + a) / side as f32, (j as f32 + c) / side as f32);
                 let dir = frame.to_world(cosine_hemisphere(u1, u2));
-                let l = self.reflected_radiance(x, dir, own);
+                let (l, sky) = self.radiance_along(x, dir, own);
                 sum += l;
                 sum2 += l * l;
+                sky_sum += sky;
+                sky_sum2 += sky * sky;
             }
         }
         let m = count as f32;
         let mean = sum / m;
         // Stratification makes this variance an upper bound.
-        let var = ((sum2 / m - mean * mean).max(Vec3::ZERO)) / (m - 1.0).max(1.0);
-        (PI * mean, PI * PI * var)
+        let variance = |sum: Vec3, sum2: Vec3| {
+            let mean = sum / m;
+            ((sum2 / m - mean * mean).max(Vec3::ZERO)) / (m - 1.0).max(1.0)
+        };
+        let var = variance(sum, sum2);
+        let sky_var = variance(sky_sum, sky_sum2);
+        (
+            PI * mean,
+            PI * PI * var,
+            PI * sky_sum / m,
+            PI * PI * sky_var,
+        )
     }
 
     /// Reflected radiance the solution shows where a ray first lands (zero for a
-    /// miss or a surface's back).
-    fn reflected_radiance(&self, x: Vec3, dir: Vec3, own: u32) -> Vec3 {
+    /// miss or a surface's back), and the sky's radiance if it meets nothing.
+    fn radiance_along(&self, x: Vec3, dir: Vec3, own: u32) -> (Vec3, Vec3) {
         let mut origin = x;
         // Skip hits on the gathering point's own (planar) patch: they can only be
         // numerical grazes.
@@ -217,11 +238,19 @@ impl<'a> FinalGather<'a> {
                         .mesh
                         .value_at(h.piece, h.point, |v| self.solution.irradiance[v as usize])
                         + self.solution.ambient;
-                    return rho * e / PI;
+                    return (rho * e / PI, Vec3::ZERO);
                 }
-                _ => return Vec3::ZERO,
+                Some(_) => return (Vec3::ZERO, Vec3::ZERO),
+                None => {
+                    let sky = self
+                        .mesh
+                        .sky
+                        .as_ref()
+                        .map_or(Vec3::ZERO, |s| s.radiance(dir));
+                    return (Vec3::ZERO, sky);
+                }
             }
         }
-        Vec3::ZERO
+        (Vec3::ZERO, Vec3::ZERO)
     }
 }

@@ -225,8 +225,10 @@ impl RayCaster {
         self.occluded_ray_uncounted(origin, direction, t_max, ignore)
     }
 
+    /// [`Self::occluded_ray`] without counting the ray (see
+    /// [`Self::occluded_uncounted`]).
     #[inline]
-    fn occluded_ray_uncounted(
+    pub fn occluded_ray_uncounted(
         &self,
         origin: Vec3,
         direction: Vec3,

@@ -79,6 +79,13 @@ pub struct Report {
     pub metering_mode: Option<MeteringMode>,
     /// Ambient irradiance added for display, W·m⁻².
     pub ambient: [f32; 3],
+    /// The sky as the scene set it (e.g. `Uniform((1, 1, 1))`; a bare model
+    /// with no light gets that one); `null` without a sky. What it delivered is
+    /// `solve.sky_power`.
+    pub sky: Option<String>,
+    /// Sky rays per receiver vertex (`solver.sky_rays` rounded up to a
+    /// square); `null` without a sky.
+    pub sky_rays: Option<u32>,
     /// Seconds per phase.
     pub seconds: PhaseTimes,
     /// Peak resident memory of the process so far, bytes: `VmHWM` from
@@ -141,6 +148,11 @@ impl Report {
             display_mapping: None,
             metering_mode: None,
             ambient: solution.ambient.to_array(),
+            sky: scene.sky.map(|s| s.describe()),
+            sky_rays: scene.sky.map(|_| {
+                let side = crate::form_factor::sky::strata_side(scene.solver.sky_rays);
+                side * side
+            }),
             seconds,
             peak_memory_bytes: peak_memory_bytes(),
             warnings: mesh.warnings.clone(),

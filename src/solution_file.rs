@@ -8,7 +8,8 @@
 //! meshed again (deterministically), the recorded splits are applied, and the
 //! file's fingerprint of the mesh it was solved on — vertex, element and patch
 //! counts, a hash of the vertex positions and one of the patches' materials
-//! and the point lights (none: the materials' hash alone, as before lights) —
+//! and the point lights and the sky (none of either: the materials'
+//! hash alone, as before lights) —
 //! must match, or the values would land on the wrong vertices. Refinement
 //! statistics ([`crate::refine::RefinementStats`]) are not kept.
 //!
@@ -24,7 +25,7 @@
 //! | S | split flags (u8, 0 or 1): every quadtree cell in pre-order, piece by piece and base cell by base cell in row order, 1 if it is split |
 //! | 12 | ambient irradiance, W·m⁻² (3 × f32) |
 //! | 8 + 8 + 8 + 1 | shots (u64), rays (u64), unshot fraction (f64), stop reason (u8) |
-//! | 8 × 12 + 8 | emitted, absorbed, unshot and lost power, W (4 × 3 × f64); solve seconds (f64) |
+//! | 8 × 15 + 8 | emitted, absorbed, unshot, lost and sky power, W (5 × 3 × f64); solve seconds (f64) |
 //! | 12 × vertices | irradiance E, W·m⁻² (3 × f32 each) |
 //! | 12 × vertices | unshot irradiance ΔE, W·m⁻² (3 × f32 each) |
 //! | patches | emission pending (u8, 0 or 1 each) |
@@ -45,11 +46,11 @@ use std::path::Path;
 /// The first eight bytes of every solution file.
 pub const MAGIC: [u8; 8] = *b"DIFFUSOL";
 /// The layout version this build writes and reads.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 /// Magic, version, reserved word, fingerprint and split flag count.
 const HEADER: usize = 8 + 4 + 4 + 8 * 5 + 8;
 /// Ambient and stats: the fixed-size part of the payload.
-const FIXED: usize = 12 + 8 + 8 + 8 + 1 + 8 * 12 + 8;
+const FIXED: usize = 12 + 8 + 8 + 8 + 1 + 8 * 15 + 8;
 const CHECKSUM: usize = 8;
 
 /// What identifies the mesh a solution belongs to.
@@ -109,6 +110,15 @@ impl Fingerprint {
                 materials.write(&c.to_le_bytes());
             }
         }
+        // The sky lights the vertices and reads the final gather's misses: a
+        // solution belongs to its sky.
+        if let Some(sky) = &mesh.sky {
+            let (tag, radiance) = sky.key();
+            materials.write(&[tag]);
+            for c in radiance.to_array() {
+                materials.write(&c.to_le_bytes());
+            }
+        }
         Self {
             vertices: mesh.vertices.len() as u64,
             elements: mesh.elements.len() as u64,
@@ -133,7 +143,8 @@ impl Fingerprint {
             })
             .or_else(|| {
                 (self.materials != mesh.materials).then(|| {
-                    "the surfaces' materials or the lights differ from the scene's".to_owned()
+                    "the surfaces' materials or the lights (or the sky) differ from the scene's"
+                        .to_owned()
                 })
             })
     }
@@ -173,6 +184,7 @@ pub fn encode(mesh: &Mesh, solution: &Solution) -> Vec<u8> {
         s.absorbed_power,
         s.unshot_power,
         s.lost_power,
+        s.sky_power,
     ] {
         for c in power {
             out.extend_from_slice(&c.to_le_bytes());
@@ -357,7 +369,7 @@ pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)>
         2 => StopReason::Interrupted,
         other => return Err(bad(format!("malformed: unknown stop reason {other}"))),
     };
-    let mut power = [[0.0f64; 3]; 4];
+    let mut power = [[0.0f64; 3]; 5];
     for p in &mut power {
         *p = [r.f64(), r.f64(), r.f64()];
     }
@@ -397,6 +409,7 @@ pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)>
             absorbed_power: power[1],
             unshot_power: power[2],
             lost_power: power[3],
+            sky_power: power[4],
             seconds,
         },
     };
@@ -506,6 +519,7 @@ mod tests {
                 absorbed_power: [0.5, 1.0, 1.5],
                 unshot_power: [0.1, 0.2, 0.3],
                 lost_power: [0.0, -1e-6, 1e-6],
+                sky_power: [0.25, 0.5, 0.75],
                 seconds: 0.5,
             },
         }
@@ -530,6 +544,7 @@ mod tests {
         assert_eq!(back.stats.shots, 7);
         assert_eq!(back.stats.stop_reason, StopReason::ShotLimit);
         assert_eq!(back.stats.lost_power, s.stats.lost_power);
+        assert_eq!(back.stats.sky_power, s.stats.sky_power);
     }
 
     #[test]
@@ -565,9 +580,9 @@ mod tests {
         assert!(err.to_string().contains("not a diffusor solution"), "{err}");
 
         let mut newer = bytes.clone();
-        newer[8] = 3;
+        newer[8] = 4;
         let err = decode(&newer, mesh.clone(), p).unwrap_err();
-        assert!(err.to_string().contains("version 3"), "{err}");
+        assert!(err.to_string().contains("version 4"), "{err}");
 
         // The same counts but a moved vertex: the position hash catches it.
         let mut moved = mesh.clone();
@@ -595,6 +610,17 @@ mod tests {
         let mut moved_light = lit;
         moved_light.point_lights[0].position.z += 1e-3;
         assert!(decode(&lit_bytes, moved_light, p).is_err());
+
+        // A sky added, or changed: its hash joins the materials' too.
+        let mut sky = mesh.clone();
+        sky.sky = Some(crate::scene::Sky::Uniform(Vec3::ONE));
+        let err = decode(&bytes, sky.clone(), p).unwrap_err();
+        assert!(err.to_string().contains("lights"), "{err}");
+        let sky_bytes = encode(&sky, &solution(&sky));
+        assert!(decode(&sky_bytes, sky.clone(), p).is_ok());
+        let mut overcast = sky;
+        overcast.sky = Some(crate::scene::Sky::CieOvercast(Vec3::ONE));
+        assert!(decode(&sky_bytes, overcast, p).is_err());
 
         let mut fewer = mesh.clone();
         fewer.vertices.pop();

@@ -164,6 +164,7 @@ pub fn big_room(wall_cuts: u32, objects: u32) -> Scene {
         warnings: Vec::new(),
         punctual_lights: Vec::new(),
         point_lights: Vec::new(),
+        sky: None,
     }
 }
 

@@ -163,6 +163,15 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
     for w in super::mesh_warning_lines(&mesh.warnings, all) {
         let _ = writeln!(s, "  {w}");
     }
+    if let Some(sky) = &scene.sky {
+        let side = diffusor::form_factor::sky::strata_side(v.sky_rays);
+        let _ = writeln!(
+            s,
+            "sky:      {} W·sr⁻¹·m⁻², {} rays per vertex",
+            sky.describe(),
+            side * side
+        );
+    }
     if !scene.point_lights.is_empty() || !scene.punctual_lights.is_empty() {
         let _ = writeln!(
             s,

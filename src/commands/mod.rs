@@ -381,6 +381,12 @@ pub fn print_energy(e: &SolveStats) {
         w(e.unshot_power),
         w(e.lost_power)
     );
+    if e.sky_power.iter().any(|p| *p != 0.0) {
+        eprintln!(
+            "energy (W, r g b): the sky delivered {} (part of emitted)",
+            w(e.sky_power)
+        );
+    }
     if e.seconds > 0.0 {
         eprintln!(
             "solve rate: {:.1} shots/s, {:.3e} rays/s",

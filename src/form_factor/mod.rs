@@ -9,6 +9,7 @@
 
 pub mod point_light;
 mod shooting;
+pub mod sky;
 mod vertex;
 
 pub use shooting::Shooting;

@@ -28,7 +28,7 @@ pub mod quadtree;
 pub mod surface;
 
 use crate::error::{Error, Result};
-use crate::scene::{MAX_ELEMENTS, PointLight, Scene};
+use crate::scene::{MAX_ELEMENTS, PointLight, Scene, Sky};
 use glam::{Vec2, Vec3};
 use polygon::PieceShape;
 use quadtree::{Cell, NO_VERTEX};
@@ -306,6 +306,9 @@ pub struct Mesh {
     /// The scene's point and spot lights ([`Scene::point_lights`]): on no
     /// patch, they shoot first ([`crate::form_factor::point_light`]).
     pub point_lights: Vec<PointLight>,
+    /// The scene's sky ([`Scene::sky`]): it shoots before everything else
+    /// ([`crate::form_factor::sky`]).
+    pub sky: Option<Sky>,
 }
 
 impl Mesh {
@@ -325,6 +328,7 @@ impl Mesh {
             scene_diagonal: diagonal,
             element_size,
             point_lights: scene.point_lights.clone(),
+            sky: scene.sky,
         };
         // Exact duplicates (same vertex set) are kept once: two coincident patches
         // would each shoot and receive, doubling that surface's power.

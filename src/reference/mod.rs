@@ -34,6 +34,9 @@
 //!   continuation ray can meet: each path vertex adds β · I(ω) cosθ_y / r²
 //!   for each light it sees (one shadow ray each), written here from the
 //!   light's definition, not taken from `form_factor`.
+//! - the sky ([`Mesh::sky`]): a continuation ray that meets nothing reads the
+//!   sky's radiance in its direction, π·L_sky(ω) times β (the cosine density
+//!   again), written from the sky's definition, not taken from `form_factor`.
 //!
 //! ## Determinism
 //! Every random number is a pure function of (seed, point index, sample index,
@@ -247,6 +250,12 @@ impl<'a> Reference<'a> {
             let (a, b) = random::unit_pair(key(bounce, BOUNCE_DIR), &[]);
             let dir = cosine_direction(normal, a, b);
             let Some(hit) = self.tracer.closest_hit(y, dir) else {
+                // The path escapes: with the cosine density, π·L_sky(ω) is
+                // this vertex's estimate of the sky light it receives (the
+                // sky has no next-event estimate, so no MIS weight).
+                if let Some(sky) = &self.mesh.sky {
+                    total += beta * sky.radiance(dir) * PI;
+                }
                 break;
             };
             if !hit.front {

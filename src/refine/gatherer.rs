@@ -7,11 +7,11 @@
 //! also have to keep each shot's frozen radiosity field.
 
 use crate::color::luminance;
-use crate::form_factor::{EdgeCache, Shot, SourceToVertex, point_light};
+use crate::form_factor::{EdgeCache, Shot, SourceToVertex, point_light, sky};
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
-use crate::scene::SolverSettings;
+use crate::scene::{Sky, SolverSettings};
 use crate::solve::SolverState;
 use glam::Vec3;
 
@@ -25,7 +25,9 @@ pub const DOMINANT_SHARE: f32 = 0.1;
 pub const MAX_DOMINANT: usize = 4;
 /// Gathers irradiance at any surface point from every patch's already-shot
 /// radiosity Le·[shot] + ρ(E − ΔE), with the source-to-vertex estimator, plus
-/// the exact direct irradiance of the point lights that have shot.
+/// the exact direct irradiance of the point lights that have shot and the
+/// direct sky irradiance, if the sky has shot (with the solve's rays and keys,
+/// so a new vertex gets what the sky's shot would have given it).
 pub(super) struct Gatherer<'a> {
     mesh: &'a Mesh,
     caster: &'a RayCaster,
@@ -42,6 +44,12 @@ pub(super) struct Gatherer<'a> {
     /// How many of the mesh's point lights have shot (their direct light is
     /// part of every gather).
     point_lights: usize,
+    /// The sky, once it has shot; its strata per side and its seed.
+    sky: Option<Sky>,
+    sky_side: u32,
+    sky_seed: u64,
+    /// The seed of the sky's second sampling (its noise, like a penumbra's).
+    sky_resample_seed: u64,
 }
 
 /// What a gather at a point saw of each dominant shooter: the irradiance it
@@ -139,6 +147,10 @@ impl<'a> Gatherer<'a> {
             dominant,
             resampled,
             point_lights: state.point_lights_shot,
+            sky: mesh.sky.filter(|_| state.sky_shot),
+            sky_side: sky::strata_side(settings.sky_rays),
+            sky_seed: settings.seed,
+            sky_resample_seed: random::hash(settings.seed, &[0x534b_5253, round]),
         }
     }
 
@@ -152,6 +164,16 @@ impl<'a> Gatherer<'a> {
         let mut seen = [(Vec3::ZERO, Vec3::ZERO); MAX_DOMINANT];
         let mut total =
             point_light::gathered_at(self.mesh, self.caster, self.point_lights, piece, p);
+        let (e_sky, sky_rays) = sky::gathered_at(
+            self.mesh,
+            self.caster,
+            self.sky.as_ref(),
+            self.sky_side,
+            self.sky_seed,
+            piece,
+            p,
+        );
+        total = (total.0 + e_sky, total.1 + sky_rays);
         for (k, (shot, reach)) in self.shots.iter().zip(&self.reachable).enumerate() {
             let (e, tally) =
                 self.estimator
@@ -211,6 +233,9 @@ impl<'a> Gatherer<'a> {
     /// each cell's sample goes behind the occluder; the difference of two
     /// independent samplings is √2 times that error's spread. Wholly seen or
     /// wholly hidden shooters add nothing: their cells' factors are exact.
+    /// The sky's rays are sampled afresh too: each point's sky light carries
+    /// its own independent noise (`form_factor::sky`), which splitting would
+    /// chase as readily.
     pub(super) fn resampled_difference(
         &self,
         piece: u32,
@@ -236,6 +261,23 @@ impl<'a> Gatherer<'a> {
                 difference += visible - e;
                 rays += r;
             }
+        }
+        if self.sky.is_some() {
+            let sampled = |seed| {
+                sky::gathered_at(
+                    self.mesh,
+                    self.caster,
+                    self.sky.as_ref(),
+                    self.sky_side,
+                    seed,
+                    piece,
+                    p,
+                )
+            };
+            let (once, r1) = sampled(self.sky_seed);
+            let (again, r2) = sampled(self.sky_resample_seed);
+            difference += once - again;
+            rays += r1 + r2;
         }
         (difference, rays)
     }

@@ -37,6 +37,21 @@ pub struct SceneDesc {
     /// Point and spot lights (besides emitting materials).
     #[serde(default)]
     pub lights: Vec<LightDesc>,
+    /// Light from outside the model, through its openings (see
+    /// [`crate::scene::Sky`]).
+    #[serde(default)]
+    pub sky: Option<SkyDesc>,
+}
+
+/// The sky: radiance from every direction in which a ray meets no surface.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum SkyDesc {
+    /// The same radiance from the whole sphere, W·sr⁻¹·m⁻² per RGB channel.
+    Uniform([f32; 3]),
+    /// The CIE standard overcast sky of this zenith radiance, W·sr⁻¹·m⁻² per
+    /// RGB channel: L(θ) = Lz·(1 + 2 cos θ)/3 above the horizon, 0 below.
+    CieOvercast([f32; 3]),
 }
 
 /// A point or spot light (see [`crate::scene::PointLight`] for the falloff).
@@ -251,6 +266,14 @@ pub struct SolverDesc {
     /// their four coarse corners agree on (1: every vertex casts its own).
     #[serde(default = "default_visibility_stride")]
     pub visibility_stride: u32,
+    /// Rays per receiver for the sky's direct light (stratified, rounded up
+    /// to a square number).
+    #[serde(default = "default_sky_rays")]
+    pub sky_rays: usize,
+}
+
+fn default_sky_rays() -> usize {
+    256
 }
 
 fn default_visibility_stride() -> u32 {
@@ -288,6 +311,7 @@ impl Default for SolverDesc {
             estimator: EstimatorKind::default(),
             shooting_rays: default_shooting_rays(),
             visibility_stride: default_visibility_stride(),
+            sky_rays: default_sky_rays(),
         }
     }
 }

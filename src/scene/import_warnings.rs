@@ -31,6 +31,8 @@ pub enum WarningKind {
     PunctualLightsUnused,
     /// A glTF camera diffusor cannot use (orthographic): the framing camera.
     CameraUnused,
+    /// A bare model in which nothing emits light: lit by the white sky.
+    NoLight,
 }
 
 impl WarningKind {
@@ -50,6 +52,9 @@ impl WarningKind {
                 "not lit: directional lights are not supported (point and spot lights are)"
             }
             WarningKind::CameraUnused => "used the framing camera",
+            WarningKind::NoLight => {
+                "lit it by a uniform white sky, `sky: Uniform((1, 1, 1))` from every direction (an ambient-occlusion-like bake; a scene file can set `sky`, `lights` or an `emission`)"
+            }
         }
     }
 
@@ -65,6 +70,7 @@ impl WarningKind {
             WarningKind::TextureUnread => "textures not read",
             WarningKind::PunctualLightsUnused => "punctual lights not lit",
             WarningKind::CameraUnused => "cameras not used",
+            WarningKind::NoLight => "models without light",
         }
     }
 }

@@ -21,6 +21,7 @@ mod obj_scan;
 mod overrides;
 pub mod settings;
 mod shapes;
+mod sky;
 
 pub use gltf::{PunctualKind, PunctualLight};
 pub use import_warnings::{ImportWarning, WarningKind, strict_error, summary};
@@ -31,6 +32,7 @@ pub use settings::{
     Meshing, MeshingMode, MeterScalar, MeterStatistic, MeteringMode, MeteringSettings,
     PlacedDiffusor, SOFT_CLIP_KNEE, SolverSettings, SourceRadiosity,
 };
+pub use sky::Sky;
 
 use crate::camera::Camera;
 use crate::error::{Error, Result};
@@ -172,6 +174,10 @@ pub struct Scene {
     /// Point and spot lights: the scene file's `lights`, then a glTF model's
     /// point and spot lights converted to W·sr⁻¹ ([`LUMENS_PER_WATT`]).
     pub point_lights: Vec<PointLight>,
+    /// Light from outside the model: the scene file's `sky`, or for a bare
+    /// model (OBJ, glTF) in which nothing emits, [`Sky::WHITE`] with a
+    /// [`WarningKind::NoLight`] warning.
+    pub sky: Option<Sky>,
 }
 
 /// What a model file or a scene's objects make: faces, materials and what the
@@ -196,7 +202,8 @@ impl Scene {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
         if is_obj {
-            return Self::from_desc_with(bare_obj(path), path, Path::new(""), overrides);
+            return Self::from_desc_with(bare_obj(path), path, Path::new(""), overrides)
+                .map(|s| s.lit_by_white_sky_if_dark(path));
         }
         let is_gltf = path
             .extension()
@@ -207,6 +214,7 @@ impl Scene {
             desc.camera = imported.camera;
             overrides.apply(&mut desc);
             return Self::assembled(desc, path, overrides, imported.model)
+                .map(|s| s.lit_by_white_sky_if_dark(path))
                 .map_err(|e| overrides.name_flags(e).in_file(path));
         }
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
@@ -289,6 +297,7 @@ impl Scene {
                 .iter()
                 .filter_map(PunctualLight::as_point_light),
         );
+        let sky = desc.sky.as_ref().map(Sky::checked).transpose()?;
         let element_size = settings::element_size(&desc.mesh, diagonal)?;
         let meshing = Meshing::checked(&desc.mesh, diagonal)?;
         let solver = SolverSettings::checked(&desc.solver)?;
@@ -310,7 +319,36 @@ impl Scene {
             warnings,
             punctual_lights,
             point_lights,
+            sky,
         })
+    }
+
+    /// Whether anything lights the scene: a face with an emitting material, a
+    /// point or spot light, or a sky.
+    pub fn has_light(&self) -> bool {
+        self.sky.is_some()
+            || !self.point_lights.is_empty()
+            || self
+                .objects
+                .iter()
+                .flat_map(|o| &o.faces)
+                .any(|f| self.materials[f.material].is_emitter())
+    }
+
+    /// A bare model (no scene file) in which nothing emits is lit by the
+    /// white sky, so that any model renders (an ambient-occlusion-like bake),
+    /// and a warning says so (`--strict` refuses it).
+    fn lit_by_white_sky_if_dark(mut self, model: &Path) -> Self {
+        if !self.has_light() {
+            self.sky = Some(Sky::WHITE);
+            self.warnings.push(ImportWarning {
+                kind: WarningKind::NoLight,
+                file: model.to_owned(),
+                line: None,
+                detail: "nothing in the model emits light (no emitting material, no point or spot light)".into(),
+            });
+        }
+        self
     }
 
     /// Axis-aligned bounds of all faces, metres.
@@ -349,6 +387,7 @@ fn bare_model() -> SceneDesc {
         solver: Default::default(),
         metering: Default::default(),
         lights: Vec::new(),
+        sky: None,
     }
 }
 

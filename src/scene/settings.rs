@@ -347,6 +347,10 @@ pub struct SolverSettings {
     /// vertices reuse in reflector shots, 1 … 64 (1: none reused; see
     /// `form_factor::vertex`).
     pub visibility_stride: u32,
+    /// Rays per receiver for the sky's direct light, 1 … 65 536 (a square
+    /// number of strata is cast: the next square at or above it; see
+    /// `form_factor::sky`).
+    pub sky_rays: usize,
 }
 
 impl SolverSettings {
@@ -376,6 +380,12 @@ impl SolverSettings {
                 format!("{} must be between 1 and 64", s.visibility_stride),
             ));
         }
+        if s.sky_rays == 0 || s.sky_rays > 1 << 16 {
+            return Err(Error::invalid(
+                "solver.sky_rays",
+                format!("{} must be between 1 and 65536", s.sky_rays),
+            ));
+        }
         Ok(Self {
             residual: s.residual,
             max_shots: s.max_shots,
@@ -388,6 +398,7 @@ impl SolverSettings {
             estimator: s.estimator,
             shooting_rays: s.shooting_rays,
             visibility_stride: s.visibility_stride,
+            sky_rays: s.sky_rays,
         })
     }
 }

@@ -17,9 +17,18 @@
 //! ([`point_light`]), added to E and ΔE as a patch shot's is, so the surfaces
 //! it lit shoot on. A light's power Φ = ∫ I(ω) dω is emitted, and counts as
 //! unshot until it shoots; what no vertex took is lost.
+//!
+//! The sky ([`Mesh::sky`]) shoots before them: every vertex receives its direct
+//! sky irradiance E_sky ([`sky`]), added to E and ΔE in the same way. The sky's
+//! power is what it delivered, Σ E_sky·w over vertices (w the area weights),
+//! booked as emitted when it shoots (its own line, `sky_power`), so nothing of
+//! it is lost by definition; `lost` then counts, besides the quadrature error,
+//! the light the surfaces reflect back out through the openings. Until it
+//! shoots, its unoccluded bound π·L_max·ΣA stands for it, as emitted and
+//! unshot, so that the first residual test shoots it.
 
 use crate::error::{Error, Result};
-use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex, point_light};
+use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex, point_light, sky};
 use crate::mesh::Mesh;
 use crate::random;
 use crate::ray_caster::RayCaster;
@@ -60,6 +69,9 @@ pub struct SolveStats {
     pub unshot_power: [f64; 3],
     /// Power shot but received by no vertex, W per channel (see module docs).
     pub lost_power: [f64; 3],
+    /// Power the sky delivered to surfaces, Σ E_sky·A, W per channel: part of
+    /// `emitted_power` (zero without a sky).
+    pub sky_power: [f64; 3],
     /// Wall time of the shooting loop, seconds (with adaptive meshing: of the
     /// whole refinement, re-gathers included; see [`crate::refine`]).
     pub seconds: f64,
@@ -138,6 +150,10 @@ pub struct SolverState {
     /// How many of the mesh's point lights have shot (they shoot first, in
     /// order).
     pub point_lights_shot: usize,
+    /// Whether the mesh's sky has shot (before the point lights).
+    pub sky_shot: bool,
+    /// The power the sky delivered when it shot, W per channel.
+    pub sky_power: DVec3,
 }
 
 /// The progressive refinement solver.
@@ -185,10 +201,10 @@ impl<'a> ProgressiveSolver<'a> {
             .collect();
         let emitted: DVec3 = patch_power.iter().sum::<DVec3>()
             + mesh.point_lights.iter().map(|l| l.power()).sum::<DVec3>();
-        if emitted.element_sum() <= 0.0 {
+        if emitted.element_sum() <= 0.0 && mesh.sky.is_none() {
             return Err(Error::invalid(
                 "scene",
-                "nothing emits light: give a material an `emission` (or an MTL `Ke`), or add a light to `lights`",
+                "nothing emits light: add a sky (`sky: Uniform((1, 1, 1))`, light from every direction the model leaves open), give a material an `emission` (or an MTL `Ke`), or add a light to `lights`",
             ));
         }
         let n = mesh.vertices.len();
@@ -210,6 +226,8 @@ impl<'a> ProgressiveSolver<'a> {
                 shots: 0,
                 first_shot_seeds: vec![None; mesh.patches.len()],
                 point_lights_shot: 0,
+                sky_shot: false,
+                sky_power: DVec3::ZERO,
             },
             total_area: mesh.patches.iter().map(|p| p.area as f64).sum(),
             patch_magnitude: patch_power.clone(),
@@ -301,15 +319,33 @@ impl<'a> ProgressiveSolver<'a> {
             .map(|p| p.abs().element_sum())
             .sum::<f64>()
             + self.pending_light_power().element_sum())
-            / self.state.emitted.element_sum()
+            / self.emitted().element_sum().max(f64::MIN_POSITIVE)
     }
 
-    /// The power of the point lights that have not shot yet, W per channel.
+    /// The emitted power, W per channel, with a sky that has not shot yet
+    /// standing at its bound ([`Self::pending_sky_power`]).
+    fn emitted(&self) -> DVec3 {
+        self.state.emitted + self.pending_sky_power()
+    }
+
+    /// What the sky will deliver at most while it has not shot, W per
+    /// channel: π·L_max over every surface, the irradiance of an unoccluded
+    /// receiver under its brightest radiance; zero once it has shot.
+    fn pending_sky_power(&self) -> DVec3 {
+        match &self.mesh.sky {
+            Some(s) if !self.state.sky_shot => PI * s.max_radiance().as_dvec3() * self.total_area,
+            _ => DVec3::ZERO,
+        }
+    }
+
+    /// The power of the lights (the sky, point lights) that have not shot
+    /// yet, W per channel.
     fn pending_light_power(&self) -> DVec3 {
-        self.mesh.point_lights[self.state.point_lights_shot..]
-            .iter()
-            .map(|l| l.power())
-            .sum()
+        self.pending_sky_power()
+            + self.mesh.point_lights[self.state.point_lights_shot..]
+                .iter()
+                .map(|l| l.power())
+                .sum::<DVec3>()
     }
 
     /// What shooter selection and stopping look at: the unshot power, or with
@@ -322,10 +358,21 @@ impl<'a> ProgressiveSolver<'a> {
         }
     }
 
-    /// Takes one shot: the next point light that has not shot, else the patch
-    /// with the most unshot power (in magnitude).
+    /// Takes one shot: the sky if it has not shot, else the next point light
+    /// that has not shot, else the patch with the most unshot power (in
+    /// magnitude).
     pub fn shoot_once(&mut self, delta: &mut [Vec3]) {
         let mesh = self.mesh;
+        if let Some(s) = mesh.sky.as_ref().filter(|_| !self.state.sky_shot) {
+            let side = sky::strata_side(self.settings.sky_rays);
+            sky::distribute(s, mesh, self.caster, side, self.settings.seed, delta);
+            let received = self.receive(delta);
+            self.state.sky_shot = true;
+            self.state.sky_power = received;
+            self.state.emitted += received;
+            self.state.shots += 1;
+            return;
+        }
         if let Some(light) = mesh.point_lights.get(self.state.point_lights_shot) {
             point_light::distribute(light, mesh, self.caster, delta);
             let received = self.receive(delta);
@@ -454,6 +501,7 @@ impl<'a> ProgressiveSolver<'a> {
         }
         let unshot: DVec3 = self.patch_power.iter().sum::<DVec3>() + self.pending_light_power();
         let unshot_fraction = self.unshot_fraction();
+        let emitted = self.emitted();
         let ambient = if self.settings.ambient {
             ambient_irradiance(mesh, unshot)
         } else {
@@ -469,10 +517,11 @@ impl<'a> ProgressiveSolver<'a> {
                 rays,
                 unshot_fraction,
                 stop_reason,
-                emitted_power: self.state.emitted.to_array(),
+                emitted_power: emitted.to_array(),
                 absorbed_power: absorbed.to_array(),
                 unshot_power: unshot.to_array(),
                 lost_power: self.state.lost.to_array(),
+                sky_power: self.state.sky_power.to_array(),
                 seconds,
             },
         }

@@ -16,3 +16,4 @@ mod metering_flags;
 mod obj_input;
 mod probe_cli;
 mod scene_format_doc;
+mod sky_cli;

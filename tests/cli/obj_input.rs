@@ -123,6 +123,17 @@ fn every_quirk_loads_with_its_documented_assumption() {
     ] {
         let scene = Scene::load(&quirk(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
         let mut expected = expected;
+        // A model in which no face's material emits is lit by the white sky,
+        // and says so once (`real_models_load_and_a_model_without_light_…`).
+        let emits = scene
+            .objects
+            .iter()
+            .flat_map(|o| &o.faces)
+            .any(|f| scene.materials[f.material].is_emitter());
+        if !emits {
+            expected.push((NoLight, 1));
+        }
+        assert_eq!(scene.sky.is_some(), !emits, "{file}");
         expected.sort();
         assert_eq!(
             warning_counts(&scene),
@@ -181,10 +192,10 @@ fn every_quirk_loads_with_its_documented_assumption() {
 }
 
 /// The bundled and the shared third-party Cornell box load without an
-/// assumption, and a model without emitters loads (for `info`) and fails only
-/// at the solve, with the solver's message.
+/// assumption, and a bare model without emitters renders under the white sky,
+/// saying so on stderr; `--strict` refuses that assumption.
 #[test]
-fn real_models_load_and_a_model_without_light_fails_only_at_the_solve() {
+fn real_models_load_and_a_model_without_light_renders_under_the_white_sky() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for path in [
         root.join("scenes/mcguire/CornellBox-Original.obj"),
@@ -201,7 +212,7 @@ fn real_models_load_and_a_model_without_light_fails_only_at_the_solve() {
             scene.warnings
         );
     }
-    let bare = root.join("tests/corpus/broken/no-emitter.obj");
+    let bare = root.join("tests/corpus/quirks/no-emitter.obj");
     let info = run(&["info".as_ref(), bare.as_os_str()]);
     assert_eq!(info.status.code(), Some(0), "{}", stderr(&info));
     let png = std::env::temp_dir().join(format!("diffusor-noemit-{}.png", std::process::id()));
@@ -211,11 +222,35 @@ fn real_models_load_and_a_model_without_light_fails_only_at_the_solve() {
         "-o".as_ref(),
         png.as_os_str(),
     ]);
-    assert_eq!(render.status.code(), Some(1));
+    assert_eq!(render.status.code(), Some(0), "{}", stderr(&render));
+    let warned = stderr(&render);
     assert!(
-        stderr(&render).contains("nothing emits light"),
-        "{}",
-        stderr(&render)
+        warned.contains("nothing in the model emits light")
+            && warned.contains("uniform white sky")
+            && warned.contains("Uniform((1, 1, 1))"),
+        "{warned}"
+    );
+    assert_eq!(
+        warned.matches("white sky").count(),
+        1,
+        "one warning: {warned}"
+    );
+    assert!(png.exists());
+    std::fs::remove_file(&png).unwrap();
+    let strict = run(&[
+        "render".as_ref(),
+        "--strict".as_ref(),
+        bare.as_os_str(),
+        "-o".as_ref(),
+        png.as_os_str(),
+    ]);
+    assert_eq!(strict.status.code(), Some(1));
+    let refused = stderr(&strict);
+    assert!(
+        refused.contains("no-emitter.obj")
+            && refused.contains("--strict")
+            && refused.contains("white sky"),
+        "{refused}"
     );
     assert!(!png.exists());
 }
@@ -231,7 +266,7 @@ fn stderr(out: &std::process::Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-/// 701 assumptions print as two summary lines; `-v` lists each; `--strict`
+/// 402 assumptions print as three summary lines; `-v` lists each; `--strict`
 /// refuses the first with its file and line.
 #[test]
 fn warnings_are_summarised_listed_with_v_and_refused_with_strict() {
@@ -244,22 +279,23 @@ fn warnings_are_summarised_listed_with_v_and_refused_with_strict() {
     };
     let normal = run(&["info".as_ref(), file.as_os_str()]);
     assert_eq!(normal.status.code(), Some(0), "{}", stderr(&normal));
-    // One line per kind, plus the hint that -v lists them.
-    assert_eq!(lines(&normal), 3, "{}", stderr(&normal));
+    // One line per kind (its 400 unknown names, its faces before any
+    // `usemtl`, and that nothing in it emits), plus the hint that -v lists them.
+    assert_eq!(lines(&normal), 4, "{}", stderr(&normal));
     assert!(
         stderr(&normal).contains("400 `usemtl` names no MTL defines (first at line 1204"),
         "{}",
         stderr(&normal)
     );
     let verbose = run(&["info".as_ref(), file.as_os_str(), "-v".as_ref()]);
-    assert_eq!(lines(&verbose), 401, "{}", stderr(&verbose));
+    assert_eq!(lines(&verbose), 402, "{}", stderr(&verbose));
     let strict = run(&["info".as_ref(), file.as_os_str(), "--strict".as_ref()]);
     assert_eq!(strict.status.code(), Some(1));
     let first = stderr(&strict).lines().next().unwrap_or("").to_owned();
     assert!(
         first.starts_with("error: ")
             && first.contains("many-warnings.obj:4: 300 faces before any `usemtl`")
-            && first.ends_with("(and 400 more warnings)"),
+            && first.ends_with("(and 401 more warnings)"),
         "{first}"
     );
     // A clean file passes --strict.
