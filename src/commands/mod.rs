@@ -88,6 +88,11 @@ pub struct SolveArgs {
     /// solver.visibility_stride; 1: every vertex casts its own).
     #[arg(long, value_name = "N")]
     pub visibility_stride: Option<u32>,
+    /// Rays per vertex for the sky's light: more for a smoother sky (or a
+    /// bare model's white-sky bake), its noise falling as N^(−3/4) (overrides
+    /// solver.sky_rays).
+    #[arg(long, value_name = "N")]
+    pub sky_rays: Option<usize>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -121,6 +126,7 @@ impl SolveArgs {
             estimator: self.estimator,
             shooting_rays: self.shooting_rays,
             visibility_stride: self.visibility_stride,
+            sky_rays: self.sky_rays,
             ..self.mesh.overrides()
         }
     }

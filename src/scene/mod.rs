@@ -709,6 +709,13 @@ mod tests {
             ),
             (
                 Overrides {
+                    sky_rays: Some(0),
+                    ..o()
+                },
+                "solver.sky_rays (--sky-rays)",
+            ),
+            (
+                Overrides {
                     estimator: Some(EstimatorKind::Shooting),
                     ..o()
                 },

@@ -36,6 +36,8 @@ pub struct Overrides {
     pub shooting_rays: Option<usize>,
     /// `--visibility-stride`: `solver.visibility_stride`.
     pub visibility_stride: Option<u32>,
+    /// `--sky-rays`: `solver.sky_rays`.
+    pub sky_rays: Option<usize>,
     /// `--metering`: `metering.mode`.
     pub metering: Option<MeteringMode>,
     /// `--exposure EV`: `metering.exposure_bias` = 2^EV.
@@ -80,6 +82,7 @@ impl Overrides {
         set(&mut solver.estimator, self.estimator);
         set(&mut solver.shooting_rays, self.shooting_rays);
         set(&mut solver.visibility_stride, self.visibility_stride);
+        set(&mut solver.sky_rays, self.sky_rays);
         let metering = &mut desc.metering;
         set(&mut metering.mode, self.metering);
         set(&mut metering.exposure_bias, self.exposure_bias);
@@ -143,6 +146,7 @@ impl Overrides {
                 "solver.visibility_stride",
                 "--visibility-stride",
             ),
+            (self.sky_rays.is_some(), "solver.sky_rays", "--sky-rays"),
             (self.metering.is_some(), "metering.mode", "--metering"),
             (
                 self.exposure_bias.is_some(),

@@ -90,3 +90,43 @@ fn the_bundled_sky_scene_renders_from_the_command_line() {
     assert!(std::fs::metadata(&png).unwrap().len() > 0);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `--sky-rays` sets a bare model's sky rays (it has no scene file to set
+/// them in), and a bad count is named by setting and flag.
+#[test]
+fn sky_rays_is_a_flag_for_bare_models() {
+    let d = dir().join("flag");
+    std::fs::create_dir_all(&d).unwrap();
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus/quirks/no-emitter.obj");
+    let report = d.join("r.json");
+    let run = |rays: &str| {
+        Command::new(env!("CARGO_BIN_EXE_diffusor"))
+            .args(["render", "-q", "--sky-rays", rays])
+            .arg(&model)
+            .arg("-o")
+            .arg(d.join("m.png"))
+            .arg("--report")
+            .arg(&report)
+            .output()
+            .unwrap()
+    };
+    let out = run("10");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    // 10 rounds up to 4 × 4 strata.
+    assert_eq!(json["sky_rays"], 16);
+    let out = run("0");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("solver.sky_rays (--sky-rays): 0 must be between 1 and 65536"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
