@@ -148,3 +148,71 @@ pub fn distribute(
         .sum();
     caster.count_rays(rays);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tests_support::scene;
+
+    /// One 1 m² quad at y = 0 facing up, nothing else.
+    fn open_plane() -> (Mesh, RayCaster) {
+        let s = scene(
+            r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [(name: "floor", shape: Quad([(0,0,0), (0,0,1), (1,0,1), (1,0,0)]), material: "m")],
+        )"#,
+        );
+        let mesh = Mesh::build(&s, 0.5).unwrap();
+        let caster = RayCaster::new(&mesh);
+        (mesh, caster)
+    }
+
+    #[test]
+    fn the_ray_count_rounds_up_to_a_square() {
+        let sides: Vec<u32> = [0, 1, 2, 4, 5, 256, 257].map(strata_side).to_vec();
+        assert_eq!(sides, [1, 1, 2, 2, 3, 16, 17]);
+    }
+
+    /// Every ray of an unobstructed upward plane escapes: π·L exactly (one
+    /// f32 rounding of the sum × π/N), whatever the ray count; facing down
+    /// under the overcast sky, every direction is below the horizon: no ray
+    /// is cast and nothing arrives.
+    #[test]
+    fn an_open_plane_gets_pi_l_and_the_dark_half_costs_no_rays() {
+        let (_, caster) = open_plane();
+        let sky = Sky::Uniform(Vec3::new(1.0, 2.0, 3.0));
+        let x = Vec3::new(0.5, 1e-6, 0.5);
+        for side in [1, 3, 16] {
+            let (e, rays) = irradiance_at(&sky, &caster, x, Vec3::Y, 0, side, 7);
+            assert_eq!(rays, (side * side) as u64);
+            let rel = ((e - PI * Vec3::new(1.0, 2.0, 3.0)) / e)
+                .abs()
+                .max_element();
+            assert!(rel < 1e-6, "side {side}: {e}");
+        }
+        let overcast = Sky::CieOvercast(Vec3::ONE);
+        let below = Vec3::new(0.5, -1.0, 0.5);
+        let (e, rays) = irradiance_at(&overcast, &caster, below, Vec3::NEG_Y, u32::MAX, 8, 7);
+        assert_eq!((e, rays), (Vec3::ZERO, 0));
+    }
+
+    /// A vertex's rays depend on its piece and position only: the shot gives
+    /// every vertex what a gather at its position gives, and two vertices
+    /// get different jitter.
+    #[test]
+    fn a_vertex_gets_what_a_gather_at_its_position_gets() {
+        let (mesh, caster) = open_plane();
+        let sky = Sky::CieOvercast(Vec3::ONE);
+        let mut shot = vec![Vec3::ZERO; mesh.vertices.len()];
+        distribute(&sky, &mesh, &caster, 4, 3, &mut shot);
+        assert!(mesh.vertices.len() >= 9);
+        for (v, e) in shot.iter().enumerate() {
+            let vx = &mesh.vertices[v];
+            let (g, _) = gathered_at(&mesh, &caster, Some(&sky), 4, 3, vx.piece, vx.position);
+            assert_eq!(e.to_array(), g.to_array(), "vertex {v}");
+        }
+        let p = mesh.vertices[0].position;
+        assert_ne!(point_key(3, 0, p), point_key(3, 0, p + Vec3::X * 1e-3));
+        assert_ne!(point_key(3, 0, p), point_key(4, 0, p));
+    }
+}
