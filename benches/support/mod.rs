@@ -166,6 +166,7 @@ pub fn big_room(wall_cuts: u32, objects: u32) -> Scene {
         point_lights: Vec::new(),
         units: Default::default(),
         grids: Vec::new(),
+        sky: None,
     }
 }
 

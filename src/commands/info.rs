@@ -192,6 +192,15 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
             Err(e) => writeln!(s, "{e}"),
         };
     }
+    if let Some(sky) = &scene.sky {
+        let side = diffusor::form_factor::sky::strata_side(v.sky_rays);
+        let _ = writeln!(
+            s,
+            "sky:      {} W·sr⁻¹·m⁻², {} rays per vertex",
+            sky.describe(),
+            side * side
+        );
+    }
     if !scene.point_lights.is_empty() || !scene.punctual_lights.is_empty() {
         let _ = writeln!(
             s,

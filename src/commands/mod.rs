@@ -89,6 +89,11 @@ pub struct SolveArgs {
     /// solver.visibility_stride; 1: every vertex casts its own).
     #[arg(long, value_name = "N")]
     pub visibility_stride: Option<u32>,
+    /// Rays per vertex for the sky's light: more for a smoother sky (or a
+    /// bare model's white-sky bake), its noise falling as N^(−3/4) (overrides
+    /// solver.sky_rays).
+    #[arg(long, value_name = "N")]
+    pub sky_rays: Option<usize>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -122,6 +127,7 @@ impl SolveArgs {
             estimator: self.estimator,
             shooting_rays: self.shooting_rays,
             visibility_stride: self.visibility_stride,
+            sky_rays: self.sky_rays,
             ..self.mesh.overrides()
         }
     }
@@ -382,6 +388,12 @@ pub fn print_energy(e: &SolveStats) {
         w(e.unshot_power),
         w(e.lost_power)
     );
+    if e.sky_power.iter().any(|p| *p != 0.0) {
+        eprintln!(
+            "energy (W, r g b): the sky delivered {} (part of emitted)",
+            w(e.sky_power)
+        );
+    }
     if e.seconds > 0.0 {
         eprintln!(
             "solve rate: {:.1} shots/s, {:.3e} rays/s",

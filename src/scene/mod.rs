@@ -22,6 +22,7 @@ mod obj_scan;
 mod overrides;
 pub mod settings;
 mod shapes;
+mod sky;
 
 pub use gltf::{PunctualKind, PunctualLight};
 pub use grids::{CalculationGrid, GridSpacing, GridSurface, Side};
@@ -33,6 +34,7 @@ pub use settings::{
     Meshing, MeshingMode, MeterScalar, MeterStatistic, MeteringMode, MeteringSettings,
     PlacedDiffusor, SOFT_CLIP_KNEE, SolverSettings, SourceRadiosity,
 };
+pub use sky::Sky;
 
 use crate::camera::Camera;
 use crate::error::{Error, Result};
@@ -180,6 +182,10 @@ pub struct Scene {
     pub units: Units,
     /// Calculation grids (`grids`), checked.
     pub grids: Vec<CalculationGrid>,
+    /// Light from outside the model: the scene file's `sky`, or for a bare
+    /// model (OBJ, glTF) in which nothing emits, [`Sky::WHITE`] with a
+    /// [`WarningKind::NoLight`] warning.
+    pub sky: Option<Sky>,
 }
 
 /// What a model file or a scene's objects make: faces, materials and what the
@@ -204,7 +210,8 @@ impl Scene {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
         if is_obj {
-            return Self::from_desc_with(bare_obj(path), path, Path::new(""), overrides);
+            return Self::from_desc_with(bare_obj(path), path, Path::new(""), overrides)
+                .map(|s| s.lit_by_white_sky_if_dark(path));
         }
         let is_gltf = path
             .extension()
@@ -215,6 +222,7 @@ impl Scene {
             desc.camera = imported.camera;
             overrides.apply(&mut desc);
             return Self::assembled(desc, path, overrides, imported.model)
+                .map(|s| s.lit_by_white_sky_if_dark(path))
                 .map_err(|e| overrides.name_flags(e).in_file(path));
         }
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
@@ -307,6 +315,14 @@ impl Scene {
                 .iter()
                 .filter_map(PunctualLight::as_point_light),
         );
+        // The scene file's sky is in its units (cd/m² when photometric), as
+        // its emitters are.
+        let sky = desc
+            .sky
+            .as_ref()
+            .map(Sky::checked)
+            .transpose()?
+            .map(|s| s.scaled(desc.units.input_to_radiometric()));
         let element_size = settings::element_size(&desc.mesh, diagonal)?;
         let meshing = Meshing::checked(&desc.mesh, diagonal)?;
         let solver = SolverSettings::checked(&desc.solver)?;
@@ -330,7 +346,36 @@ impl Scene {
             point_lights,
             units: desc.units,
             grids,
+            sky,
         })
+    }
+
+    /// Whether anything lights the scene: a face with an emitting material, a
+    /// point or spot light, or a sky.
+    pub fn has_light(&self) -> bool {
+        self.sky.is_some()
+            || !self.point_lights.is_empty()
+            || self
+                .objects
+                .iter()
+                .flat_map(|o| &o.faces)
+                .any(|f| self.materials[f.material].is_emitter())
+    }
+
+    /// A bare model (no scene file) in which nothing emits is lit by the
+    /// white sky, so that any model renders (an ambient-occlusion-like bake),
+    /// and a warning says so (`--strict` refuses it).
+    fn lit_by_white_sky_if_dark(mut self, model: &Path) -> Self {
+        if !self.has_light() {
+            self.sky = Some(Sky::WHITE);
+            self.warnings.push(ImportWarning {
+                kind: WarningKind::NoLight,
+                file: model.to_owned(),
+                line: None,
+                detail: "nothing in the model emits light (no emitting material, no point or spot light)".into(),
+            });
+        }
+        self
     }
 
     /// Axis-aligned bounds of all faces, metres.
@@ -371,6 +416,7 @@ fn bare_model() -> SceneDesc {
         lights: Vec::new(),
         units: Units::default(),
         grids: Vec::new(),
+        sky: None,
     }
 }
 
@@ -692,6 +738,13 @@ mod tests {
             ),
             (
                 Overrides {
+                    sky_rays: Some(0),
+                    ..o()
+                },
+                "solver.sky_rays (--sky-rays)",
+            ),
+            (
+                Overrides {
                     estimator: Some(EstimatorKind::Shooting),
                     ..o()
                 },
@@ -768,8 +821,8 @@ mod tests {
         assert!((s.camera.forward - Vec3::NEG_Z).length() < 1e-6);
     }
 
-    /// `units: Photometric` divides the scene file's emission (cd/m²) and
-    /// intensity (cd) by 683 per channel; radiometric leaves them. Tolerance:
+    /// `units: Photometric` divides the scene file's emission (cd/m²),
+    /// intensity (cd) and sky radiance (cd/m²) by 683 per channel; radiometric leaves them. Tolerance:
     /// one f32 rounding of 1/683 and one of the product, 2.4e-7 relative.
     #[test]
     fn photometric_emitters_are_divided_by_683() {
@@ -780,6 +833,7 @@ mod tests {
                 materials: {{ "lamp": (reflectance: (0.5, 0.5, 0.5), emission: (683, 1366, 0)) }},
                 objects: [ (name: "q", shape: Quad([(0,0,0), (1,0,0), (1,1,0), (0,1,0)]), material: "lamp") ],
                 lights: [Point(position: (0, 0, 1), intensity: (6830, 0, 341.5))],
+                sky: CieOvercast((1366, 683, 0)),
             )"#
             )
         };
@@ -796,7 +850,12 @@ mod tests {
             s.point_lights[0].intensity,
             Vec3::new(10.0, 0.0, 0.5)
         ));
+        assert!(close(
+            s.sky.unwrap().max_radiance(),
+            Vec3::new(2.0, 1.0, 0.0)
+        ));
         let r = parse(&text("Radiometric")).unwrap();
+        assert_eq!(r.sky, Some(Sky::CieOvercast(Vec3::new(1366.0, 683.0, 0.0))));
         assert_eq!(r.materials[0].emission, Vec3::new(683.0, 1366.0, 0.0));
         assert_eq!(r.point_lights[0].intensity, Vec3::new(6830.0, 0.0, 341.5));
         // The default is radiometric.

@@ -19,3 +19,4 @@ mod lights;
 mod metering;
 mod metering_baselines;
 mod sharp_shadow;
+mod sky;

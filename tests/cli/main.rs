@@ -18,3 +18,4 @@ mod obj_input;
 mod photometric_units;
 mod probe_cli;
 mod scene_format_doc;
+mod sky_cli;
