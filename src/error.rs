@@ -50,6 +50,17 @@ pub enum Error {
         message: String,
     },
 
+    /// A photometric file (IES LM-63, EULUMDAT) is wrong at a known line.
+    #[error("{path}:{line}: {message}")]
+    Photometry {
+        /// The .ies, .ldt or tilt file.
+        path: PathBuf,
+        /// 1-based line of the problem.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+
     /// The scene parsed but is not physically or geometrically valid.
     #[error("{context}: {message}")]
     InvalidScene {

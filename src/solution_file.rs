@@ -105,6 +105,7 @@ impl Fingerprint {
                 .into_iter()
                 .chain(l.intensity.to_array())
                 .chain(cone)
+                .chain(l.luminaire.iter().flat_map(|m| m.fingerprint()))
             {
                 materials.write(&c.to_le_bytes());
             }
@@ -587,6 +588,7 @@ mod tests {
             position: Vec3::new(0.5, 0.5, 2.0),
             intensity: Vec3::ONE,
             spot: None,
+            luminaire: None,
         });
         let err = decode(&bytes, lit.clone(), p).unwrap_err();
         assert!(err.to_string().contains("lights"), "{err}");

@@ -171,6 +171,25 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
             scene.punctual_lights.len()
         );
     }
+    for l in &scene.point_lights {
+        if let Some(m) = &l.luminaire {
+            let stated = m
+                .photometry
+                .stated_lumens
+                .map_or("absolute photometry".to_owned(), |lm| {
+                    format!("lamps {lm:.1} lm")
+                });
+            let _ = writeln!(
+                s,
+                "  {}: {} ({stated}, web {:.1} lm; × {} = {:.1} lm emitted by a white light)",
+                l.name,
+                m.file.display(),
+                m.photometry.web.flux(),
+                m.candela_scale,
+                m.lumens()
+            );
+        }
+    }
     s
 }
 

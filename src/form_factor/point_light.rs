@@ -5,7 +5,8 @@
 //! ω is the unit direction from the light to x, cos θ = n·(light − x)/r and V
 //! is one shadow ray from x to the light. The light lies on no patch, so the
 //! ray ignores only the receiver's own patch (passed as both of the caster's
-//! ignored patches).
+//! ignored patches). A luminaire in its near field is several such points,
+//! each with its weight and its own ray ([`PointLight::for_each_source`]).
 
 use crate::mesh::Mesh;
 use crate::ray_caster::RayCaster;
@@ -14,7 +15,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 /// Irradiance (W·m⁻², RGB) that `light` delivers at `x` (normal `n`) on
-/// patch `receiver`, and whether a shadow ray was cast.
+/// patch `receiver`, and the number of shadow rays cast.
 #[inline]
 pub fn irradiance_at(
     light: &PointLight,
@@ -22,8 +23,28 @@ pub fn irradiance_at(
     x: Vec3,
     n: Vec3,
     receiver: u32,
+) -> (Vec3, u32) {
+    let mut e = Vec3::ZERO;
+    let mut rays = 0;
+    light.for_each_source(x, |at, weight| {
+        let (d, cast) = from_source(light, at, caster, x, n, receiver);
+        e += d * weight;
+        rays += cast as u32;
+    });
+    (e, rays)
+}
+
+/// What one point source of `light`, at `at`, delivers at `x`.
+#[inline]
+fn from_source(
+    light: &PointLight,
+    at: Vec3,
+    caster: &RayCaster,
+    x: Vec3,
+    n: Vec3,
+    receiver: u32,
 ) -> (Vec3, bool) {
-    let to_light = light.position - x;
+    let to_light = at - x;
     let r2 = to_light.length_squared();
     if r2.is_nan() || r2 <= 0.0 {
         return (Vec3::ZERO, false);
@@ -38,7 +59,7 @@ pub fn irradiance_at(
     if i == Vec3::ZERO {
         return (Vec3::ZERO, false);
     }
-    if caster.occluded_uncounted(x, light.position, receiver, receiver) {
+    if caster.occluded_uncounted(x, at, receiver, receiver) {
         return (Vec3::ZERO, true);
     }
     (i * (cos / r2), true)

@@ -281,16 +281,18 @@ impl<'a> Reference<'a> {
     fn point_lights(&self, y: Vec3, n: Vec3, on: u32) -> Vec3 {
         let mut e = Vec3::ZERO;
         for light in &self.mesh.point_lights {
-            let d = light.position - y;
-            let r2 = d.length_squared();
-            if r2 <= 0.0 {
-                continue;
-            }
-            let cos_y = n.dot(d) / r2.sqrt();
-            if cos_y <= 0.0 || self.tracer.occluded(y, light.position, on, on) {
-                continue;
-            }
-            e += light.intensity_towards(-d / r2.sqrt()) * (cos_y / r2);
+            light.for_each_source(y, |at, weight| {
+                let d = at - y;
+                let r2 = d.length_squared();
+                if r2 <= 0.0 {
+                    return;
+                }
+                let cos_y = n.dot(d) / r2.sqrt();
+                if cos_y <= 0.0 || self.tracer.occluded(y, at, on, on) {
+                    return;
+                }
+                e += light.intensity_towards(-d / r2.sqrt()) * (weight * cos_y / r2);
+            });
         }
         e
     }

@@ -37,6 +37,41 @@ pub struct SceneDesc {
     /// Point and spot lights (besides emitting materials).
     #[serde(default)]
     pub lights: Vec<LightDesc>,
+    /// Luminaires from photometric files (IES LM-63, EULUMDAT).
+    #[serde(default)]
+    pub luminaires: Vec<LuminaireDesc>,
+}
+
+/// A luminaire: a photometric file placed in the scene
+/// (see [`crate::scene::Luminaire`] for the frame and units).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LuminaireDesc {
+    /// The `.ies` or `.ldt` file, relative to the scene file.
+    pub file: String,
+    /// The photometric centre, metres.
+    pub position: [f32; 3],
+    /// The direction of nadir (γ = 0), any length > 0. Default straight down.
+    #[serde(default = "straight_down")]
+    pub aim: [f32; 3],
+    /// Turn about the aim of the C = 0 plane, degrees, counter-clockwise
+    /// seen from behind the luminaire.
+    #[serde(default)]
+    pub rotation_degrees: f32,
+    /// Multiplies every intensity (and so the lumens), ≥ 0.
+    #[serde(default = "one")]
+    pub multiplier: f32,
+    /// Colour filter per RGB channel, ≥ 0; (1, 1, 1) keeps the lumens.
+    #[serde(default = "white")]
+    pub color: [f32; 3],
+}
+
+fn straight_down() -> [f32; 3] {
+    [0.0, -1.0, 0.0]
+}
+
+fn white() -> [f32; 3] {
+    [1.0; 3]
 }
 
 /// A point or spot light (see [`crate::scene::PointLight`] for the falloff).

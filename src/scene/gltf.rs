@@ -219,6 +219,7 @@ pub(super) fn load(path: &Path) -> Result<Imported> {
             objects,
             warnings: reader.warnings,
             punctual_lights: lights,
+            luminaires: Vec::new(),
         },
         camera,
     })
@@ -511,6 +512,7 @@ impl PunctualLight {
             position: self.position,
             intensity,
             spot,
+            luminaire: None,
         })
     }
 }

@@ -2,16 +2,20 @@
 //! converted from a glTF model's `KHR_lights_punctual` lights), with their
 //! angular falloff and the power they emit.
 //!
-//! A light's radiant intensity I(ω) is in W·sr⁻¹ per channel. A point light
+//! A light's radiant intensity I(ω) is in W·sr⁻¹ per channel. A luminaire
+//! (from a photometric file) has I(ω) = I·w(ω), w its web over its peak
+//! ([`super::luminaire`]); a point light
 //! has I(ω) = I in every direction; a spot has I(ω) = I·f(cos θ), θ the angle
 //! between ω and its axis, with the smooth edge of glTF and three.js:
 //! f = 1 for θ ≤ inner, 0 for θ ≥ outer, and between them
 //! f = smoothstep(t) = t²(3 − 2t), t = (cos θ − cos outer)/(cos inner − cos outer).
 
 use super::desc::LightDesc;
+use super::luminaire::Luminaire;
 use crate::error::{Error, Result};
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 /// The luminous efficacy that converts a glTF light's candela to W·sr⁻¹:
 /// I[W·sr⁻¹] = I[cd] / 683 per channel (683 lm/W, the definition of the
@@ -58,25 +62,48 @@ pub struct PointLight {
     pub name: String,
     /// Position, metres.
     pub position: Vec3,
-    /// Radiant intensity on the axis (everywhere for a point), W·sr⁻¹ per channel.
+    /// Radiant intensity on the axis (everywhere for a point; a luminaire's
+    /// peak), W·sr⁻¹ per channel.
     pub intensity: Vec3,
     /// The cone of a spot; `None` for a point light.
     pub spot: Option<SpotCone>,
+    /// A luminaire's photometric web and placement; `None` for a point or spot.
+    pub luminaire: Option<Arc<Luminaire>>,
 }
 
 impl PointLight {
     /// Radiant intensity towards unit direction `omega`, W·sr⁻¹ per channel.
     pub fn intensity_towards(&self, omega: Vec3) -> Vec3 {
+        if let Some(l) = &self.luminaire {
+            return self.intensity * l.relative_towards(omega);
+        }
         match &self.spot {
             None => self.intensity,
             Some(cone) => self.intensity * cone.falloff(omega.dot(cone.direction)),
         }
     }
 
-    /// Emitted power Φ = ∫ I(ω) dω, W per channel: 4π·I for a point light.
+    /// Emitted power Φ = ∫ I(ω) dω, W per channel: 4π·I for a point light;
+    /// for a luminaire, the exact integral of its interpolated web.
     pub fn power(&self) -> DVec3 {
-        let sr = self.spot.as_ref().map_or(4.0 * PI, SpotCone::solid_angle);
+        let sr = match (&self.luminaire, &self.spot) {
+            (Some(l), _) => l.relative_solid_angle(),
+            (None, Some(cone)) => cone.solid_angle(),
+            (None, None) => 4.0 * PI,
+        };
         self.intensity.as_dvec3() * sr
+    }
+
+    /// Calls `f(position, weight)` for each point source that stands for
+    /// this light as seen from `x`: the light itself with weight 1, or a
+    /// luminaire's opening cells when `x` is in its near field
+    /// ([`Luminaire::for_each_source`]). Each source delivers
+    /// weight × I(ω)·cos θ/r² along its own direction ω.
+    pub fn for_each_source(&self, x: Vec3, mut f: impl FnMut(Vec3, f32)) {
+        match &self.luminaire {
+            Some(l) => l.for_each_source(self.position, x, f),
+            None => f(self.position, 1.0),
+        }
     }
 
     /// Validates the scene file's `lights[index]`.
@@ -138,6 +165,7 @@ impl PointLight {
             position: Vec3::from(position),
             intensity: Vec3::from(intensity),
             spot,
+            luminaire: None,
         })
     }
 }
@@ -210,6 +238,7 @@ mod tests {
             position: Vec3::ZERO,
             intensity: Vec3::ONE,
             spot: None,
+            luminaire: None,
         };
         assert!((point.power().x - 4.0 * PI).abs() < 1e-12);
     }

@@ -16,6 +16,7 @@ pub mod desc;
 mod gltf;
 mod import_warnings;
 mod lights;
+mod luminaire;
 mod obj;
 mod obj_scan;
 mod overrides;
@@ -25,6 +26,9 @@ mod shapes;
 pub use gltf::{PunctualKind, PunctualLight};
 pub use import_warnings::{ImportWarning, WarningKind, strict_error, summary};
 pub use lights::{LUMENS_PER_WATT, PointLight, SpotCone};
+pub use luminaire::{
+    Format as PhotometricFormat, Luminaire, MAX_NEAR_FIELD_CELLS, Opening, Photometry, Tilt, Web,
+};
 pub use overrides::Overrides;
 pub use settings::{
     Clip, DiffusorMount, EstimatorKind, Facing, FarFieldRule, GatherSettings, MAX_ELEMENTS,
@@ -169,7 +173,8 @@ pub struct Scene {
     /// A glTF model's `KHR_lights_punctual` lights, in world space, as the
     /// file gave them (the point and spot ones are also in `point_lights`).
     pub punctual_lights: Vec<PunctualLight>,
-    /// Point and spot lights: the scene file's `lights`, then a glTF model's
+    /// Point and spot lights: the scene file's `lights`, its `luminaires`
+    /// (goniometric, [`Luminaire`]), then a glTF model's
     /// point and spot lights converted to W·sr⁻¹ ([`LUMENS_PER_WATT`]).
     pub point_lights: Vec<PointLight>,
 }
@@ -181,6 +186,8 @@ struct Model {
     objects: Vec<SceneObject>,
     warnings: Vec<ImportWarning>,
     punctual_lights: Vec<PunctualLight>,
+    /// The scene file's `luminaires`, read and placed.
+    luminaires: Vec<PointLight>,
 }
 
 impl Scene {
@@ -254,6 +261,12 @@ impl Scene {
             objects,
             warnings,
             punctual_lights: Vec::new(),
+            luminaires: desc
+                .luminaires
+                .iter()
+                .enumerate()
+                .map(|(i, l)| luminaire::checked(i, l, base))
+                .collect::<Result<Vec<_>>>()?,
         };
         Self::assembled(desc, source, overrides, model)
     }
@@ -271,6 +284,7 @@ impl Scene {
             objects,
             warnings,
             punctual_lights,
+            luminaires,
         } = model;
         let (min, max) = bounds(&objects).ok_or_else(|| scene_error("the scene has no faces"))?;
         let diagonal = (max - min).length();
@@ -284,6 +298,7 @@ impl Scene {
             .enumerate()
             .map(|(i, l)| PointLight::checked(i, l))
             .collect::<Result<Vec<_>>>()?;
+        point_lights.extend(luminaires);
         point_lights.extend(
             punctual_lights
                 .iter()
@@ -349,6 +364,7 @@ fn bare_model() -> SceneDesc {
         solver: Default::default(),
         metering: Default::default(),
         lights: Vec::new(),
+        luminaires: Vec::new(),
     }
 }
 

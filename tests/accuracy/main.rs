@@ -15,6 +15,7 @@ mod final_gather;
 mod form_factors;
 mod furnace;
 mod lights;
+mod luminaires;
 mod metering;
 mod metering_baselines;
 mod sharp_shadow;

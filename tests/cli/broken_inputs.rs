@@ -109,3 +109,71 @@ fn obj_and_mtl_errors_give_file_and_line() {
         assert!(stderr.contains(expected), "{case}: {stderr}");
     }
 }
+
+/// Photometric files (luminaires) refused with file:line and what is wrong.
+#[test]
+fn photometric_file_errors_give_file_and_line() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus/broken");
+    let cases = [
+        (
+            "luminaire-unknown-version",
+            "luminaire-unknown-version.ies:1: unknown version line `IESNA:LM-63-2099`",
+        ),
+        (
+            "luminaire-type-a",
+            "luminaire-type-a.ies:7: photometric type 3 (type A) is not supported",
+        ),
+        (
+            "luminaire-type-b",
+            "luminaire-type-b.ies:7: photometric type 2 (type B) is not supported",
+        ),
+        (
+            "luminaire-too-few-values",
+            "luminaire-too-few-values.ies:12: the file ends where a candela value (C = 0) was expected",
+        ),
+        (
+            "luminaire-too-many-values",
+            "luminaire-too-many-values.ies:14: `79.577472` after the last candela value",
+        ),
+        (
+            "luminaire-not-a-number",
+            "luminaire-not-a-number.ies:10: `l80` is not a number (a vertical angle)",
+        ),
+        (
+            "luminaire-negative-candela",
+            "luminaire-negative-candela.ies:13: the candela value -79.577472 (C = 0) is negative",
+        ),
+        (
+            "luminaire-angles-decreasing",
+            "luminaire-angles-decreasing.ies:9: the vertical angles are not increasing: 45 follows 90",
+        ),
+        (
+            "luminaire-no-tilt",
+            "luminaire-no-tilt.ies:12: no `TILT=` line",
+        ),
+        (
+            "luminaire-ldt-bad-isym",
+            "luminaire-ldt-bad-isym.ldt:3: the symmetry indicator Isym is 7",
+        ),
+        (
+            "luminaire-ldt-short",
+            "luminaire-ldt-short.ldt:85: the file ends where a γ angle was expected",
+        ),
+        ("luminaire-missing-file", "luminaire-missing-file.ies"),
+        (
+            "luminaire-zero-aim",
+            "luminaire-zero-aim.ron: luminaires[0]: aim [0.0, 0.0, 0.0] must be finite and non-zero",
+        ),
+    ];
+    for (case, expected) in cases {
+        let run = Command::new(env!("CARGO_BIN_EXE_diffusor"))
+            .args(["info"])
+            .arg(dir.join(format!("{case}.ron")))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(1), "{case}: {stderr}");
+        assert!(stderr.contains(expected), "{case}: {stderr}");
+    }
+    assert_eq!(cases.len(), 13);
+}
