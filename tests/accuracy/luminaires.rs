@@ -439,3 +439,61 @@ fn tilt_data_scale_the_lamp_at_the_luminaires_tilt() {
         "{err}"
     );
 }
+
+/// The bundled example loads with its four downlights from downlight.ies,
+/// whose web gives less than the lamps' 1500 lm (the candela include the
+/// luminaire's light output ratio: nothing is rescaled), and the solver books
+/// exactly the four webs' lumens (683·Y of the power, 1e-6 for f32 intensities).
+#[test]
+fn the_bundled_downlight_room_is_lit_by_its_luminaires() {
+    let scene = crate::support::scene_file("scenes/downlight-room.ron");
+    assert_eq!(scene.point_lights.len(), 4);
+    assert!(scene.materials.iter().all(|m| !m.is_emitter()));
+    let mut web_lumens = 0.0;
+    for l in &scene.point_lights {
+        let m = l.luminaire.as_ref().expect("a luminaire");
+        assert_eq!(m.photometry.stated_lumens, Some(1500.0));
+        let flux = m.photometry.web.flux();
+        assert!(flux > 0.5 * 1500.0 && flux < 1500.0, "{flux}");
+        web_lumens += flux;
+    }
+    let power: DVec3 = scene.point_lights.iter().map(|l| l.power()).sum();
+    let lumens = LUMENS_PER_WATT as f64 * luminance(power.as_vec3()) as f64;
+    assert!(
+        (lumens / web_lumens - 1.0).abs() < 1e-6,
+        "{lumens} vs {web_lumens}"
+    );
+}
+
+/// The Monte Carlo reference sees a luminaire's near field as the solver
+/// does: on a black floor 0.3 m under cosine.ies (inside 5·D = 1 m: 4 × 4
+/// cells) its paths end at the first vertex, so it reads exactly what the
+/// solver's direct term gives at the reference's own start point, 1e-5 (f32).
+#[test]
+fn the_reference_reads_a_luminaires_near_field_as_the_solver_does() {
+    use diffusor::reference::Reference;
+    let scene = black_floor(&at("cosine.ies", [0.0, 0.3, 0.0], ""), 1.0, 0.25);
+    let (mesh, caster) = prepare(&scene);
+    let reference = Reference::new(&mesh, 5);
+    let mut checked = 0;
+    for p in [
+        Vec3::new(0.1, 0.0, 0.05),
+        Vec3::new(-0.4, 0.0, 0.3),
+        Vec3::ZERO,
+    ] {
+        let got = reference.irradiance(p, Vec3::Y, Some(0), 16, 0);
+        let x = diffusor::reference::tracer::Tracer::new(&mesh, diffusor::reference::LIFT)
+            .start_point(0, p, Vec3::Y)
+            .expect("the floor faces up");
+        let (expected, rays) = irradiance_at(&mesh.point_lights[0], &caster, x, Vec3::Y, 0);
+        assert!(rays > 1, "in the near field: {rays} rays");
+        let expected = expected.x as f64;
+        assert!(
+            (got.irradiance[0] - expected).abs() < 1e-5 * expected,
+            "at {p}: {} vs {expected}",
+            got.irradiance[0]
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 3);
+}
