@@ -230,15 +230,19 @@ fn the_near_field_is_never_worse_than_the_point_and_joins_it_at_five_openings() 
 /// and writes 79.577472 cd = 1000/(4π) rounded to 6 decimals (5.7e-9
 /// relative); cosine.ies (absolute photometry) is 1000·cos γ, whose flux is
 /// π·1000 lm, and its web's linear interpolation at 5° steps loses at most
-/// 2π·(Δ²/8)·I0 of it, Δ²/4 = 1.9e-3 relative. The solver's own figure is the
-/// f64 integral of the f32 peak intensity: 1e-6.
+/// 2π·(Δ²/8)·I0 of it, Δ²/4 = 1.9e-3 relative; downlight-isym1.ldt's
+/// cd/klm were written scaled so that its web gives its light output ratio
+/// (90 %) of the lamps' 2000 lm, with the web's flux rounded to 0.1 lm in
+/// that scale (±0.05 of 2791.2 lm: 2e-5), so it checks the cd/klm × klm
+/// scaling. The solver's own figure is the f64 integral of the f32 peak
+/// intensity: 1e-6.
 #[test]
 fn the_lumens_the_solve_emits_are_the_files_lumens_times_the_multiplier() {
     let mut checked = 0;
     for (file, lumens, tolerance, multiplier) in [
         ("isotropic.ies", 1000.0, 1e-8, 2.5),
         ("cosine.ies", PI * 1000.0, 1.9e-3, 1.0),
-        ("downlight-isym1.ldt", f64::NAN, 0.0, 0.5),
+        ("downlight-isym1.ldt", 1800.0, 3e-5, 0.5),
     ] {
         let p = photometry(file);
         let web_lumens = p.web.flux();
@@ -246,12 +250,10 @@ fn the_lumens_the_solve_emits_are_the_files_lumens_times_the_multiplier() {
             "{file}: stated {:?} lm, web {web_lumens:.4} lm",
             p.stated_lumens
         );
-        if lumens.is_finite() {
-            assert!(
-                (web_lumens / lumens - 1.0).abs() <= tolerance,
-                "{file}: web {web_lumens} lm vs {lumens}"
-            );
-        }
+        assert!(
+            (web_lumens / lumens - 1.0).abs() <= tolerance,
+            "{file}: web {web_lumens} lm vs {lumens}"
+        );
         let scene = black_floor(
             &at(
                 file,
@@ -496,4 +498,58 @@ fn the_reference_reads_a_luminaires_near_field_as_the_solver_does() {
         checked += 1;
     }
     assert_eq!(checked, 3);
+}
+
+/// C counts counter-clockwise seen from above (LM-63, EULUMDAT): a
+/// downlight from asymmetric.ies (10, 40, 20, 30 cd at the horizon towards
+/// C 0, 90, 180, 270) with no rotation sends 10 cd along +x and 40 cd along
+/// −z; turned 90° its C = 0 is −z. Each direction is a web node, so what
+/// is left is f32: the W·sr⁻¹ conversion (a few 6e-8) and the f32 C axes,
+/// which put the direction up to ~4e-6° off its node, moving I by under
+/// 2e-7 of it: 1e-6 relative.
+#[test]
+fn c_counts_counter_clockwise_seen_from_above() {
+    let mut checked = 0;
+    for (rotation, towards) in [
+        (
+            0.0,
+            [
+                (Vec3::X, 10.0),
+                (Vec3::NEG_Z, 40.0),
+                (Vec3::NEG_X, 20.0),
+                (Vec3::Z, 30.0),
+            ],
+        ),
+        (
+            90.0,
+            [
+                (Vec3::NEG_Z, 10.0),
+                (Vec3::NEG_X, 40.0),
+                (Vec3::Z, 20.0),
+                (Vec3::X, 30.0),
+            ],
+        ),
+    ] {
+        let scene = black_floor(
+            &at(
+                "asymmetric.ies",
+                [0.0, 1.0, 0.0],
+                &format!(", rotation_degrees: {rotation}"),
+            ),
+            1.0,
+            0.5,
+        );
+        let light = &scene.point_lights[0];
+        for (omega, cd) in towards {
+            let got = light.intensity_towards(omega).x as f64 * LUMENS_PER_WATT as f64;
+            assert!(
+                (got - cd).abs() < 1e-6 * cd,
+                "rotation {rotation}, towards {omega}: {got} cd, expected {cd}"
+            );
+            checked += 1;
+        }
+        let down = light.intensity_towards(Vec3::NEG_Y).x as f64 * LUMENS_PER_WATT as f64;
+        assert!((down - 50.0).abs() < 1e-6 * 50.0, "{down}");
+    }
+    assert_eq!(checked, 8);
 }
