@@ -17,6 +17,7 @@ mod gltf;
 pub mod grids;
 mod import_warnings;
 mod lights;
+mod luminaire;
 mod obj;
 mod obj_scan;
 mod overrides;
@@ -28,6 +29,9 @@ pub use gltf::{PunctualKind, PunctualLight};
 pub use grids::{CalculationGrid, GridSpacing, GridSurface, Side};
 pub use import_warnings::{ImportWarning, WarningKind, strict_error, summary};
 pub use lights::{LUMENS_PER_WATT, PointLight, SpotCone};
+pub use luminaire::{
+    Format as PhotometricFormat, Luminaire, MAX_NEAR_FIELD_CELLS, Opening, Photometry, Tilt, Web,
+};
 pub use overrides::Overrides;
 pub use settings::{
     Clip, DiffusorMount, EstimatorKind, Facing, FarFieldRule, GatherSettings, MAX_ELEMENTS,
@@ -174,7 +178,8 @@ pub struct Scene {
     /// A glTF model's `KHR_lights_punctual` lights, in world space, as the
     /// file gave them (the point and spot ones are also in `point_lights`).
     pub punctual_lights: Vec<PunctualLight>,
-    /// Point and spot lights: the scene file's `lights`, then a glTF model's
+    /// Point and spot lights: the scene file's `lights`, its `luminaires`
+    /// (goniometric, [`Luminaire`]), then a glTF model's
     /// point and spot lights converted to W·sr⁻¹ ([`LUMENS_PER_WATT`]).
     pub point_lights: Vec<PointLight>,
     /// The units the scene file's emitters were written in and results are
@@ -195,6 +200,8 @@ struct Model {
     objects: Vec<SceneObject>,
     warnings: Vec<ImportWarning>,
     punctual_lights: Vec<PunctualLight>,
+    /// The scene file's `luminaires`, read and placed.
+    luminaires: Vec<PointLight>,
 }
 
 impl Scene {
@@ -275,6 +282,12 @@ impl Scene {
             objects,
             warnings,
             punctual_lights: Vec::new(),
+            luminaires: desc
+                .luminaires
+                .iter()
+                .enumerate()
+                .map(|(i, l)| luminaire::checked(i, l, base))
+                .collect::<Result<Vec<_>>>()?,
         };
         Self::assembled(desc, source, overrides, model)
     }
@@ -292,6 +305,7 @@ impl Scene {
             objects,
             warnings,
             punctual_lights,
+            luminaires,
         } = model;
         let (min, max) = bounds(&objects).ok_or_else(|| scene_error("the scene has no faces"))?;
         let diagonal = (max - min).length();
@@ -310,6 +324,7 @@ impl Scene {
             })
             .collect::<Result<Vec<_>>>()?;
         let grids = grids::checked(&desc.grids, &objects)?;
+        point_lights.extend(luminaires);
         point_lights.extend(
             punctual_lights
                 .iter()
@@ -417,6 +432,7 @@ fn bare_model() -> SceneDesc {
         units: Units::default(),
         grids: Vec::new(),
         sky: None,
+        luminaires: Vec::new(),
     }
 }
 

@@ -16,6 +16,7 @@ mod form_factors;
 mod furnace;
 mod grids;
 mod lights;
+mod luminaires;
 mod metering;
 mod metering_baselines;
 mod sharp_shadow;
