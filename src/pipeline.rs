@@ -238,10 +238,14 @@ impl Solved {
         samples: Samples,
     ) -> Result<View> {
         let t = Instant::now();
-        let metering = self.meter_through(settings, scene, camera)?;
+        let mut metering = self.meter_through(settings, scene, camera)?;
         let meter_seconds = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let image = rasterize(camera, &self.mesh, radiance, samples);
+        // Printed and reported with the view's other warnings.
+        metering
+            .warnings
+            .extend(image.back_face_warning(|o| scene.objects[o as usize].name.as_str()));
         let (mapping, metering_mode) = Mapping::choose(settings.mode, &metering, &image.pixels);
         Ok(View {
             metering,

@@ -62,6 +62,10 @@ pub struct RayCaster {
     patch_of: Vec<u32>,
     /// Normal of each triangle's piece, in BVH primitive order.
     normal_of: Vec<Vec3A>,
+    /// Whether each triangle, in BVH primitive order, is one twin of a
+    /// two-sided face ([`crate::mesh::Side`]): closest hits skip it from
+    /// behind, where its coincident twin faces the ray.
+    twinned: Vec<bool>,
     rays: AtomicU64,
 }
 
@@ -138,6 +142,10 @@ impl RayCaster {
                         .map_or(Vec3A::ZERO, |pc| Vec3A::from(pc.normal))
                 })
                 .collect(),
+            twinned: piece_of
+                .iter()
+                .map(|&p| p != NO_PIECE && mesh.twin_piece(p).is_some())
+                .collect(),
             piece_of,
             bvh,
             scale,
@@ -147,6 +155,10 @@ impl RayCaster {
 
     /// Closest surface hit by the ray from `origin` along unit `direction` within
     /// (`t_min`, `t_max`).
+    ///
+    /// The twins of a two-sided face lie at the same distance; the hit is the
+    /// one facing the ray (the other is skipped from behind), so it is a
+    /// front hit on a two-sided face from either side.
     pub fn closest_hit(
         &self,
         origin: Vec3,
@@ -163,10 +175,14 @@ impl RayCaster {
             t_max * k,
         );
         let mut hit = RayHit::none();
-        if self
-            .bvh
-            .ray_traverse(ray, &mut hit, |ray, id| intersect(&self.triangles[id], ray))
-        {
+        let d = Vec3A::from(direction);
+        if self.bvh.ray_traverse(ray, &mut hit, |ray, id| {
+            if self.twinned[id] && self.normal_of[id].dot(d) >= 0.0 {
+                f32::INFINITY
+            } else {
+                intersect(&self.triangles[id], ray)
+            }
+        }) {
             let id = hit.primitive_id as usize;
             let t = hit.t / k;
             Some(Hit {

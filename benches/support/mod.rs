@@ -83,16 +83,19 @@ pub fn big_room(wall_cuts: u32, objects: u32) -> Scene {
             name: "wall".into(),
             reflectance: Vec3::splat(0.6),
             emission: Vec3::ZERO,
+            two_sided: false,
         },
         Material {
             name: "light".into(),
             reflectance: Vec3::splat(0.5),
             emission: Vec3::splat(20.0),
+            two_sided: false,
         },
         Material {
             name: "clutter".into(),
             reflectance: Vec3::new(0.5, 0.4, 0.3),
             emission: Vec3::ZERO,
+            two_sided: false,
         },
     ];
     let (lo, hi) = (Vec3::ZERO, ROOM);
@@ -140,14 +143,20 @@ pub fn big_room(wall_cuts: u32, objects: u32) -> Scene {
         SceneObject {
             name: "walls".into(),
             faces: walls,
+            two_sided: false,
+            mesh_name: None,
         },
         SceneObject {
             name: "light".into(),
             faces: light,
+            two_sided: false,
+            mesh_name: None,
         },
         SceneObject {
             name: "clutter".into(),
             faces: clutter,
+            two_sided: false,
+            mesh_name: None,
         },
     ];
     Scene {

@@ -5,9 +5,14 @@
 //! every vertex's position, normal and display colour (VEC3 float views with an
 //! explicit 12-byte stride, which glTF requires of a view shared by several
 //! accessors), in raw modes the raw value too, and every object's u32 indices;
-//! each scene object is one mesh (named like the object) of one triangle
-//! primitive, whose accessors are windows on those views, and one node without
-//! a transform (scene transforms are already applied to the positions).
+//! each scene object is one mesh (named like the model's mesh it came from,
+//! else like the object) of one triangle primitive, whose accessors are
+//! windows on those views, and one node named like the object, without a
+//! transform (scene transforms are already applied to the positions). A
+//! two-sided face is written as its two back-to-back twins, each with its own
+//! normal and colours, under a material that is not `doubleSided`: a viewer
+//! that culls back faces (three.js, Blender's glTF import) shows each side
+//! its own light.
 //!
 //! COLOR_0 is always the metered display colour, linear, in [0, 1]: glTF
 //! requires float colours to be clamped to [0, 1] (the validator rejects
@@ -137,7 +142,7 @@ fn document(mesh: &ExportMesh, uri: Option<&str>, path: &Path) -> Result<(Value,
         );
         first_index += indices;
         meshes.push(json!({
-            "name": object.name,
+            "name": object.mesh_name,
             "primitives": [{
                 "attributes": attributes,
                 "indices": index_accessor,

@@ -117,6 +117,9 @@ impl Format {
 pub struct ObjectPart {
     /// The scene object's name.
     pub name: String,
+    /// The name of its mesh: the object's, or the model mesh's it was read
+    /// from ([`crate::scene::SceneObject::mesh_name`]).
+    pub mesh_name: String,
     /// Its vertices in [`ExportMesh::positions`] (and the other per-vertex lists).
     pub vertices: Range<usize>,
     /// Triangles, counter-clockwise seen from the front, indices relative to
@@ -219,6 +222,10 @@ impl ExportMesh {
                     object,
                     ObjectPart {
                         name: scene.objects[object].name.clone(),
+                        mesh_name: scene.objects[object]
+                            .mesh_name
+                            .clone()
+                            .unwrap_or_else(|| scene.objects[object].name.clone()),
                         vertices: first..first,
                         triangles: Vec::new(),
                         triangle_materials: Vec::new(),

@@ -57,6 +57,44 @@ pub struct Patch {
     pub area: f32,
     /// Range of its pieces in [`Mesh::pieces`].
     pub pieces: std::ops::Range<u32>,
+    /// Which face of its input face it is.
+    pub side: Side,
+}
+
+/// Which face of an input face a patch is.
+///
+/// A two-sided face (its material's or its object's `two_sided`) is meshed as
+/// two one-sided patches back to back: its [`Side::Front`] with the input
+/// winding, and right after it its [`Side::Back`], the same pieces wound the
+/// other way (each piece's corners reordered, so the twins' triangles are the
+/// same triangles, exactly coincident, with opposite normals). Each twin has
+/// its own elements and vertices and receives and shoots on its own side, so
+/// the one-sided estimators, solver and exports need nothing else. Occlusion
+/// is unchanged (either twin blocks). Closest-hit queries, which meet both
+/// twins at one distance, pass a twin seen from behind, so they take the one
+/// facing the ray (`RayCaster::closest_hit`, the reference's tracer), and the
+/// view draws only the twin facing the camera.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// A one-sided face: its back neither receives nor shoots, and shows black.
+    OneSided,
+    /// The front of a two-sided face: the side its vertices run
+    /// counter-clockwise from.
+    Front,
+    /// The back of a two-sided face, the patch after its front.
+    Back,
+}
+
+impl Side {
+    /// How reports name the side: "" for a one-sided face, " (front)" or
+    /// " (back)" to follow an object and face.
+    pub fn label(self) -> &'static str {
+        match self {
+            Side::OneSided => "",
+            Side::Front => " (front)",
+            Side::Back => " (back)",
+        }
+    }
 }
 
 /// A planar part of a patch with a regular `nu × nv` element grid.
@@ -353,7 +391,7 @@ impl Mesh {
                     mesh.skipped_faces += 1;
                     continue;
                 }
-                seen.insert(key, (oi, fi));
+                seen.insert(key.clone(), (oi, fi));
                 let cleaned = polygon::clean(&face.vertices, tolerance);
                 for note in &cleaned.notes {
                     mesh.warnings.push(format!("{who}: {note}"));
@@ -362,22 +400,42 @@ impl Mesh {
                     mesh.skipped_faces += 1;
                     continue;
                 }
-                let material = &scene.materials[face.material];
-                let patch = mesh.patches.len() as u32;
-                let first_piece = mesh.pieces.len() as u32;
-                let mut area = 0.0;
-                for shape in &cleaned.pieces {
-                    area += mesh.add_piece(patch, shape, element_size)?;
+                let two_sided = object.face_is_two_sided(fi, &scene.materials);
+                if two_sided {
+                    // A separate face wound the other way would duplicate the back.
+                    let mut back = key.clone();
+                    back.last_mut().expect("pushed above")[2] *= -1;
+                    seen.insert(back, (oi, fi));
                 }
-                mesh.patches.push(Patch {
-                    object: oi as u32,
-                    face: fi as u32,
-                    material: face.material as u32,
-                    reflectance: material.reflectance,
-                    emission: material.emission,
-                    area,
-                    pieces: first_piece..mesh.pieces.len() as u32,
-                });
+                let sides: &[Side] = if two_sided {
+                    &[Side::Front, Side::Back]
+                } else {
+                    &[Side::OneSided]
+                };
+                let material = &scene.materials[face.material];
+                for &side in sides {
+                    let patch = mesh.patches.len() as u32;
+                    let first_piece = mesh.pieces.len() as u32;
+                    let mut area = 0.0;
+                    for shape in &cleaned.pieces {
+                        let shape = if side == Side::Back {
+                            shape.reversed()
+                        } else {
+                            *shape
+                        };
+                        area += mesh.add_piece(patch, &shape, element_size)?;
+                    }
+                    mesh.patches.push(Patch {
+                        object: oi as u32,
+                        face: fi as u32,
+                        material: face.material as u32,
+                        reflectance: material.reflectance,
+                        emission: material.emission,
+                        area,
+                        pieces: first_piece..mesh.pieces.len() as u32,
+                        side,
+                    });
+                }
             }
         }
         if mesh.patches.is_empty() {
@@ -410,9 +468,8 @@ impl Mesh {
             });
             if !faces_something {
                 self.warnings.push(format!(
-                    "object '{}' face {}: emits light but no surface lies in front of it (faces are one-sided, their front is the side from which the vertices run counter-clockwise): its power is lost",
-                    scene.objects[patch.object as usize].name,
-                    patch.face + 1
+                    "{}: emits light but no surface lies in front of it (faces are one-sided unless `two_sided`, their front is the side from which the vertices run counter-clockwise): its power is lost",
+                    self.patch_label(scene, pi as u32)
                 ));
             }
         }
@@ -479,6 +536,31 @@ impl Mesh {
                 d(a).total_cmp(&d(b))
             })
             .expect("a patch has pieces")
+    }
+
+    /// The piece back to back with `piece` (same triangles, opposite normal)
+    /// when it belongs to a two-sided face.
+    pub fn twin_piece(&self, piece: u32) -> Option<u32> {
+        let patch = self.pieces[piece as usize].patch;
+        let own = &self.patches[patch as usize];
+        let other = match own.side {
+            Side::OneSided => return None,
+            Side::Front => patch + 1,
+            Side::Back => patch - 1,
+        };
+        Some(self.patches[other as usize].pieces.start + (piece - own.pieces.start))
+    }
+
+    /// "object 'name' face n", with " (front)" or " (back)" for a two-sided
+    /// face: how messages name a patch.
+    pub fn patch_label(&self, scene: &Scene, patch: u32) -> String {
+        let p = &self.patches[patch as usize];
+        format!(
+            "object '{}' face {}{}",
+            scene.objects[p.object as usize].name,
+            p.face + 1,
+            p.side.label()
+        )
     }
 
     /// Total area, m².

@@ -28,6 +28,26 @@ pub struct PieceShape {
     pub triangle: bool,
 }
 
+impl PieceShape {
+    /// The same piece wound the other way, for the back of a two-sided face.
+    /// A quad is transposed (p00 p01 p11 p10) and a triangle mirrored (p10 p00
+    /// p01 p11, so p11 == p01 stays its apex): either way its triangles
+    /// (p00 p10 p11 and p00 p11 p01) are the original's, vertex for vertex, in
+    /// the opposite order, so the twins coincide exactly in every ray caster.
+    pub fn reversed(&self) -> Self {
+        let [p00, p10, p11, p01] = self.corners;
+        let corners = if self.triangle {
+            [p10, p00, p01, p11]
+        } else {
+            [p00, p01, p11, p10]
+        };
+        Self {
+            corners,
+            triangle: self.triangle,
+        }
+    }
+}
+
 /// Outcome of cleaning one face.
 #[derive(Debug, Default)]
 pub struct CleanFace {

@@ -13,7 +13,7 @@
 //! `tests::agrees_with_the_solvers_caster_hit_for_hit` checks the two casters
 //! against each other on random rays through the Cornell box.
 
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, Side};
 use glam::{DVec3, Vec3};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -49,6 +49,8 @@ struct Triangle {
     normal: DVec3,
     piece: u32,
     patch: u32,
+    /// One of the two back-to-back twins of a two-sided face.
+    twinned: bool,
 }
 
 impl Triangle {
@@ -168,6 +170,7 @@ impl Tracer {
                     normal: piece.normal.as_dvec3(),
                     piece: i as u32,
                     patch: piece.patch,
+                    twinned: mesh.patches[piece.patch as usize].side != Side::OneSided,
                 });
             }
         }
@@ -293,7 +296,11 @@ impl Tracer {
             d,
             || best.get().0,
             |i, t| {
-                if let Some(s) = t.intersect(o, d)
+                // A two-sided face's twins coincide: the ray sees the one
+                // facing it, so the other is passed from behind.
+                let hidden_twin = t.twinned && t.normal.dot(d) >= 0.0;
+                if !hidden_twin
+                    && let Some(s) = t.intersect(o, d)
                     && s > 0.0
                     && s < best.get().0
                 {

@@ -74,6 +74,10 @@ pub struct MaterialDesc {
     /// Emitted radiance Le per RGB channel, W·sr⁻¹·m⁻², ≥ 0.
     #[serde(default)]
     pub emission: [f32; 3],
+    /// Both faces receive and shoot (paper, leaves, sheets): every face made
+    /// of it is meshed twice, back to back (see [`crate::mesh::Side`]).
+    #[serde(default)]
+    pub two_sided: bool,
 }
 
 /// One object: a shape, a transform and its materials.
@@ -94,6 +98,9 @@ pub struct ObjectDesc {
     /// For OBJ shapes: MTL material name → scene material name.
     #[serde(default)]
     pub material_overrides: BTreeMap<String, String>,
+    /// Every face of the object is two-sided, whatever its material says.
+    #[serde(default)]
+    pub two_sided: bool,
 }
 
 /// Geometry sources.

@@ -174,7 +174,14 @@ pub(super) fn load(path: &Path) -> Result<Imported> {
             );
             let faces = reader.faces(&mesh, world)?;
             if !faces.is_empty() {
-                objects.push(SceneObject { name, faces });
+                // Kept so that an export writes the mesh's own name back.
+                let mesh_name = mesh.name().filter(|m| *m != name).map(str::to_owned);
+                objects.push(SceneObject {
+                    name,
+                    faces,
+                    two_sided: false,
+                    mesh_name,
+                });
             }
         }
         if let Some(c) = node.camera()
@@ -405,8 +412,11 @@ impl Reader<'_> {
         let scene_name = format!("{}/{name}", self.stem);
         // Out-of-range factors (negative, NaN) are refused by the material
         // check, which names the material.
-        let material = Material::checked(&scene_name, reflectance, emission.to_array())
+        let mut material = Material::checked(&scene_name, reflectance, emission.to_array())
             .map_err(|e| self.fail(e.to_string()))?;
+        // glTF §3.9.5: a doubleSided material's back face is lit with the
+        // reversed normal, which is what a back-to-back twin is.
+        material.two_sided = m.double_sided();
         self.materials.push(material);
         let scene_index = self.materials.len() - 1;
         self.by_gltf_material.insert(index, scene_index);

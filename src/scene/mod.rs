@@ -78,6 +78,9 @@ pub struct Material {
     pub reflectance: Vec3,
     /// Emitted radiance Le per channel, W·sr⁻¹·m⁻², each ≥ 0 and finite.
     pub emission: Vec3,
+    /// Both faces receive and shoot: the mesh makes each face of it twice,
+    /// back to back ([`crate::mesh::Side`]). A glTF `doubleSided` material.
+    pub two_sided: bool,
 }
 
 impl Material {
@@ -105,6 +108,7 @@ impl Material {
             name: name.to_owned(),
             reflectance: Vec3::from(reflectance),
             emission: Vec3::from(emission),
+            two_sided: false,
         })
     }
 
@@ -115,6 +119,7 @@ impl Material {
             name: format!("{object_name}/(default grey)"),
             reflectance: Vec3::splat(DEFAULT_REFLECTANCE),
             emission: Vec3::ZERO,
+            two_sided: false,
         }
     }
 
@@ -141,6 +146,19 @@ pub struct SceneObject {
     pub name: String,
     /// Faces in input order.
     pub faces: Vec<Face>,
+    /// Every face is two-sided, whatever its material says (the RON object's
+    /// `two_sided`).
+    pub two_sided: bool,
+    /// The name of the mesh it was read from, where that differs from the
+    /// object's (a glTF node's mesh), for exports to write back.
+    pub mesh_name: Option<String>,
+}
+
+impl SceneObject {
+    /// Whether face `face` is two-sided: the object or the face's material says so.
+    pub fn face_is_two_sided(&self, face: usize, materials: &[Material]) -> bool {
+        self.two_sided || materials[self.faces[face].material].two_sided
+    }
 }
 
 /// A checked scene in world space.
@@ -333,6 +351,7 @@ fn bare_obj(path: &Path) -> SceneDesc {
             transform: TransformDesc::default(),
             material: None,
             material_overrides: BTreeMap::new(),
+            two_sided: false,
         }],
         ..bare_model()
     }
@@ -365,7 +384,9 @@ impl Materials {
         let mut by_name = BTreeMap::new();
         for (name, m) in descs {
             by_name.insert(name.clone(), list.len());
-            list.push(Material::checked(name, m.reflectance, m.emission)?);
+            let mut material = Material::checked(name, m.reflectance, m.emission)?;
+            material.two_sided = m.two_sided;
+            list.push(material);
         }
         Ok(Self { list, by_name })
     }
@@ -428,11 +449,14 @@ fn object(
             vec![SceneObject {
                 name: o.name.clone(),
                 faces: shapes::faces(other, material, &who)?,
+                two_sided: false,
+                mesh_name: None,
             }]
         }
     };
     for obj in &mut produced {
         to_world(obj, transform)?;
+        obj.two_sided |= o.two_sided;
     }
     Ok(produced)
 }

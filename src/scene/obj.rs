@@ -96,7 +96,12 @@ pub(super) fn load(
         } else {
             format!("{object_name}/{}", model.name)
         };
-        objects.push(SceneObject { name, faces });
+        objects.push(SceneObject {
+            name,
+            faces,
+            two_sided: false,
+            mesh_name: None,
+        });
     }
     if objects.iter().all(|o| o.faces.is_empty()) {
         return Err(Error::Obj {

@@ -120,6 +120,7 @@ mod tests {
             pixels,
             covered: 12,
             front_samples: 12,
+            back_samples: Vec::new(),
             samples: Samples::ONE,
             depth: vec![0.0; 12],
         }

@@ -28,6 +28,7 @@ use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use glam::{DVec2, Vec2, Vec3};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 
 /// Rows per parallel band: bands are independent, so the image is the same for
 /// any thread count.
@@ -97,6 +98,10 @@ pub struct RadianceImage {
     pub covered: usize,
     /// Samples that show some front-facing surface (of `N² · width · height`).
     pub front_samples: usize,
+    /// Samples that show the back of a one-sided surface (drawn black), per
+    /// scene object index, in object order, objects without any left out.
+    /// A two-sided face never shows its back: its twin is drawn instead.
+    pub back_samples: Vec<(u32, usize)>,
     /// Samples per pixel along each axis.
     pub samples: Samples,
     /// The z-buffer, one value per sample: row-major over the sample grid of
@@ -107,6 +112,53 @@ pub struct RadianceImage {
     /// a point at infinity) where nothing was drawn. Surfaces are clipped at a
     /// near plane z > 0, so every value is finite and ≥ 0.
     pub depth: Vec<f32>,
+}
+
+/// The share of the surface samples showing back faces of one-sided surfaces
+/// above which the view warns. A correctly wound model shows none from inside
+/// a closed room or outside a closed solid; legitimate back faces (an open
+/// sheet or a room's outside seen past an opening) are thin slivers or small
+/// parts of a view, while a model wound the wrong way shows back faces on
+/// about everything that faces the camera (50–100 %). A tenth lies well
+/// between the two.
+pub const BACK_FACE_WARNING_FRACTION: f64 = 0.1;
+
+impl RadianceImage {
+    /// Samples that show any surface, front or back.
+    pub fn surface_samples(&self) -> usize {
+        self.front_samples + self.back_samples.iter().map(|&(_, n)| n).sum::<usize>()
+    }
+
+    /// The warning when more than [`BACK_FACE_WARNING_FRACTION`] of the
+    /// samples that show a surface show the back of a one-sided one, naming
+    /// the (at most three) objects with the most back-face samples; `name`
+    /// gives a scene object's name from its index.
+    pub fn back_face_warning<'a>(&self, name: impl Fn(u32) -> &'a str) -> Option<String> {
+        let back: usize = self.back_samples.iter().map(|&(_, n)| n).sum();
+        let fraction = back as f64 / self.surface_samples().max(1) as f64;
+        if fraction <= BACK_FACE_WARNING_FRACTION {
+            return None;
+        }
+        let mut worst = self.back_samples.clone();
+        // Most samples first; ties in object order, so the message is the same
+        // in every run.
+        worst.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        let named: Vec<String> = worst
+            .iter()
+            .take(3)
+            .map(|&(o, _)| format!("'{}'", name(o)))
+            .collect();
+        let more = if worst.len() > 3 {
+            format!(" and {} more", worst.len() - 3)
+        } else {
+            String::new()
+        };
+        Some(format!(
+            "{:.0} % of the view shows back faces of one-sided surfaces (object {}{more}): the model may be wound the wrong way; flip its faces, or set `two_sided: true` on its material",
+            100.0 * fraction,
+            named.join(", ")
+        ))
+    }
 }
 
 /// One edge of a screen triangle, evaluated the same way by both triangles
@@ -163,6 +215,8 @@ struct ScreenTriangle {
     min: Vec2,
     max: Vec2,
     front: bool,
+    /// The scene object it belongs to (for counting back faces).
+    object: u32,
 }
 
 impl ScreenTriangle {
@@ -186,6 +240,7 @@ impl ScreenTriangle {
             min,
             max,
             front,
+            object: u32::MAX,
         })
     }
 
@@ -208,8 +263,10 @@ impl ScreenTriangle {
 }
 
 /// Rasterizes every element with the given per-vertex radiance at `samples`
-/// × `samples` per pixel. Back faces are drawn black: Lambertian surfaces here
-/// are one-sided.
+/// × `samples` per pixel. Back faces of one-sided surfaces are drawn black;
+/// a two-sided face's back is its twin ([`crate::mesh::Side`]), drawn as a
+/// front, and the twin seen from behind is not drawn at all (the two lie at
+/// one depth, so the z-test could not choose between them).
 pub fn rasterize(
     camera: &Camera,
     mesh: &Mesh,
@@ -225,10 +282,18 @@ pub fn rasterize(
     let mut triangles = Vec::new();
     for e in &mesh.elements {
         let front = faces_camera(camera, mesh, e);
+        if !front && mesh.twin_piece(e.piece).is_some() {
+            continue;
+        }
+        let object = mesh.patches[mesh.pieces[e.piece as usize].patch as usize].object;
+        let first = triangles.len();
         // The element's own triangles, T-vertices included: no cracks.
         for tri in e.triangles().as_slice() {
             let corners = tri.map(|k| (cam[k as usize], vertex_radiance[k as usize]));
             clip_and_project(camera, near, corners, front, &mut triangles);
+        }
+        for t in &mut triangles[first..] {
+            t.object = object;
         }
     }
     rasterize_triangles(camera.width, camera.height, &triangles, samples)
@@ -249,7 +314,7 @@ fn rasterize_triangles(
     // The z-buffer is kept for depth-tested overlays: each band scans into its own
     // rows of it, as of the pixels.
     let mut depth = vec![0.0f32; w * h * n * n];
-    let (covered, front_samples) = pixels
+    let (covered, front_samples, back) = pixels
         .par_chunks_mut(BAND_ROWS * w)
         .zip(depth.par_chunks_mut(BAND_ROWS * w * n * n))
         .enumerate()
@@ -258,6 +323,7 @@ fn rasterize_triangles(
             let rows = chunk.len() / w;
             let mut radiance = vec![Vec3::ZERO; depth.len()];
             let mut front = vec![false; depth.len()];
+            let mut object = vec![u32::MAX; depth.len()];
             let mut target = Band {
                 y0,
                 rows,
@@ -267,6 +333,7 @@ fn rasterize_triangles(
                 radiance: &mut radiance,
                 depth,
                 front: &mut front,
+                object: &mut object,
             };
             for t in triangles {
                 if t.max.y < y0 as f32 || t.min.y > (y0 + rows) as f32 {
@@ -274,15 +341,31 @@ fn rasterize_triangles(
                 }
                 target.scan(t);
             }
-            resolve(chunk, &radiance, &front, w, n)
+            let (covered, front_samples) = resolve(chunk, &radiance, &front, w, n);
+            let mut back = BTreeMap::new();
+            for (k, &o) in object.iter().enumerate() {
+                if o != u32::MAX && !front[k] {
+                    *back.entry(o).or_insert(0usize) += 1;
+                }
+            }
+            (covered, front_samples, back)
         })
-        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        .reduce(
+            || (0, 0, BTreeMap::new()),
+            |mut a, b| {
+                for (o, count) in b.2 {
+                    *a.2.entry(o).or_insert(0) += count;
+                }
+                (a.0 + b.0, a.1 + b.1, a.2)
+            },
+        );
     RadianceImage {
         width,
         height,
         pixels,
         covered,
         front_samples,
+        back_samples: back.into_iter().collect(),
         samples,
         depth,
     }
@@ -331,6 +414,8 @@ struct Band<'a> {
     radiance: &'a mut [Vec3],
     depth: &'a mut [f32],
     front: &'a mut [bool],
+    /// Scene object of the surface drawn at each sample (`u32::MAX`: none).
+    object: &'a mut [u32],
 }
 
 impl Band<'_> {
@@ -361,6 +446,7 @@ impl Band<'_> {
                     }
                     self.depth[s] = inv_z;
                     self.front[s] = t.front;
+                    self.object[s] = t.object;
                     self.radiance[s] = if t.front {
                         (w[0] * t.attr_over_z[0]
                             + w[1] * t.attr_over_z[1]

@@ -18,3 +18,4 @@ mod lights;
 mod metering;
 mod metering_baselines;
 mod sharp_shadow;
+mod two_sided;
