@@ -438,7 +438,7 @@ fn grid_diffusors(
                 "{excluded} met only objects that metering.objects does not name, {missed} met no surface's front"
             )
         } else {
-            "is the camera outside the scene or inside a wall?".to_owned()
+            "is the camera outside the scene or inside a wall? or the model wound the wrong way: flip its faces, or set `two_sided: true` on its material".to_owned()
         };
         return Err(Error::Metering(format!(
             "none of the {} grid rays from the camera at {} meets the front of a metered surface ({why})",

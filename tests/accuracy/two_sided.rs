@@ -468,3 +468,154 @@ fn the_reference_agrees_with_the_solver_on_both_sides_of_a_sheet() {
     }
     assert_eq!(checked, 4);
 }
+
+/// A 1 m sheet at y = 0 lit from below by a lamp 0.5 m under it, seen from
+/// 0.4 m below (between the lamp and the sheet, looking up): the camera sees
+/// only the sheet's underside. `paper` is the sheet's material, `quad` its
+/// corners.
+fn sheet_seen_from_below(paper: &str, quad: &str) -> Scene {
+    scene(&format!(
+        r#"(
+        materials: {{
+            "paper": {paper},
+            "lamp": (reflectance: (0, 0, 0), emission: (1, 2, 10)),
+        }},
+        objects: [
+            (name: "sheet", material: "paper", shape: Quad({quad})),
+            (name: "lamp", material: "lamp",
+             shape: Quad([(0, -0.5, 0), (0, -0.5, 1), (1, -0.5, 1), (1, -0.5, 0)])),
+        ],
+        camera: (eye: (0.5, -0.4, 0.5), target: (0.5, 0, 0.5), up: (0, 0, 1), fov_y_degrees: 60, width: 32, height: 32),
+        mesh: (element_size: 0.125, meshing: Uniform),
+        // In free space facing the lamp: the one-sided sheet's view shows no
+        // front for the automatic grid to meter, and nothing lit.
+        metering: (diffusors: [(position: (0.5, -0.3, 0.5), facing: Direction((0, -1, 0)))]),
+        solver: (residual: 1e-6),
+    )"#
+    ))
+}
+
+const FACING_UP: &str = "[(0, 0, 0), (0, 0, 1), (1, 0, 1), (1, 0, 0)]";
+
+/// Seen from its back, a two-sided sheet shows the back's own radiance: the
+/// pixel through which the camera looks at a point shows ρ·E/π of the
+/// underside there, read from the solution. One sample per pixel at its
+/// centre, so the pixel is the perspective-correct interpolant at exactly the
+/// point its centre ray meets: tolerance 1e-4 relative, f32 rounding of the
+/// projection and the interpolation. The same sheet one-sided (its front up,
+/// away from the camera and the lamp) shows black there, and the view warns
+/// that it shows back faces, naming the sheet; the two-sided one does not.
+#[test]
+fn the_view_shows_a_two_sided_sheets_back_and_warns_of_a_one_sided_back() {
+    let options = diffusor::pipeline::RenderOptions {
+        samples: diffusor::view::Samples::ONE,
+        ..Default::default()
+    };
+    let render = |scene: &Scene| {
+        diffusor::pipeline::solve(scene, |_| true)
+            .unwrap()
+            .render_with(scene, &options)
+            .unwrap()
+    };
+    let two = sheet_seen_from_below(PAPER, FACING_UP);
+    let r = render(&two);
+    let camera = &two.camera;
+    let mut checked = 0;
+    for (px, py) in [(16u32, 16u32), (5, 9), (27, 20)] {
+        let dir = camera.ray_direction(px as f32 + 0.5, py as f32 + 0.5);
+        let t = -camera.eye.y / dir.y;
+        let hit = camera.eye + t * dir;
+        let piece = crate::support::piece_at(&r.mesh, hit, Vec3::NEG_Y, 1e-4);
+        assert_eq!(
+            r.mesh.patches[r.mesh.pieces[piece as usize].patch as usize].side,
+            Side::Back
+        );
+        let e = diffusor::meter::irradiance_at(&r.mesh, &r.solution, piece, hit);
+        let want = Vec3::new(0.6, 0.5, 0.4) * e / std::f32::consts::PI;
+        let got = r.image.pixels[(py * camera.width + px) as usize];
+        assert!(want.min_element() > 0.0);
+        assert!(
+            ((got - want) / want).abs().max_element() < 1e-4,
+            "pixel ({px}, {py}): {got} vs {want}"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 3);
+    assert!(
+        r.image.back_samples.is_empty(),
+        "{:?}",
+        r.image.back_samples
+    );
+    assert!(
+        !r.metering.warnings.iter().any(|w| w.contains("back faces")),
+        "{:?}",
+        r.metering.warnings
+    );
+
+    let one = sheet_seen_from_below(ONE_SIDED_PAPER, FACING_UP);
+    let r = render(&one);
+    assert_eq!(
+        r.image.pixels[(16 * one.camera.width + 16) as usize],
+        Vec3::ZERO
+    );
+    let warning = r
+        .metering
+        .warnings
+        .iter()
+        .find(|w| w.contains("of the view shows back faces of one-sided surfaces"))
+        .unwrap_or_else(|| panic!("no back-face warning: {:?}", r.metering.warnings));
+    println!("{warning}");
+    // The sheet fills the view: every sample shows its back.
+    assert!(warning.starts_with("100 % of the view"), "{warning}");
+    assert!(warning.contains("(object 'sheet')"), "{warning}");
+    assert!(warning.contains("two_sided: true"), "{warning}");
+}
+
+/// A closed box seen from inside: wound inwards, the view shows no back
+/// faces and does not warn; wound outwards (a room modelled as a block), it
+/// shows nothing but back faces and warns, naming the box.
+#[test]
+fn a_room_wound_the_wrong_way_warns_and_one_wound_right_does_not() {
+    let mut checked = 0;
+    for inward in [true, false] {
+        let scene = scene(&format!(
+            r#"(
+            materials: {{
+                "grey": (reflectance: (0.5, 0.5, 0.5)),
+                "lamp": (reflectance: (0, 0, 0), emission: (10, 10, 10)),
+            }},
+            objects: [
+                (name: "room", shape: Box(min: (0, 0, 0), max: (1, 1, 1), inward: {inward}), material: "grey"),
+                (name: "lamp", material: "lamp",
+                 shape: Quad([(0.4, 0.6, 0.4), (0.6, 0.6, 0.4), (0.6, 0.6, 0.6), (0.4, 0.6, 0.6)])),
+            ],
+            camera: (eye: (0.5, 0.3, 0.05), target: (0.5, 0.3, 1), fov_y_degrees: 60, width: 32, height: 32),
+            mesh: (element_size: 0.25, meshing: Uniform),
+            // In free space facing the lamp: the room wound outwards shows no
+            // front for the automatic grid to meter, and nothing lit.
+            metering: (diffusors: [(position: (0.5, 0.3, 0.5), facing: Direction((0, 1, 0)))]),
+        )"#
+        ));
+        let r = diffusor::pipeline::render(&scene, |_| true).unwrap();
+        let warned: Vec<&String> = r
+            .metering
+            .warnings
+            .iter()
+            .filter(|w| w.contains("back faces"))
+            .collect();
+        let back: usize = r.image.back_samples.iter().map(|&(_, n)| n).sum();
+        println!(
+            "inward {inward}: {back} of {} samples show back faces; {warned:?}",
+            r.image.surface_samples()
+        );
+        if inward {
+            assert_eq!(back, 0);
+            assert!(warned.is_empty(), "{warned:?}");
+        } else {
+            assert_eq!(warned.len(), 1, "{:?}", r.metering.warnings);
+            assert!(warned[0].contains("(object 'room')"), "{}", warned[0]);
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 2);
+}
