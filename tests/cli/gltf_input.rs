@@ -174,8 +174,7 @@ fn broken_gltf_files_are_refused_with_their_reason() {
     assert!(s.materials.iter().all(|m| !m.is_emitter()));
 }
 
-/// A solve exported as .glb and read back keeps the node names (and so the
-/// mesh names: the exporter names each mesh like its node), the exported
+/// A solve exported as .glb and read back keeps the node names, the exported
 /// triangle counts, and the exporter's one unlit white material.
 #[test]
 fn a_glb_export_reads_back_with_its_names_and_triangles() {
@@ -262,4 +261,88 @@ fn mutated_glb_files_are_refused_or_loaded_never_a_panic() {
     // Bytes of the PNG, of unused padding and of most numbers change nothing
     // fatal: some mutants must load, or the test would exercise only the refusal.
     assert!(loaded > 100, "{loaded} of {} mutants loaded", mutants.len());
+}
+
+/// `diffusor solve model.glb --export lit.glb` is a round trip that keeps the
+/// node names and the mesh names: lit.glb, read back with the gltf crate,
+/// has room.glb's nodes with meshes, in order, each node named as it was and
+/// its mesh named as its mesh was (FloorMesh, not Floor).
+#[test]
+fn solve_export_round_trip_keeps_node_and_mesh_names() {
+    let names = |path: &Path| -> Vec<(String, String)> {
+        // The JSON alone: the names are all this reads.
+        let document = gltf::Gltf::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        document
+            .nodes()
+            .filter_map(|n| {
+                let mesh = n.mesh()?;
+                Some((n.name()?.to_owned(), mesh.name()?.to_owned()))
+            })
+            .collect()
+    };
+    let input = corpus("room.glb");
+    let out = std::env::temp_dir().join(format!("diffusor-names-{}.glb", std::process::id()));
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_diffusor"))
+        .arg("solve")
+        .arg(&input)
+        .args(["--meshing", "uniform", "--element-size", "0.25", "--export"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let before = names(&input);
+    let after = names(&out);
+    std::fs::remove_file(&out).unwrap();
+    let expected: Vec<(String, String)> = [
+        ("Floor", "FloorMesh"),
+        ("Lamp", "LampMesh"),
+        ("Wall", "WallMesh"),
+    ]
+    .map(|(n, m)| (n.to_owned(), m.to_owned()))
+    .into();
+    assert_eq!(before, expected, "the corpus model's names");
+    assert_eq!(after, before);
+}
+
+/// A glTF material with `doubleSided: true` is two-sided: its faces are
+/// meshed as back-to-back twins, the others stay one-sided.
+#[test]
+fn a_double_sided_gltf_material_imports_as_two_sided() {
+    let scene = load_edited("double-sided", |j| {
+        j["materials"][0]["doubleSided"] = true.into();
+    })
+    .unwrap();
+    let floor = scene.objects.iter().find(|o| o.name == "Floor").unwrap();
+    assert!(scene.materials[floor.faces[0].material].two_sided);
+    assert!(
+        scene.materials[floor.faces[0].material]
+            .name
+            .ends_with("/checker")
+    );
+    let mesh = diffusor::mesh::Mesh::build(&scene, 0.5).unwrap();
+    use diffusor::mesh::Side;
+    let mut sides: Vec<(String, Side)> = mesh
+        .patches
+        .iter()
+        .map(|p| (scene.objects[p.object as usize].name.clone(), p.side))
+        .collect();
+    sides.dedup();
+    let expected: Vec<(String, Side)> = [
+        ("Floor", Side::Front),
+        ("Floor", Side::Back),
+        ("Floor", Side::Front),
+        ("Floor", Side::Back),
+        ("Lamp", Side::OneSided),
+        ("Wall", Side::OneSided),
+    ]
+    .map(|(n, s)| (n.to_owned(), s))
+    .into();
+    assert_eq!(sides, expected);
+    // Without the flag every face is one-sided.
+    let plain = Scene::load(&corpus("room.gltf")).unwrap();
+    assert!(plain.materials.iter().all(|m| !m.two_sided));
 }
