@@ -576,6 +576,74 @@ mod tests {
 
     use super::tests_support::QUAD_AND_TRIANGLE as SCENE;
 
+    /// A two-sided quad and triangle each become a front and a back patch
+    /// whose pieces are the same triangles in the opposite order (so every
+    /// ray caster sees them coincide), with opposite normals, twins of each
+    /// other; a one-sided face wound like a back is skipped as its duplicate.
+    #[test]
+    fn two_sided_faces_are_meshed_as_coincident_twins() {
+        let text = SCENE
+            .replace(
+                r#""m": (reflectance: (0.5, 0.5, 0.5))"#,
+                r#""m": (reflectance: (0.5, 0.5, 0.5), two_sided: true)"#,
+            )
+            .replace(
+                "objects: [",
+                r#"objects: [ (name: "copy", shape: Quad([(0,1,0), (2,1,0), (2,0,0), (0,0,0)]), material: "m"),"#,
+            );
+        let mesh = Mesh::build(&scene(&text), 0.25).unwrap();
+        let sides: Vec<Side> = mesh.patches.iter().map(|p| p.side).collect();
+        // "copy" (two-sided, its front down), then the quad, which coincides
+        // with copy's back and is skipped, then the triangle's two sides.
+        assert_eq!(sides, [Side::Front, Side::Back, Side::Front, Side::Back]);
+        assert_eq!(mesh.skipped_faces, 1);
+        assert!(
+            mesh.warnings
+                .iter()
+                .any(|w| w.contains("object 'quad' face 1: coincides with object 'copy' face 1"))
+        );
+        let mut checked = 0;
+        for (front, back) in [(0usize, 1usize), (2, 3)] {
+            let (f, b) = (&mesh.patches[front], &mesh.patches[back]);
+            assert_eq!(f.pieces.len(), b.pieces.len());
+            assert_eq!(f.area, b.area);
+            for (pf, pb) in f.pieces.clone().zip(b.pieces.clone()) {
+                assert_eq!(mesh.twin_piece(pf), Some(pb));
+                assert_eq!(mesh.twin_piece(pb), Some(pf));
+                let (a, c) = (&mesh.pieces[pf as usize], &mesh.pieces[pb as usize]);
+                assert_eq!(a.triangle, c.triangle);
+                assert!(
+                    (a.normal + c.normal).length() < 1e-6,
+                    "{} {}",
+                    a.normal,
+                    c.normal
+                );
+                let tris = |p: &Piece| {
+                    let [p00, p10, p11, p01] = p.corners;
+                    let mut t = vec![[p00, p10, p11]];
+                    if !p.triangle {
+                        t.push([p00, p11, p01]);
+                    }
+                    t
+                };
+                // Each of the front's triangles, reversed, is one of the back's.
+                for [x, y, z] in tris(a) {
+                    let reversed = tris(c)
+                        .iter()
+                        .any(|t| [[z, y, x], [y, x, z], [x, z, y]].contains(t));
+                    assert!(reversed, "{:?} vs {:?}", a.corners, c.corners);
+                    checked += 1;
+                }
+            }
+        }
+        // The quad's 2 triangles and the triangle's 1.
+        assert_eq!(checked, 3);
+        assert_eq!(
+            mesh.patch_label(&scene(&text), 1),
+            "object 'copy' face 1 (back)"
+        );
+    }
+
     #[test]
     fn grid_sizes_areas_and_weights_add_up() {
         let mesh = Mesh::build(&scene(SCENE), 0.25).unwrap();
