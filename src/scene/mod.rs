@@ -593,6 +593,22 @@ mod tests {
     }
 
     #[test]
+    fn two_sided_is_read_from_materials_and_objects() {
+        let s = parse(QUAD).unwrap();
+        assert!(!s.objects[0].face_is_two_sided(0, &s.materials));
+        let on_material =
+            parse(&QUAD.replace("(0.5, 0.5, 0.5))", "(0.5, 0.5, 0.5), two_sided: true)")).unwrap();
+        assert!(on_material.materials[0].two_sided);
+        assert!(on_material.objects[0].face_is_two_sided(0, &on_material.materials));
+        let on_object =
+            parse(&QUAD.replace("material: \"grey\"", "material: \"grey\", two_sided: true"))
+                .unwrap();
+        assert!(!on_object.materials[0].two_sided);
+        assert!(on_object.objects[0].two_sided);
+        assert!(on_object.objects[0].face_is_two_sided(0, &on_object.materials));
+    }
+
+    #[test]
     fn unknown_field_is_an_error_with_its_line() {
         let text = "(\n objects: [],\n colour: 3,\n)";
         match parse(text) {
