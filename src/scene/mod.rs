@@ -87,6 +87,9 @@ pub struct Material {
     pub reflectance: Vec3,
     /// Emitted radiance Le per channel, W·sr⁻¹·m⁻², each ≥ 0 and finite.
     pub emission: Vec3,
+    /// Both faces receive and shoot: the mesh makes each face of it twice,
+    /// back to back ([`crate::mesh::Side`]). A glTF `doubleSided` material.
+    pub two_sided: bool,
 }
 
 impl Material {
@@ -114,6 +117,7 @@ impl Material {
             name: name.to_owned(),
             reflectance: Vec3::from(reflectance),
             emission: Vec3::from(emission),
+            two_sided: false,
         })
     }
 
@@ -124,6 +128,7 @@ impl Material {
             name: format!("{object_name}/(default grey)"),
             reflectance: Vec3::splat(DEFAULT_REFLECTANCE),
             emission: Vec3::ZERO,
+            two_sided: false,
         }
     }
 
@@ -150,6 +155,19 @@ pub struct SceneObject {
     pub name: String,
     /// Faces in input order.
     pub faces: Vec<Face>,
+    /// Every face is two-sided, whatever its material says (the RON object's
+    /// `two_sided`).
+    pub two_sided: bool,
+    /// The name of the mesh it was read from, where that differs from the
+    /// object's (a glTF node's mesh), for exports to write back.
+    pub mesh_name: Option<String>,
+}
+
+impl SceneObject {
+    /// Whether face `face` is two-sided: the object or the face's material says so.
+    pub fn face_is_two_sided(&self, face: usize, materials: &[Material]) -> bool {
+        self.two_sided || materials[self.faces[face].material].two_sided
+    }
 }
 
 /// A checked scene in world space.
@@ -413,6 +431,7 @@ fn bare_obj(path: &Path) -> SceneDesc {
             transform: TransformDesc::default(),
             material: None,
             material_overrides: BTreeMap::new(),
+            two_sided: false,
         }],
         ..bare_model()
     }
@@ -449,7 +468,9 @@ impl Materials {
         let mut by_name = BTreeMap::new();
         for (name, m) in descs {
             by_name.insert(name.clone(), list.len());
-            list.push(Material::checked(name, m.reflectance, m.emission)?);
+            let mut material = Material::checked(name, m.reflectance, m.emission)?;
+            material.two_sided = m.two_sided;
+            list.push(material);
         }
         Ok(Self { list, by_name })
     }
@@ -512,11 +533,14 @@ fn object(
             vec![SceneObject {
                 name: o.name.clone(),
                 faces: shapes::faces(other, material, &who)?,
+                two_sided: false,
+                mesh_name: None,
             }]
         }
     };
     for obj in &mut produced {
         to_world(obj, transform)?;
+        obj.two_sided |= o.two_sided;
     }
     Ok(produced)
 }
@@ -650,6 +674,22 @@ mod tests {
         assert_eq!(s.objects[0].faces.len(), 1);
         assert!((s.element_size - 2f32.sqrt() / 40.0).abs() < 1e-6);
         assert_eq!(s.metering.grid, [10, 10]);
+    }
+
+    #[test]
+    fn two_sided_is_read_from_materials_and_objects() {
+        let s = parse(QUAD).unwrap();
+        assert!(!s.objects[0].face_is_two_sided(0, &s.materials));
+        let on_material =
+            parse(&QUAD.replace("(0.5, 0.5, 0.5))", "(0.5, 0.5, 0.5), two_sided: true)")).unwrap();
+        assert!(on_material.materials[0].two_sided);
+        assert!(on_material.objects[0].face_is_two_sided(0, &on_material.materials));
+        let on_object =
+            parse(&QUAD.replace("material: \"grey\"", "material: \"grey\", two_sided: true"))
+                .unwrap();
+        assert!(!on_object.materials[0].two_sided);
+        assert!(on_object.objects[0].two_sided);
+        assert!(on_object.objects[0].face_is_two_sided(0, &on_object.materials));
     }
 
     #[test]

@@ -21,3 +21,4 @@ mod metering;
 mod metering_baselines;
 mod sharp_shadow;
 mod sky;
+mod two_sided;
