@@ -220,6 +220,28 @@ mod tests {
         assert!((m.display(Vec3::splat(l)).x - 0.5).abs() < 1e-4);
     }
 
+    /// Away from s = 1 the scale follows Ward's formula: a world adaptation
+    /// of 1 cd/m² gives s = [(1.219 + 50^0.4)/(1.219 + 1)]^2.5 = 12.03, and the
+    /// display scale c·s·683/100 (to f32 rounding of the powers, 1e-5 relative).
+    #[test]
+    fn ward_scale_follows_the_contrast_formula() {
+        let l = 1.0 / LUMENS_PER_WATT;
+        let s = ((1.219f32 + 50f32.powf(0.4)) / (1.219 + 1.0)).powf(2.5);
+        assert!((s - 12.03).abs() < 0.01, "{s}");
+        for bias in [1.0f32, 0.5] {
+            match Mapping::for_pixels(MeteringMode::Ward, &image(&[l]), bias) {
+                Some(Mapping::Linear { scale, .. }) => {
+                    let expected = bias * s * LUMENS_PER_WATT / WARD_DISPLAY_MAX;
+                    assert!(
+                        (scale - expected).abs() < 1e-5 * expected,
+                        "{scale} vs {expected}"
+                    );
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+
     #[test]
     fn hard_clip_is_per_channel_and_shifts_hue() {
         let v = clipped(Clip::Hard, Vec3::new(4.2, 0.5, 0.1));
@@ -374,5 +396,92 @@ mod tests {
         };
         assert!((scale(&red) - 1.0 / (2.0 * 0.2126)).abs() < 1e-4);
         assert!((scale(&blue) / scale(&red) - 0.2126 / 0.0722).abs() < 1e-4);
+    }
+
+    /// The reflected-light modes read lit pixels only (luminance > 0): adding
+    /// unlit pixels (background, back faces, shadow) or pixels whose luminance
+    /// is negative changes no mode's scale, bit for bit.
+    #[test]
+    fn baselines_leave_unlit_pixels_out() {
+        let lit = image(&[0.5, 1.0, 2.0]);
+        let mut with_dark = lit.clone();
+        with_dark.extend([
+            Vec3::ZERO,
+            Vec3::ZERO,
+            Vec3::ZERO,
+            Vec3::new(-1.0, 0.0, 0.0),
+        ]);
+        let mut checked = 0;
+        for mode in [
+            MeteringMode::Mean,
+            MeteringMode::LogAverage,
+            MeteringMode::Ward,
+        ] {
+            assert_eq!(
+                Mapping::for_pixels(mode, &lit, 1.0),
+                Mapping::for_pixels(mode, &with_dark, 1.0),
+                "{mode:?}"
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 3);
+    }
+
+    /// `Fixed(M)` is clip(c·M·L): the scale is the product c·M (1.5 × 3 =
+    /// 4.5, exact in f32), not a ratio that merely doubles with c.
+    #[test]
+    fn fixed_mapping_is_c_times_m() {
+        assert_eq!(
+            Mapping::for_pixels(MeteringMode::Fixed(3.0), &image(&[1.0]), 1.5),
+            Some(Mapping::Linear {
+                scale: 4.5,
+                clip: Clip::Hard
+            })
+        );
+    }
+
+    /// Reinhard's operator depends on the image only through Y/L̃ and L_w, so
+    /// the same image 4× brighter displays the same: its log-average pixel
+    /// shows at the key's 0.3644 (see the test above) and its brightest at 1,
+    /// to f32 rounding (the offset δ = 1e-6·mean scales with the image, so
+    /// it moves L̃ by the same factor at every level).
+    #[test]
+    fn reinhard_does_not_depend_on_the_image_level() {
+        let base = image(&[0.5, 1.0, 2.0]);
+        let a = Mapping::for_pixels(MeteringMode::LogAverage, &base, 1.0).unwrap();
+        let mut checked = 0;
+        for level in [0.01f32, 4.0, 300.0] {
+            let bright: Vec<Vec3> = base.iter().map(|&p| p * level).collect();
+            let b = Mapping::for_pixels(MeteringMode::LogAverage, &bright, 1.0).unwrap();
+            for &p in &base {
+                let (x, y) = (a.display(p).x, b.display(p * level).x);
+                assert!((x - y).abs() < 1e-5, "level {level}, pixel {p}: {x} vs {y}");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 9);
+    }
+
+    /// Incident metering needs the diffusors: asked of the pixels alone it
+    /// gives no mapping, however lit they are (`choose` then uses the
+    /// diffusors' m).
+    #[test]
+    fn incident_mode_is_not_a_pixel_mapping() {
+        assert_eq!(
+            Mapping::for_pixels(MeteringMode::Incident, &image(&[0.5, 1.0]), 1.0),
+            None
+        );
+        let (chosen, mode) = Mapping::choose(
+            MeteringMode::Incident,
+            &metering(10.0, 1.0),
+            &image(&[0.5, 1.0]),
+        );
+        assert_eq!(
+            (chosen, mode),
+            (
+                Mapping::incident(&metering(10.0, 1.0)),
+                MeteringMode::Incident
+            )
+        );
     }
 }
