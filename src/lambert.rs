@@ -120,6 +120,51 @@ mod tests {
         }
     }
 
+    /// Only positions relative to the receiver count: the closed-form cases
+    /// and a polygon cut by the tangent plane, all moved with the receiver to
+    /// (3, −2, 5), give the same factors. Tolerance: the moved coordinates
+    /// (|c| ≤ 7) are rounded to f32 at 4e-7 absolute, which moves each unit
+    /// direction, and so each edge term (|γ| ≤ π), by about 1e-6 of the
+    /// 2π the sum is divided by: 5e-6 on top of the closed form's 2e-6.
+    #[test]
+    fn a_moved_receiver_sees_the_same_factor() {
+        let t = Vec3::new(3.0, -2.0, 5.0);
+        let mut checked = 0;
+        for &(a, b, c, f) in &[
+            (1.0, 1.0, 1.0, 0.138532),
+            (2.0, 1.0, 1.0, 0.167375),
+            (1.0, 1.0, 2.0, 0.059864),
+        ] {
+            let moved = corner_rect(a, b, c).map(|p| p + t);
+            let clipped = point_to_polygon(t, Vec3::Z, &moved);
+            let unclipped = unclipped_point_to_polygon(t, Vec3::Z, &moved);
+            assert!(
+                (clipped - f).abs() < 7e-6,
+                "{a}×{b} at {c}: {clipped} vs {f}"
+            );
+            assert!(
+                (unclipped - f).abs() < 7e-6,
+                "{a}×{b} at {c}: {unclipped} vs {f}"
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 3);
+        // Cut by the plane: the part above is a 1 × 1 wall beside the receiver
+        // (the unit square of the next test, with `above`'s factor).
+        let through = [
+            Vec3::new(1.0, -0.5, -1.0),
+            Vec3::new(1.0, 0.5, -1.0),
+            Vec3::new(1.0, 0.5, 1.0),
+            Vec3::new(1.0, -0.5, 1.0),
+        ];
+        let here = point_to_polygon(Vec3::ZERO, Vec3::Z, &through);
+        let there = point_to_polygon(t, Vec3::Z, &through.map(|p| p + t));
+        assert!(
+            here > 0.01 && (here - there).abs() < 5e-6,
+            "{here} vs {there}"
+        );
+    }
+
     #[test]
     fn polygon_through_the_tangent_plane_is_clipped() {
         // A vertical unit square standing on the receiver's plane, beside x:
@@ -151,6 +196,86 @@ mod tests {
             let b = unclipped_point_to_polygon(Vec3::ZERO, n, &square);
             assert_eq!(a.to_bits(), b.to_bits());
         }
+    }
+
+    /// The factor is additive over a polygon's parts: the two triangles of a
+    /// square split along its diagonal give the square's factor, to f32
+    /// rounding of the edge sums (a few ulps of terms ≤ π, so 1e-6 of a
+    /// factor ~0.14). A triangle is a polygon too: three vertices are enough.
+    #[test]
+    fn triangles_of_a_square_add_up_to_the_square() {
+        let [a, b, c, d] = corner_rect(1.0, 1.0, 1.0);
+        let square = point_to_polygon(Vec3::ZERO, Vec3::Z, &[a, b, c, d]);
+        let first = point_to_polygon(Vec3::ZERO, Vec3::Z, &[a, b, c]);
+        let second = point_to_polygon(Vec3::ZERO, Vec3::Z, &[a, c, d]);
+        assert!(first > 0.01 && second > 0.01, "{first} {second}");
+        assert!(
+            (first + second - square).abs() < 1e-6,
+            "{first} + {second} vs {square}"
+        );
+        // Wholly below the tangent plane: nothing is seen.
+        let below = corner_rect(1.0, 1.0, -1.0);
+        assert_eq!(point_to_polygon(Vec3::ZERO, Vec3::Z, &below), 0.0);
+    }
+
+    /// Degenerate edges contribute nothing, and never a NaN: a repeated
+    /// vertex (what clipping writes when a vertex lies on the tangent plane
+    /// and the next one below it, and what a triangle piece's collapsed edge
+    /// gives the cell grid) leaves the factor as it was, and an edge whose
+    /// two directions coincide has a zero term.
+    #[test]
+    fn repeated_vertices_add_nothing() {
+        let [a, b, c, d] = corner_rect(1.0, 1.0, 1.0);
+        let square = unclipped_point_to_polygon(Vec3::ZERO, Vec3::Z, &[a, b, c, d]);
+        let repeated = unclipped_point_to_polygon(Vec3::ZERO, Vec3::Z, &[a, b, b, c, d]);
+        assert_eq!(square.to_bits(), repeated.to_bits());
+        let r = a.normalize();
+        assert_eq!(edge_term(Vec3::Z, r, r), 0.0);
+        // A vertical square hanging below the receiver's plane with its top
+        // edge on it: clipping keeps that edge and writes each of its ends
+        // twice (kept, and again as the crossing at t = 0 or 1). What is left
+        // has no area above the plane, so nothing is seen, exactly: the
+        // edge's two directions cancel and the repeats add 0.
+        let x = Vec3::ZERO;
+        let n = Vec3::Z;
+        let wall = [
+            Vec3::new(1.0, -0.5, 0.0),
+            Vec3::new(1.0, 0.5, 0.0),
+            Vec3::new(1.0, 0.5, -1.0),
+            Vec3::new(1.0, -0.5, -1.0),
+        ];
+        let mut clipped = [Vec3::ZERO; MAX_VERTICES];
+        let k = clip_to_hemisphere(x, n, &wall, &mut clipped);
+        assert_eq!(&clipped[..k], &[wall[0], wall[1], wall[1], wall[0]]);
+        let f = point_to_polygon(x, n, &wall);
+        assert_eq!(f, 0.0, "a wall at or below the horizon: {f}");
+    }
+
+    /// The edge-by-edge form is the same computation: the terms of a
+    /// polygon's edges, summed in the same order and finished by
+    /// `factor_from_sum`, give `unclipped_point_to_polygon` bit for bit
+    /// (what the estimator's shared edge cache relies on), and reversing an
+    /// edge negates its term exactly.
+    #[test]
+    fn edge_terms_sum_to_the_factor() {
+        let n = Vec3::new(0.1, -0.2, 1.0).normalize();
+        let mut checked = 0;
+        for h in [0.5f32, 1.0, 3.0] {
+            let quad = corner_rect(1.0, 0.7, h).map(|p| p + Vec3::new(-0.3, 0.2, 0.0));
+            let dirs = quad.map(|q| q.normalize_or_zero());
+            let sum: f32 = (0..4)
+                .map(|i| edge_term(n, dirs[(i + 3) % 4], dirs[i]))
+                .sum();
+            let whole = unclipped_point_to_polygon(Vec3::ZERO, n, &quad);
+            assert!(whole > 0.01, "{whole}");
+            assert_eq!(factor_from_sum(sum).to_bits(), whole.to_bits(), "h = {h}");
+            assert_eq!(
+                edge_term(n, dirs[1], dirs[0]),
+                -edge_term(n, dirs[0], dirs[1])
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 3);
     }
 
     #[test]
