@@ -611,6 +611,9 @@ mod tests {
         // Never drops everything: a fraction just under ½ keeps the middle.
         let mut x = [1.0f32, 2.0, 3.0, 4.0];
         assert!((trimmed_mean(&mut x, 0.49) - 2.5).abs() < 1e-6);
+        // ⌊0.4 × 5⌋ = 2 values at each end of an odd list: the median alone.
+        let mut y = [100.0f32, 1.0, 4.0, 3.0, 2.0];
+        assert_eq!(trimmed_mean(&mut y, 0.4), 3.0);
     }
 
     #[test]
