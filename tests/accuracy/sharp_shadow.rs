@@ -16,7 +16,7 @@ use diffusor::pipeline::{self, Solved};
 use diffusor::probe;
 use diffusor::random;
 use diffusor::scene::MeshingMode;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 /// Lamp height above the floor, metres (the scene's y = 1).
 const LAMP_HEIGHT: f32 = 1.0;
@@ -153,6 +153,101 @@ fn floor_error(s: &Solved, shadow: &LampAndOccluder) -> f64 {
     (se / n).sqrt() / (sum / n)
 }
 
+/// Floor (x, z) of the shadow lamp point `l` casts of plate point `q`.
+fn cast(l: Vec3, q: Vec3) -> Vec2 {
+    let s = l + (q - l) * (l.y / (l.y - q.y));
+    Vec2::new(s.x, s.z)
+}
+
+/// Convex hull, counter-clockwise in (x, z) (Andrew's monotone chain).
+fn hull(mut points: Vec<Vec2>) -> Vec<Vec2> {
+    points.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let turn = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp_dot(b - o);
+    let mut chain: Vec<Vec2> = Vec::new();
+    for pass in [points.clone(), points.into_iter().rev().collect()] {
+        let start = chain.len();
+        for p in pass {
+            while chain.len() >= start + 2
+                && turn(chain[chain.len() - 2], chain[chain.len() - 1], p) <= 0.0
+            {
+                chain.pop();
+            }
+            chain.push(p);
+        }
+        chain.pop();
+    }
+    chain
+}
+
+/// Distance from `p` to the convex counter-clockwise `polygon` when outside
+/// it, minus the distance to its boundary when inside, metres.
+fn signed_distance(polygon: &[Vec2], p: Vec2) -> f32 {
+    let edges = || (0..polygon.len()).map(|i| (polygon[i], polygon[(i + 1) % polygon.len()]));
+    if edges().all(|(a, b)| (b - a).perp_dot(p - a) >= 0.0) {
+        -edges()
+            .map(|(a, b)| (b - a).perp_dot(p - a) / (b - a).length())
+            .fold(f32::INFINITY, f32::min)
+    } else {
+        edges()
+            .map(|(a, b)| {
+                let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                p.distance(a + t * (b - a))
+            })
+            .fold(f32::INFINITY, f32::min)
+    }
+}
+
+/// An absolute bound on [`floor_error`] at element size `h` from the geometry
+/// alone, point by point over the same 100 × 100 grid. A point p is
+/// interpolated on a triangle of legs h, within d = √2·h (plus 2 mm for the
+/// receiver's offsets and the cells' jittered samples, as in [`class`]) of p.
+/// - When no point within d of p is in the shadow (p further than d from
+///   the outer penumbra, the Minkowski sum of the cast plate and the
+///   lamp, i.e. the hull of every lamp corner's cast of every plate
+///   corner), the lit bound of [`lit_and_umbra_points_match_the_closed_form`]
+///   holds: E₀·(h²/H² + 2e-4).
+/// - When every point within d is in the umbra (inside every lamp corner's
+///   cast by more than d: the umbra is their intersection), the error is 0.
+/// - Otherwise, the vertex values (Σ over cells of exact factor × V, V in
+///   {0, 1}) and the closed form both lie in [0, unoccluded], so the error
+///   is at most the largest unoccluded irradiance within d of p:
+///   E_u(p) + d·max|∇E_u|, with |∇E_u| ≤ 1.04·E₀/H (see the lit bound), plus
+///   the evaluation point's 2e-4·E₀.
+///
+/// The relative RMS is then at most √(mean B²) / mean E. Loose: it takes the
+/// whole penumbra band, a few elements wide, at the largest error it could
+/// have; the rate below is the tight check.
+fn floor_error_bound(h: f32, shadow: &LampAndOccluder) -> (f64, [usize; 3]) {
+    let e0 = shadow.irradiance(Vec3::ZERO, Vec3::Y).unwrap().x;
+    let casts: Vec<Vec<Vec2>> = shadow
+        .lamp
+        .iter()
+        .map(|&l| hull(shadow.occluder.iter().map(|&q| cast(l, q)).collect()))
+        .collect();
+    let outer = hull(casts.concat());
+    let d = std::f32::consts::SQRT_2 * h + 0.002;
+    let inset = 2.0 * RECEIVER_INSET * e0;
+    let (mut b2, mut exact, mut classes) = (0.0f64, 0.0f64, [0usize; 3]);
+    let points = floor_points(100, 7);
+    for &p in &points {
+        let q = Vec2::new(p.x, p.z);
+        let b = if signed_distance(&outer, q) > d {
+            classes[0] += 1;
+            e0 * h * h / (LAMP_HEIGHT * LAMP_HEIGHT) + inset
+        } else if casts.iter().all(|c| signed_distance(c, q) < -d) {
+            classes[1] += 1;
+            0.0
+        } else {
+            classes[2] += 1;
+            shadow.unoccluded_irradiance(p, Vec3::Y).x + 1.04 * e0 * d / LAMP_HEIGHT + inset
+        };
+        b2 += (b as f64).powi(2);
+        exact += shadow.irradiance(p, Vec3::Y).unwrap().x as f64;
+    }
+    let n = points.len() as f64;
+    ((b2 / n).sqrt() / (exact / n), classes)
+}
+
 #[test]
 fn floor_error_falls_as_the_uniform_mesh_is_refined() {
     let shadow = shadow();
@@ -165,9 +260,17 @@ fn floor_error_falls_as_the_uniform_mesh_is_refined() {
         })
         .collect();
     for (h, elements, e) in &errors {
+        let (bound, [lit, umbra, band]) = floor_error_bound(*h, &shadow);
         eprintln!(
-            "h = {h} m: {elements} elements, floor relative RMS {:.3} %",
-            100.0 * e
+            "h = {h} m: {elements} elements, floor relative RMS {:.3} % (bound {:.2} %; {lit} lit, {umbra} umbra, {band} band points)",
+            100.0 * e,
+            100.0 * bound
+        );
+        assert_eq!(lit + umbra + band, 10_000);
+        assert!(lit > 0 && umbra > 0 && band > 0, "{lit} {umbra} {band}");
+        assert!(
+            *e <= bound,
+            "h = {h}: relative RMS {e} above its geometric bound {bound}"
         );
     }
     // Rate: while h is wider than the 25 mm penumbra, the error lives in a band
