@@ -212,86 +212,9 @@ fn direct_irradiance_on_a_parallel_plane() {
     }
 }
 
-/// The CIE 171 TC 5.8 room: 4 × 4 × 4 m, every surface (emitter included)
-/// reflectance ρ, a 0.5 × 0.5 m emitter in the ceiling of power Φ = 10 000 W.
-fn cie_room(rho: f32, element: f32) -> String {
-    let phi = 10_000.0f64;
-    let le = phi / (PI * 0.25);
-    let mut objects = String::new();
-    let w = "wall";
-    objects += &quad(
-        "floor",
-        w,
-        [
-            [0.0, 0.0, 0.0],
-            [0.0, 0.0, 4.0],
-            [4.0, 0.0, 4.0],
-            [4.0, 0.0, 0.0],
-        ],
-    );
-    objects += &quad(
-        "x0",
-        w,
-        [
-            [0.0, 0.0, 0.0],
-            [0.0, 4.0, 0.0],
-            [0.0, 4.0, 4.0],
-            [0.0, 0.0, 4.0],
-        ],
-    );
-    objects += &quad(
-        "x4",
-        w,
-        [
-            [4.0, 0.0, 0.0],
-            [4.0, 0.0, 4.0],
-            [4.0, 4.0, 4.0],
-            [4.0, 4.0, 0.0],
-        ],
-    );
-    objects += &quad(
-        "z0",
-        w,
-        [
-            [0.0, 0.0, 0.0],
-            [4.0, 0.0, 0.0],
-            [4.0, 4.0, 0.0],
-            [0.0, 4.0, 0.0],
-        ],
-    );
-    objects += &quad(
-        "z4",
-        w,
-        [
-            [0.0, 0.0, 4.0],
-            [0.0, 4.0, 4.0],
-            [4.0, 4.0, 4.0],
-            [4.0, 0.0, 4.0],
-        ],
-    );
-    // Ceiling (facing down) around the emitter, which fills [1.75, 2.25]².
-    let ceiling = |name: &str, m: &str, x0: f32, x1: f32, z0: f32, z1: f32| {
-        quad(
-            name,
-            m,
-            [[x0, 4.0, z0], [x1, 4.0, z0], [x1, 4.0, z1], [x0, 4.0, z1]],
-        )
-    };
-    objects += &ceiling("c1", w, 0.0, 4.0, 0.0, 1.75);
-    objects += &ceiling("c2", w, 0.0, 4.0, 2.25, 4.0);
-    objects += &ceiling("c3", w, 0.0, 1.75, 1.75, 2.25);
-    objects += &ceiling("c4", w, 2.25, 4.0, 1.75, 2.25);
-    objects += &ceiling("lamp", "lamp", 1.75, 2.25, 1.75, 2.25);
-    format!(
-        "(materials: {{ \"wall\": (reflectance: ({rho}, {rho}, {rho})),
-                        \"lamp\": (reflectance: ({rho}, {rho}, {rho}), emission: ({le}, {le}, {le})) }},
-          objects: [ {objects} ],
-          camera: (eye: (2, 2, 0.5), target: (2, 2, 4), fov_y_degrees: 90),
-          mesh: (element_size: {element}, meshing: Uniform),
-          solver: (residual: 0.0005),
-        )"
-    )
-}
+// The CIE 171 TC 5.8 room (`cie_room`) is shared with the other CIE 171
+// cases and the validation table (tests/accuracy/cie171.rs).
+use super::cie171::cie_room;
 
 /// CIE 171:2006 TC 5.8. The mean with the ambient is **bookkeeping** as far as
 /// the ambient goes: Ē = (Φ − lost)/(S_T(1 − ρ)) algebraically (the ambient adds
@@ -311,7 +234,7 @@ fn cie_171_room_power_closure() {
         (0.5, 208.33, 0.2),
         (0.8, 520.83, 0.125),
     ] {
-        let s = scene(&cie_room(rho, h));
+        let s = scene(&cie_room(rho, h, ""));
         let (mesh, _, sol) = solve(&s);
         let centre = Vec3::splat(2.0);
         for p in &mesh.pieces {
@@ -667,7 +590,7 @@ fn shooting_estimator_conserves_power_and_is_deterministic() {
     // The CIE room with ρ = 0.5 solved by Monte Carlo shooting: in a closed room
     // every ray delivers its power, so the mean is Φ/(S_T(1 − ρ)) up to the noise
     // of the rays' origin sampling (stratified, 16384 rays per shot: < 0.1 %).
-    let mut s = scene(&cie_room(0.5, 0.25));
+    let mut s = scene(&cie_room(0.5, 0.25, ""));
     s.solver.estimator = EstimatorKind::Shooting;
     s.solver.shooting_rays = 16384;
     let (mesh, caster, sol) = solve(&s);

@@ -1,6 +1,6 @@
 //! Accuracy against closed forms and physical truths: analytic form factors
 //! and identities, the furnace, final gather, the Cornell box, sharp shadows,
-//! adaptive meshing and the metering baselines. One test binary (issue 13):
+//! adaptive meshing, the metering baselines and the CIE 171:2006 cases. One test binary (issue 13):
 //! each integration-test file used to be its own binary, each linking the
 //! whole library.
 
@@ -9,6 +9,7 @@ mod support;
 
 mod adaptive_meshing;
 mod analytic;
+mod cie171;
 mod cornell_box;
 mod default_pipeline;
 mod final_gather;
