@@ -21,8 +21,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-/// The font every label is drawn with.
-static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+// The font every label is drawn with: one copy in the binary, shared with
+// the false-colour legend.
+use crate::view::false_color::FONT;
 
 /// One run of the sweep.
 #[derive(Clone, Debug, Serialize)]

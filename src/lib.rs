@@ -38,6 +38,7 @@ pub mod display_mapping;
 pub mod error;
 pub mod error_metrics;
 pub mod export;
+pub mod false_color;
 pub mod final_gather;
 pub mod form_factor;
 pub mod grid;

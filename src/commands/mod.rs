@@ -422,3 +422,60 @@ pub fn solve_prepared_with_progress(
     );
     prepared.solve(scene, |p| progress.observe(p))
 }
+
+/// The false-colour flags, shared by `render --false-color` and
+/// `solve --colors false-color`.
+#[derive(Args)]
+pub struct FalseColorArgs {
+    /// Show this quantity in false colour instead of the metered view:
+    /// illuminance Y(E) (lx in a photometric scene, else W/m²) or luminance
+    /// Y(L) (cd/m², else W/(sr·m²)); the image gets a legend on its right.
+    #[arg(long, value_enum, value_name = "QUANTITY")]
+    pub false_color: Option<diffusor::false_color::Quantity>,
+    /// With false colour: linear or log10 placement of values on the colour map.
+    #[arg(long, value_enum, value_name = "SCALE")]
+    pub scale: Option<diffusor::false_color::Scale>,
+    /// With false colour: the values at the map's ends, A..B in the quantity's
+    /// unit (default 0..max, or max/1000..max on a log scale); values outside
+    /// take the end colours.
+    #[arg(long, value_name = "A..B", allow_hyphen_values = true)]
+    pub range: Option<String>,
+}
+
+impl FalseColorArgs {
+    /// Whether `--scale` or `--range` was given (meaningless without false
+    /// colour).
+    pub fn names_a_mapping_flag(&self) -> Option<&'static str> {
+        if self.scale.is_some() {
+            Some("--scale")
+        } else if self.range.is_some() {
+            Some("--range")
+        } else {
+            None
+        }
+    }
+
+    /// The mapping of `quantity` in `units`, with `max` the largest value
+    /// shown (for the default range).
+    pub fn mapping(
+        &self,
+        quantity: diffusor::false_color::Quantity,
+        units: diffusor::units::Units,
+        max: f32,
+    ) -> Result<diffusor::false_color::FalseColor, Error> {
+        use diffusor::false_color::{FalseColor, Range};
+        let range = self
+            .range
+            .as_deref()
+            .map(|text| Range::parse(text, "--range"))
+            .transpose()?;
+        FalseColor::new(
+            quantity,
+            units,
+            self.scale.unwrap_or_default(),
+            range,
+            max,
+            "--range",
+        )
+    }
+}

@@ -1,9 +1,10 @@
 //! `diffusor render`: solve (or load a saved solution), meter, rasterize, write.
 
 use super::progress::Verbosity;
-use super::{CameraArgs, MeterArgs, SolveArgs, load_with};
+use super::{CameraArgs, FalseColorArgs, MeterArgs, SolveArgs, load_with};
 use clap::Args;
 use diffusor::scene::{MeteringMode, Overrides};
+use diffusor::view::false_color::QuantityImage;
 use diffusor::{Error, pipeline, scene::GatherSettings, view};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -45,6 +46,12 @@ pub struct RenderArgs {
     /// Draw the element mesh's visible edges over the PNG (not over --hdr).
     #[arg(long)]
     pub wireframe: bool,
+    #[command(flatten)]
+    pub false_color: FalseColorArgs,
+    /// With --false-color: thin dark lines where the quantity crosses the
+    /// legend's interior tick values.
+    #[arg(long)]
+    pub isolines: bool,
     /// Antialiasing: N × N samples per pixel, box-filtered (1 = one sample at
     /// each pixel's centre, no antialiasing).
     #[arg(long, value_name = "N", default_value_t = 4,
@@ -79,6 +86,34 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             .add_to(args.camera.add_to(args.solve.overrides()))
     };
     let scene = load_with(&args.solve, &overrides)?;
+    // A bad false-colour flag is refused before anything is solved; with a
+    // range given the mapping does not depend on the data.
+    match args.false_color.false_color {
+        Some(quantity) => {
+            if args.camera_path.is_some() {
+                return Err(Error::invalid(
+                    "--false-color",
+                    "false colour renders one view; it does not take --camera-path",
+                ));
+            }
+            if args.gather.is_some() {
+                return Err(Error::invalid(
+                    "--false-color",
+                    "false colour shows the solution's own values; it does not take --gather",
+                ));
+            }
+            args.false_color.mapping(quantity, scene.units, 1.0)?;
+        }
+        None => {
+            let flag = args
+                .false_color
+                .names_a_mapping_flag()
+                .or(args.isolines.then_some("--isolines"));
+            if let Some(flag) = flag {
+                return Err(Error::invalid(flag, "needs --false-color QUANTITY"));
+            }
+        }
+    }
     // A bad camera path is refused before anything is solved.
     let camera_path = walkthrough::load(&args, &scene)?;
     let load_time = t.elapsed().as_secs_f64();
@@ -102,23 +137,49 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     rendered.times.load = load_time;
 
     let t = Instant::now();
-    let mut pixels = view::display_pixels(&rendered.image, &rendered.mapping);
-    if args.wireframe {
-        // The raster used the scene's camera; the overlay must project the same.
-        view::wireframe::draw_wireframe(
-            &mut pixels,
-            &rendered.image,
-            &scene.camera,
-            &rendered.mesh,
-        );
-    }
-    let image = &rendered.image;
-    view::write_png_pixels(&args.output, image.width, image.height, &pixels)?;
+    let mut notes = Vec::new();
+    let (pixels, width) = match args.false_color.false_color {
+        None => {
+            let mut pixels = view::display_pixels(&rendered.image, &rendered.mapping);
+            if args.wireframe {
+                // The raster used the scene's camera; the overlay must project the same.
+                view::wireframe::draw_wireframe(
+                    &mut pixels,
+                    &rendered.image,
+                    &scene.camera,
+                    &rendered.mesh,
+                );
+            }
+            (pixels, rendered.image.width)
+        }
+        Some(quantity) => {
+            let values = quantity.per_vertex(scene.units, &rendered.mesh, &rendered.solution);
+            let image = QuantityImage::new(&scene.camera, &rendered.mesh, &values, options.samples);
+            let mapping = args
+                .false_color
+                .mapping(quantity, scene.units, image.max())?;
+            let mut pixels = image.pixels(&mapping, args.isolines);
+            if args.wireframe {
+                image.draw_wireframe(&mut pixels, &scene.camera, &rendered.mesh);
+            }
+            let height = rendered.image.height;
+            if height < view::false_color::LABELLED_LEGEND_MIN_HEIGHT {
+                notes.push(format!(
+                    "the legend has no labels below {} px of height",
+                    view::false_color::LABELLED_LEGEND_MIN_HEIGHT
+                ));
+            }
+            notes.push(format!("false colour: {}", mapping.describe()));
+            view::false_color::with_legend(&pixels, rendered.image.width, height, &mapping)?
+        }
+    };
+    view::write_png_pixels(&args.output, width, rendered.image.height, &pixels)?;
     if let Some(hdr) = &args.hdr {
         view::write_raw(hdr, &rendered.image)?;
     }
     rendered.times.write = t.elapsed().as_secs_f64();
-    let report = rendered.report(&scene);
+    let mut report = rendered.report(&scene);
+    report.notes.extend(notes);
     if let Some(path) = &args.report {
         super::write_json(path, &report)?;
     }

@@ -2,9 +2,12 @@
 //! solution for `render --solution`.
 
 use super::progress::Verbosity;
-use super::{CameraArgs, SolveArgs, load_with, print_energy, print_metering, print_solve};
+use super::{
+    CameraArgs, FalseColorArgs, SolveArgs, load_with, print_energy, print_metering, print_solve,
+};
 use clap::Args;
 use diffusor::export::{ColorMode, ExportMesh, Format};
+use diffusor::false_color::Quantity;
 use diffusor::report::Report;
 use diffusor::{Error, solution_file};
 use std::path::PathBuf;
@@ -25,8 +28,12 @@ pub struct SolveCommandArgs {
     /// What the exported vertex colours carry. glTF and PLY keep the display
     /// colour as their colour and add radiance or irradiance as extra
     /// attributes (`_RADIANCE`, `radiance_red`, ...); OBJ writes the raw values.
+    /// `false-color` colours every format's vertices by the colour map of
+    /// `--false-color` (default illuminance), `--scale` and `--range`.
     #[arg(long, value_enum, default_value_t = ColorMode::Display)]
     pub colors: ColorMode,
+    #[command(flatten)]
+    pub false_color: FalseColorArgs,
     /// Save the solution, to render it later with `diffusor render --solution`.
     #[arg(long, value_name = "FILE")]
     pub save: Option<PathBuf>,
@@ -47,6 +54,23 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
     let mode = args.colors;
     let t = Instant::now();
     let scene = load_with(&args.solve, &args.camera.add_to(args.solve.overrides()))?;
+    // The false-colour flags are checked before the solve; with a range given
+    // the mapping does not depend on the data.
+    let quantity = args
+        .false_color
+        .false_color
+        .unwrap_or(Quantity::Illuminance);
+    if mode == ColorMode::FalseColor {
+        args.false_color.mapping(quantity, scene.units, 1.0)?;
+    } else {
+        let flag = args
+            .false_color
+            .names_a_mapping_flag()
+            .or(args.false_color.false_color.map(|_| "--false-color"));
+        if let Some(flag) = flag {
+            return Err(Error::invalid(flag, "needs --colors false-color"));
+        }
+    }
     let load_time = t.elapsed().as_secs_f64();
     let solved = super::solve_with_progress(&scene, &args.solve)?;
     let mut times = solved.times.clone();
@@ -71,7 +95,9 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
     }
     let metering = if args.export.is_empty() {
         None
-    } else if mode == ColorMode::Display || formats.iter().any(|f| f.needs_display()) {
+    } else if mode == ColorMode::Display
+        || (mode != ColorMode::FalseColor && formats.iter().any(|f| f.needs_display()))
+    {
         let t = Instant::now();
         let metering = solved.meter(&scene)?;
         times.meter = t.elapsed().as_secs_f64();
@@ -84,13 +110,24 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
     };
     let t = Instant::now();
     if !args.export.is_empty() {
-        let lit = ExportMesh::new(
-            &scene,
-            &solved.mesh,
-            &solved.solution,
-            mode,
-            metering.as_ref(),
-        )?;
+        let lit = if mode == ColorMode::FalseColor {
+            let values = quantity.per_vertex(scene.units, &solved.mesh, &solved.solution);
+            // The default range spans every vertex: an export has no view.
+            let max = values.iter().copied().fold(0.0, f32::max);
+            let mapping = args.false_color.mapping(quantity, scene.units, max)?;
+            if !quiet {
+                eprintln!("false colour: {}", mapping.describe());
+            }
+            ExportMesh::false_color(&scene, &solved.mesh, &solved.solution, &mapping, &values)?
+        } else {
+            ExportMesh::new(
+                &scene,
+                &solved.mesh,
+                &solved.solution,
+                mode,
+                metering.as_ref(),
+            )?
+        };
         for path in &args.export {
             for written in lit.write(path)? {
                 if !quiet {

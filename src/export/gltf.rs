@@ -62,7 +62,7 @@ fn document(mesh: &ExportMesh, uri: Option<&str>, path: &Path) -> Result<(Value,
         message: "glTF COLOR_0 is the metered display colour: meter before exporting".into(),
     })?;
     let raw = match mesh.metadata.colors {
-        ColorMode::Display => None,
+        ColorMode::Display | ColorMode::FalseColor => None,
         ColorMode::Radiance => Some("_RADIANCE"),
         ColorMode::Irradiance => Some("_IRRADIANCE"),
     };
@@ -152,7 +152,10 @@ fn document(mesh: &ExportMesh, uri: Option<&str>, path: &Path) -> Result<(Value,
         buffer["uri"] = json!(uri);
     }
     let mut metadata = serde_json::to_value(&mesh.metadata).expect("plain data serializes");
-    metadata["COLOR_0"] = json!("metered display value clip(c·m·L, 0, 1), linear");
+    metadata["COLOR_0"] = match &mesh.metadata.false_color {
+        Some(f) => json!(format!("false colour (viridis), linear: {}", f.describe())),
+        None => json!("metered display value clip(c·m·L, 0, 1), linear"),
+    };
     if let Some(name) = raw {
         metadata["raw_attribute"] = json!(name);
     }

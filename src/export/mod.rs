@@ -20,6 +20,7 @@ pub mod ply;
 
 use crate::display_mapping::Mapping;
 use crate::error::{Error, Result};
+use crate::false_color::FalseColor;
 use crate::mesh::Mesh;
 use crate::meter::Metering;
 use crate::scene::Scene;
@@ -40,6 +41,9 @@ pub enum ColorMode {
     Radiance,
     /// Irradiance E with ambient, W·m⁻², unclipped.
     Irradiance,
+    /// The false colour of a quantity ([`crate::false_color`]), linear, in
+    /// [0, 1]; the metadata's `false_color` gives the quantity, unit and range.
+    FalseColor,
 }
 
 impl ColorMode {
@@ -49,6 +53,7 @@ impl ColorMode {
             ColorMode::Display => "1 (display value in [0, 1])",
             ColorMode::Radiance => "W·sr⁻¹·m⁻²",
             ColorMode::Irradiance => "W·m⁻²",
+            ColorMode::FalseColor => "1 (false colour in [0, 1], see false_color)",
         }
     }
 
@@ -58,6 +63,7 @@ impl ColorMode {
             ColorMode::Display => "1 (display value in [0, 1])",
             ColorMode::Radiance => "W/(sr m^2)",
             ColorMode::Irradiance => "W/m^2",
+            ColorMode::FalseColor => "1 (false colour in [0, 1])",
         }
     }
 
@@ -67,6 +73,7 @@ impl ColorMode {
             ColorMode::Display => "display",
             ColorMode::Radiance => "radiance",
             ColorMode::Irradiance => "irradiance",
+            ColorMode::FalseColor => "false-color",
         }
     }
 }
@@ -154,6 +161,10 @@ pub struct ExportMetadata {
     pub exposure_bias: Option<f32>,
     /// Length unit of positions.
     pub length_unit: &'static str,
+    /// With [`ColorMode::FalseColor`]: the quantity, its unit, the scale and
+    /// the range A..B the colours span (clamped outside).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub false_color: Option<FalseColor>,
 }
 
 /// The lit mesh, ready for any writer.
@@ -198,6 +209,11 @@ impl ExportMesh {
             })?,
             ColorMode::Radiance => radiance,
             ColorMode::Irradiance => (0..n).map(|v| solution.shown_irradiance(v)).collect(),
+            ColorMode::FalseColor => {
+                return Err(Error::Metering(
+                    "false colours need their mapping: use ExportMesh::false_color".into(),
+                ));
+            }
         };
         let positions = mesh.vertices.iter().map(|v| v.position).collect();
         let normals = mesh
@@ -260,8 +276,30 @@ impl ExportMesh {
                 m: metering.map(|m| m.scale),
                 exposure_bias: metering.map(|m| m.exposure_bias),
                 length_unit: "metre",
+                false_color: None,
             },
         })
+    }
+
+    /// Collects the mesh coloured by `mapping` of `values` (one per vertex,
+    /// in the mapping's unit, as from [`crate::false_color::Quantity::per_vertex`]):
+    /// the colours, and the display colour every format shows, are the map's
+    /// linear colours.
+    pub fn false_color(
+        scene: &Scene,
+        mesh: &Mesh,
+        solution: &Solution,
+        mapping: &FalseColor,
+        values: &[f32],
+    ) -> Result<Self> {
+        let mut lit = Self::new(scene, mesh, solution, ColorMode::Irradiance, None)?;
+        let colors: Vec<Vec3> = values.iter().map(|&q| mapping.linear(q)).collect();
+        lit.display = Some(colors.clone());
+        lit.colors = colors;
+        lit.metadata.colors = ColorMode::FalseColor;
+        lit.metadata.color_unit = ColorMode::FalseColor.unit();
+        lit.metadata.false_color = Some(mapping.clone());
+        Ok(lit)
     }
 
     /// Writes the mesh in the format its extension names (atomically; a `.gltf`
@@ -296,6 +334,19 @@ pub(crate) fn sibling(path: &Path, extension: &str) -> Result<(std::path::PathBu
             message: "not a file name".into(),
         })?;
     Ok((sibling, name))
+}
+
+/// `text` with the units' non-ASCII signs spelt out (m² → m^2, sr·m² →
+/// sr m^2, ≥ → >=), and any other non-ASCII character as `?`, for headers
+/// that stay ASCII (PLY, OBJ).
+pub(crate) fn ascii_text(text: &str) -> String {
+    text.replace('²', "^2")
+        .replace('·', " ")
+        .replace('≥', ">=")
+        .replace('≤', "<=")
+        .chars()
+        .map(|c| if c.is_ascii() { c } else { '?' })
+        .collect()
 }
 
 /// A name that fits on one line of a text format: control characters (newlines

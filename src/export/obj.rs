@@ -9,7 +9,7 @@
 //! materials: `Kd` = reflectance and `Ke` = emitted radiance in W·sr⁻¹·m⁻², the
 //! convention diffusor reads, so the export is itself a loadable scene.
 
-use super::{ColorMode, ExportMesh, one_line, sibling};
+use super::{ColorMode, ExportMesh, ascii_text, one_line, sibling};
 use crate::color::srgb_encode;
 use crate::error::Result;
 use crate::output_file;
@@ -68,6 +68,14 @@ pub fn write(mesh: &ExportMesh, path: &Path) -> Result<Vec<PathBuf>> {
             }
             obj.push('\n');
         }
+        ColorMode::FalseColor => {
+            let describe = meta.false_color.as_ref().map(|f| ascii_text(&f.describe()));
+            let _ = writeln!(
+                obj,
+                "# vertex colours: false colour (viridis), sRGB-encoded: {}",
+                describe.unwrap_or_default()
+            );
+        }
         mode => {
             let _ = writeln!(
                 obj,
@@ -81,7 +89,9 @@ pub fn write(mesh: &ExportMesh, path: &Path) -> Result<Vec<PathBuf>> {
     for v in 0..mesh.positions.len() {
         let [x, y, z] = mesh.positions[v].to_array();
         let [r, g, b] = match meta.colors {
-            ColorMode::Display => mesh.colors[v].to_array().map(srgb_encode),
+            ColorMode::Display | ColorMode::FalseColor => {
+                mesh.colors[v].to_array().map(srgb_encode)
+            }
             _ => mesh.colors[v].to_array(),
         };
         let _ = writeln!(obj, "v {x} {y} {z} {r} {g} {b}");

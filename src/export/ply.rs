@@ -7,7 +7,7 @@
 //! `radiance_red`), their unit stated in a header comment. Faces are triangles,
 //! `list uchar uint vertex_indices`.
 
-use super::{ColorMode, ExportMesh, one_line};
+use super::{ColorMode, ExportMesh, ascii_text, one_line};
 use crate::color::srgb_u8;
 use crate::error::{Error, Result};
 use crate::output_file;
@@ -24,7 +24,7 @@ pub fn write(mesh: &ExportMesh, path: &Path) -> Result<Vec<PathBuf>> {
     })?;
     let meta = &mesh.metadata;
     let raw = match meta.colors {
-        ColorMode::Display => None,
+        ColorMode::Display | ColorMode::FalseColor => None,
         mode => Some(mode),
     };
     let faces: usize = mesh.objects.iter().map(|o| o.triangles.len()).sum();
@@ -42,9 +42,15 @@ pub fn write(mesh: &ExportMesh, path: &Path) -> Result<Vec<PathBuf>> {
     if let (Some(m), Some(c)) = (meta.m, meta.exposure_bias) {
         let _ = write!(exposure, " with m = {m} sr m^2/W, exposure bias c = {c}");
     }
-    line(format!(
-        "comment red green blue: metered display value clip(c m L, 0, 1){exposure}, sRGB-encoded"
-    ));
+    match &meta.false_color {
+        Some(f) => line(format!(
+            "comment red green blue: false colour (viridis), sRGB-encoded: {}",
+            ascii_text(&f.describe())
+        )),
+        None => line(format!(
+            "comment red green blue: metered display value clip(c m L, 0, 1){exposure}, sRGB-encoded"
+        )),
+    }
     if let Some(mode) = raw {
         line(format!(
             "comment {0}_red {0}_green {0}_blue: {1}, unit {2}",

@@ -11,6 +11,7 @@
 //! averaging the display values would soften such edges but make the PNG an
 //! image no exposure of the raw file gives (docs/view.md).
 
+pub mod false_color;
 mod projection;
 pub mod raster;
 pub mod wireframe;

@@ -10,6 +10,7 @@ mod broken_inputs;
 mod camera_path_cli;
 mod cli_interrupt;
 mod cli_output;
+mod false_color_cli;
 mod fuzz_regressions;
 mod gltf_input;
 mod grid_cli;

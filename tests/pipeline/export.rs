@@ -618,3 +618,69 @@ fn the_command_line_solves_exports_saves_and_renders_the_saved_solution() {
     assert!(!dir.join("stale.png").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--colors false-color` in a glb: COLOR_0 of every vertex is exactly the
+/// colour map's linear colour of that vertex's illuminance (the same f32
+/// values written and read, so equality), and the extras give the quantity,
+/// unit, scale and range. Would catch colours interpolated or mapped from
+/// another quantity, the vertex order lost, or the metadata missing.
+#[test]
+fn glb_false_colours_are_the_map_of_each_vertex_quantity() {
+    use diffusor::false_color::{FalseColor, Quantity, Range, Scale};
+    let dir = temp_dir("false-color");
+    let (scene, solved) = solved(&dir);
+    let values = Quantity::Illuminance.per_vertex(scene.units, &solved.mesh, &solved.solution);
+    let max = values.iter().copied().fold(0.0, f32::max);
+    let mapping = FalseColor::new(
+        Quantity::Illuminance,
+        scene.units,
+        Scale::Log,
+        Some(Range {
+            low: max / 100.0,
+            high: max,
+        }),
+        max,
+        "--range",
+    )
+    .unwrap();
+    let lit =
+        ExportMesh::false_color(&scene, &solved.mesh, &solved.solution, &mapping, &values).unwrap();
+    let path = dir.join("false.glb");
+    lit.write(&path).unwrap();
+    let gltf = gltf::Gltf::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let meshes = read_gltf(&gltf.document, gltf.blob.as_deref().unwrap(), None);
+    let colour = |v: usize| mapping.linear(values[v]);
+    check_gltf_meshes(&scene, &solved, &meshes, &colour, &|_| unreachable!());
+    // The room spans more than the two decades: both end colours occur, and
+    // so do colours between them.
+    let distinct: std::collections::BTreeSet<_> =
+        (0..values.len()).map(|v| mapping.srgb(values[v])).collect();
+    assert!(distinct.len() > 10, "{} distinct colours", distinct.len());
+    let extras = gltf.document.as_json().asset.extras.as_ref().unwrap().get();
+    for needle in [
+        r#""colors":"false_color""#,
+        r#""quantity":"illuminance""#,
+        r#""scale":"log""#,
+    ] {
+        assert!(extras.contains(needle), "{needle} in {extras}");
+    }
+    let extras: serde_json::Value = serde_json::from_str(extras).unwrap();
+    let range = &extras["false_color"];
+    assert_eq!(range["high"].as_f64(), Some(max as f64), "{extras}");
+    assert_eq!(
+        range["low"].as_f64(),
+        Some((max / 100.0) as f64),
+        "{extras}"
+    );
+    assert_eq!(range["unit"], "W/m²", "{extras}");
+    // OBJ and PLY take the same colours (sRGB-encoded in their files).
+    for other in ["false.obj", "false.ply"] {
+        lit.write(&dir.join(other)).unwrap();
+    }
+    let obj = std::fs::read_to_string(dir.join("false.obj")).unwrap();
+    assert!(
+        obj.contains("# vertex colours: false colour (viridis)"),
+        "OBJ header"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

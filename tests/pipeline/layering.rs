@@ -48,7 +48,7 @@ fn kind(module: &str) -> Option<Kind> {
         "refine" => Stage(6),
         "final_gather" => Stage(7),
         "meter" => Stage(8),
-        "display_mapping" => Stage(9),
+        "display_mapping" | "false_color" => Stage(9),
         "view" | "export" | "solution_file" | "report" => Stage(10),
         "pipeline" => Stage(11),
         "reference" | "analytic" => Oracle,

@@ -8,6 +8,7 @@ mod support;
 
 mod determinism;
 mod export;
+mod false_color;
 mod layering;
 mod reference_images;
 mod thread_count;
