@@ -76,6 +76,30 @@ pub(super) struct Imported {
     pub camera: Option<CameraDesc>,
 }
 
+/// The GLB header's length must cover at least the 12-byte header itself:
+/// the gltf crate subtracts 12 from it unchecked, which panics in a build
+/// with overflow checks (found by the `scene_gltf` fuzz target). Text glTF
+/// (no `glTF` magic) passes through.
+fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
+    const HEADER: usize = 12;
+    if bytes.len() < 4 || &bytes[..4] != b"glTF" {
+        return Ok(());
+    }
+    let Some(field) = bytes.get(8..HEADER) else {
+        return Err(format!(
+            "GLB file of {} bytes is shorter than its 12-byte header",
+            bytes.len()
+        ));
+    };
+    let length = u32::from_le_bytes([field[0], field[1], field[2], field[3]]) as usize;
+    if length < HEADER {
+        return Err(format!(
+            "GLB header gives a total length of {length} bytes, less than the 12-byte header"
+        ));
+    }
+    Ok(())
+}
+
 /// Reads a glTF or GLB file.
 pub(super) fn load(path: &Path) -> Result<Imported> {
     let fail = |message: String| Error::Obj {
@@ -90,6 +114,7 @@ pub(super) fn load(path: &Path) -> Result<Imported> {
         source,
     })?;
     let invalid = |e: String| fail(format!("not a valid glTF 2.0 file: {e}"));
+    check_glb_header(&bytes).map_err(invalid)?;
     let gltf::Gltf { document, blob } =
         gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| invalid(e.to_string()))?;
     let json = document.into_json();
@@ -638,6 +663,27 @@ fn mean_linear_colour(data: &gltf::image::Data) -> Option<Vec3> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A GLB header whose total length is below its own 12 bytes (the
+    /// `scene_gltf` fuzz target's first crash, also in tests/corpus/broken/)
+    /// is refused before the gltf crate's unchecked subtraction; text glTF
+    /// and a sane header pass.
+    #[test]
+    fn a_glb_header_shorter_than_itself_is_refused() {
+        let glb = |length: u32| {
+            let mut b = b"glTF".to_vec();
+            b.extend_from_slice(&2u32.to_le_bytes());
+            b.extend_from_slice(&length.to_le_bytes());
+            b
+        };
+        for length in [0, 2, 11] {
+            let e = check_glb_header(&glb(length)).unwrap_err();
+            assert!(e.contains(&format!("{length} bytes")), "{e}");
+        }
+        assert!(check_glb_header(&glb(12)).is_ok());
+        assert!(check_glb_header(b"glTF\x02\0").is_err());
+        assert!(check_glb_header(br#"{"asset": {"version": "2.0"}}"#).is_ok());
+    }
 
     #[test]
     fn strips_and_fans_become_counter_clockwise_triangles() {

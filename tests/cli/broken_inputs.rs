@@ -1,5 +1,5 @@
-//! Every file in tests/corpus/broken/ is a scene (.ron) or bare model (.obj)
-//! that must be refused: exit code 1, a first line `error: ...` naming the file
+//! Every file in tests/corpus/broken/ is a scene (.ron) or bare model (.obj,
+//! .glb) that must be refused: exit code 1, a first line `error: ...` naming the file
 //! (or the OBJ/MTL file it refers to, which shares its name), then only the
 //! cause chain; no panic, and no output written. Files under parts/ and .mtl
 //! files are what the cases refer to, not cases.
@@ -12,7 +12,10 @@ fn cases() -> Vec<PathBuf> {
     let mut cases: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "ron" || e == "obj"))
+        .filter(|p| {
+            p.extension()
+                .is_some_and(|e| e == "ron" || e == "obj" || e == "glb")
+        })
         .collect();
     cases.sort();
     cases
