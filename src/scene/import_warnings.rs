@@ -53,7 +53,7 @@ impl WarningKind {
             }
             WarningKind::CameraUnused => "used the framing camera",
             WarningKind::NoLight => {
-                "lit it by a uniform white sky, `sky: Uniform((1, 1, 1))` from every direction (an ambient-occlusion-like bake; a scene file can set `sky`, `lights` or an `emission`)"
+                "lit by a uniform white sky, `sky: Uniform((1, 1, 1))` from every direction (an ambient-occlusion-like bake; a scene file can set `sky`, `lights` or an `emission`)"
             }
         }
     }
