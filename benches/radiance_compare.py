@@ -76,6 +76,12 @@ SCENES = {
             ("adaptive tol=0.1", ["--meshing", "adaptive", "--mesh-tolerance", "0.1"]),
             ("adaptive tol=0.05 (default)", ["--meshing", "adaptive", "--mesh-tolerance", "0.05"]),
             ("adaptive tol=0.02", ["--meshing", "adaptive", "--mesh-tolerance", "0.02"]),
+            # A final gather at the points from a coarse solution: exact
+            # direct light, the indirect read from the solution.
+            ("uniform h=0.1 + gather 256", ["--meshing", "uniform", "--element-size", "0.1", "--gather", "256"]),
+            ("uniform h=0.05 + gather 256", ["--meshing", "uniform", "--element-size", "0.05", "--gather", "256"]),
+            ("uniform h=0.05 + gather 1024", ["--meshing", "uniform", "--element-size", "0.05", "--gather", "1024"]),
+            ("uniform h=0.025 + gather 1024", ["--meshing", "uniform", "--element-size", "0.025", "--gather", "1024"]),
         ],
         "diffusor_quick": [
             ("uniform h=0.1", ["--meshing", "uniform", "--element-size", "0.1"]),
@@ -94,6 +100,10 @@ SCENES = {
             ("uniform h=0.1", ["--meshing", "uniform", "--element-size", "0.1"]),
             ("adaptive tol=0.1", ["--meshing", "adaptive", "--mesh-tolerance", "0.1"]),
             ("adaptive tol=0.05 (default)", ["--meshing", "adaptive", "--mesh-tolerance", "0.05"]),
+            ("uniform h=0.4 + gather 256", ["--meshing", "uniform", "--element-size", "0.4", "--gather", "256"]),
+            ("uniform h=0.2 + gather 256", ["--meshing", "uniform", "--element-size", "0.2", "--gather", "256"]),
+            ("uniform h=0.2 + gather 1024", ["--meshing", "uniform", "--element-size", "0.2", "--gather", "1024"]),
+            ("uniform h=0.1 + gather 1024", ["--meshing", "uniform", "--element-size", "0.1", "--gather", "1024"]),
         ],
         "diffusor_quick": [
             ("uniform h=0.4", ["--meshing", "uniform", "--element-size", "0.4"]),

@@ -261,7 +261,16 @@ pub fn shadow_rays(mesh: &Mesh, cells: usize, limit: usize) -> Vec<RaySpec> {
         })
         .unwrap() as u32;
     let unshot = vec![Vec3::ZERO; mesh.vertices.len()];
-    let shot = Shot::new(mesh, light, &unshot, true, cells, Default::default(), 1);
+    let shot = Shot::new(
+        mesh,
+        light,
+        &unshot,
+        &[],
+        true,
+        cells,
+        Default::default(),
+        1,
+    );
     let mut rays = Vec::new();
     for v in 0..mesh.vertices.len() {
         let piece = &mesh.pieces[mesh.vertices[v].piece as usize];

@@ -15,7 +15,7 @@ mod vertex;
 pub use shooting::Shooting;
 pub use vertex::{EdgeCache, SourceToVertex, Tally, receiver_point};
 
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, projection};
 use crate::random;
 use crate::ray_caster::RayCaster;
 use crate::scene::SourceRadiosity;
@@ -84,11 +84,15 @@ pub struct Shot {
 impl Shot {
     /// Freezes patch `patch`'s unshot radiosity and cuts it into about `cells`
     /// source cells. `unshot_irradiance` is ΔE per vertex; `emission_pending`
-    /// says whether the patch's own emission πLe has not been shot yet.
+    /// says whether the patch's own emission πLe has not been shot yet;
+    /// `hidden` (per vertex, or empty) marks the vertices a surface covers,
+    /// which [`SourceRadiosity::Projected`] fills from their neighbours.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         mesh: &Mesh,
         patch: u32,
         unshot_irradiance: &[Vec3],
+        hidden: &[bool],
         emission_pending: bool,
         cells: usize,
         source_radiosity: SourceRadiosity,
@@ -104,8 +108,16 @@ impl Shot {
         } else {
             Vec3::ZERO
         };
-        let mut vertex_radiosity: Vec<Vec3> = unshot_irradiance
-            [first_vertex as usize..end_vertex as usize]
+        let point = &unshot_irradiance[first_vertex as usize..end_vertex as usize];
+        let projected;
+        let unshot = match source_radiosity {
+            SourceRadiosity::Projected => {
+                projected = projection::projected(mesh, p.pieces.clone(), point, hidden);
+                &projected[..]
+            }
+            _ => point,
+        };
+        let mut vertex_radiosity: Vec<Vec3> = unshot
             .iter()
             .map(|&de| emitted + p.reflectance * de)
             .collect();
@@ -237,7 +249,7 @@ mod tests {
         assert!(mesh.pieces[0].triangle);
         let f = |p: Vec3| Vec3::new(1.0 + p.x, 2.0 - p.y, 0.5 + p.x * 0.25 + p.y);
         let unshot: Vec<Vec3> = mesh.vertices.iter().map(|v| f(v.position)).collect();
-        let shot = Shot::new(&mesh, 0, &unshot, false, 16, Default::default(), 1);
+        let shot = Shot::new(&mesh, 0, &unshot, &[], false, 16, Default::default(), 1);
         for k in 0..100 {
             let uv = Vec2::new((k % 10) as f32 / 9.0, (k / 10) as f32 / 9.0);
             let p = mesh.pieces[0].point(uv.x, uv.y);

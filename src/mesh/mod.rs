@@ -24,6 +24,7 @@
 //!   function).
 
 pub mod polygon;
+pub mod projection;
 pub mod quadtree;
 pub mod surface;
 

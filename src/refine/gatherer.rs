@@ -74,15 +74,21 @@ impl<'a> Gatherer<'a> {
             .zip(&state.unshot)
             .map(|(e, de)| *e - *de)
             .collect();
+        let hidden = if settings.fill_hidden {
+            crate::solve::hidden::hidden_vertices(mesh, caster)
+        } else {
+            Vec::new()
+        };
         // Patch j's already-shot radiosity as a shot of `cells` cells.
         let shot_of = |j: u32, cells: usize, seed: u64| {
             Shot::new(
                 mesh,
                 j,
                 &shot_irradiance,
+                &hidden,
                 !state.emission_pending[j as usize],
                 cells,
-                settings.source_radiosity,
+                settings.source_radiosity_used(),
                 seed,
             )
         };

@@ -317,6 +317,10 @@ pub struct SolverDesc {
     /// their four coarse corners agree on (1: every vertex casts its own).
     #[serde(default = "default_visibility_stride")]
     pub visibility_stride: u32,
+    /// Receivers a surface covers from every side take their visible
+    /// neighbours' values, in the shots and the solution (`solve::hidden`).
+    #[serde(default)]
+    pub fill_hidden: bool,
     /// Rays per receiver for the sky's direct light (stratified, rounded up
     /// to a square number).
     #[serde(default = "default_sky_rays")]
@@ -362,6 +366,7 @@ impl Default for SolverDesc {
             estimator: EstimatorKind::default(),
             shooting_rays: default_shooting_rays(),
             visibility_stride: default_visibility_stride(),
+            fill_hidden: false,
             sky_rays: default_sky_rays(),
         }
     }

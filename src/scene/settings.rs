@@ -45,12 +45,33 @@ pub enum FarFieldRule {
 /// The unshot radiosity a shooter's source sample carries.
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, clap::ValueEnum)]
 pub enum SourceRadiosity {
-    /// Interpolated at the sample's own position: a wall shoots as it is lit.
+    /// Interpolated at the sample's own position from the patch's
+    /// L2-projected vertex values ([`crate::mesh::projection`]), so that
+    /// what the patch shoots is the power its curved light carries, not the
+    /// trapezoid rule's chord of it (the solution still shows the point
+    /// values). Taken with the `Vertex` estimator, whose vertex values are point
+    /// values; the `Shooting` estimator's are basis averages already and are
+    /// read as `Interpolated`.
     #[default]
+    Projected,
+    /// Interpolated at the sample's own position from the vertices' point
+    /// values: a wall shoots as it is lit, the chords of its curvature
+    /// included.
     Interpolated,
     /// The patch's area-weighted average (classic progressive refinement): right
     /// only when patches are small enough that their radiosity is uniform.
     PatchAverage,
+}
+
+impl SolverSettings {
+    /// The source radiosity the solver uses: [`SourceRadiosity::Projected`]
+    /// only with the `Vertex` estimator (see there).
+    pub fn source_radiosity_used(&self) -> SourceRadiosity {
+        match (self.source_radiosity, self.estimator) {
+            (SourceRadiosity::Projected, EstimatorKind::Shooting) => SourceRadiosity::Interpolated,
+            (s, _) => s,
+        }
+    }
 }
 
 /// Which form-factor estimator distributes each shot.
@@ -347,6 +368,10 @@ pub struct SolverSettings {
     /// vertices reuse in reflector shots, 1 … 64 (1: none reused; see
     /// `form_factor::vertex`).
     pub visibility_stride: u32,
+    /// Hidden receivers (covered by a surface from every side) take their
+    /// visible neighbours' values in the shots and the solution
+    /// ([`crate::solve::hidden`]); off by default (docs/performance.md).
+    pub fill_hidden: bool,
     /// Rays per receiver for the sky's direct light, 1 … 65 536 (a square
     /// number of strata is cast: the next square at or above it; see
     /// `form_factor::sky`).
@@ -398,6 +423,7 @@ impl SolverSettings {
             estimator: s.estimator,
             shooting_rays: s.shooting_rays,
             visibility_stride: s.visibility_stride,
+            fill_hidden: s.fill_hidden,
             sky_rays: s.sky_rays,
         })
     }

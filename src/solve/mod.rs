@@ -27,9 +27,11 @@
 //! shoots, its unoccluded bound π·L_max·ΣA stands for it, as emitted and
 //! unshot, so that the first residual test shoots it.
 
+pub mod hidden;
+
 use crate::error::{Error, Result};
 use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex, point_light, sky};
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, projection};
 use crate::random;
 use crate::ray_caster::RayCaster;
 use crate::scene::{EstimatorKind, SolverSettings};
@@ -169,6 +171,9 @@ pub struct ProgressiveSolver<'a> {
     /// With overshooting: per patch, [πLe·A if pending] + ρ·∫|ΔE| dA. Signed
     /// unshot can cancel within a patch, so selection and stopping use this.
     patch_magnitude: Vec<DVec3>,
+    /// Per vertex: covered by a surface from every side ([`hidden`]); empty
+    /// unless the source radiosity is `Projected`.
+    hidden: Vec<bool>,
 }
 
 impl<'a> ProgressiveSolver<'a> {
@@ -208,6 +213,11 @@ impl<'a> ProgressiveSolver<'a> {
             ));
         }
         let n = mesh.vertices.len();
+        let hidden = if settings.fill_hidden {
+            hidden::hidden_vertices(mesh, caster)
+        } else {
+            Vec::new()
+        };
         Ok(Self {
             mesh,
             caster,
@@ -232,6 +242,7 @@ impl<'a> ProgressiveSolver<'a> {
             total_area: mesh.patches.iter().map(|p| p.area as f64).sum(),
             patch_magnitude: patch_power.clone(),
             patch_power,
+            hidden,
         })
     }
 
@@ -414,9 +425,10 @@ impl<'a> ProgressiveSolver<'a> {
             mesh,
             j as u32,
             &self.state.unshot,
+            &self.hidden,
             self.state.emission_pending[j],
             self.settings.shooter_cells,
-            self.settings.source_radiosity,
+            self.settings.source_radiosity_used(),
             seed,
         );
         let removed = self.patch_power[j] + over_power;
@@ -507,8 +519,15 @@ impl<'a> ProgressiveSolver<'a> {
         } else {
             Vec3::ZERO
         };
+        // What is shown are the vertices' point values (the bookkeeping
+        // above is on them too), the hidden ones filled when asked.
+        let irradiance = if self.hidden.is_empty() {
+            self.state.irradiance
+        } else {
+            projection::filled_hidden(mesh, &self.state.irradiance, &self.hidden)
+        };
         Solution {
-            irradiance: self.state.irradiance,
+            irradiance,
             unshot: self.state.unshot,
             emission_pending: self.state.emission_pending,
             ambient,

@@ -1,0 +1,407 @@
+//! Vertex values whose interpolant carries the power of the field they sample.
+//!
+//! The source-to-vertex estimator computes E at each vertex: a point value.
+//! The mesh interpolates point values linearly on its triangles, and every
+//! power sum (what a patch shoots, what a surface absorbs) is the integral of
+//! that interpolant, Σ_v w_v·E_v — the trapezoid rule. Where E is curved the
+//! interpolant lies on the chord, so a lit wall's hump of light integrates
+//! low by ≈ (h²/12)·∫∇²E, every bounce, and the indirect light of a coarse
+//! mesh reads several per cent low (docs/performance.md, "The low bias").
+//!
+//! The remedy is the L2 projection onto the interpolation basis: values ẽ
+//! with M·ẽ = b, M the consistent mass matrix (M_ij = ∫φ_iφ_j) and
+//! b_i = ∫φ_i·E. For a quadratic E on a uniform triangulation,
+//! b = W·E + ½(M − W)·E exactly (W = diag(w), the lumped mass), and one
+//! Neumann step of M⁻¹ gives
+//!
+//! ẽ_i = E_i − ½ · Σ_{T∋i} (A_T/12)·(E_j + E_k − 2E_i) / w_i,
+//!
+//! i.e. E_i − (h²/12)·∇²E on a square grid: vertices on a concave hump are
+//! raised so that the interpolant passes through the hump's mean, not under
+//! its chords. Because the columns of M − W sum to zero the correction moves
+//! no power between vertices that all take it; leaving the vertices on a
+//! piece's edge as they are is what adds the Euler–Maclaurin end term
+//! −(h²/12)·[∂E/∂n] the trapezoid rule lacks, so Σ w·ẽ = ∫E to third order.
+//!
+//! The correction is taken only where its derivation holds: at vertices
+//! inside a piece whose incident elements are plain (no T-vertex fan) and of
+//! one level, so the triangles around them are of one size. It is limited by
+//! minmod over the vertex and its neighbours: across a shadow edge the
+//! corrections of neighbouring vertices change sign and the limiter drops
+//! them (a step has no curvature to recover, and its overshoot would be a
+//! ring around every shadow). No value changes sign.
+
+use super::Mesh;
+use glam::Vec3;
+use std::ops::Range;
+
+/// The projected values of the vertices of `pieces` (contiguous, from the
+/// first piece's first vertex): `point[k]` is the point value of vertex
+/// `first + k`, and so is the returned `ẽ[k]`. Same units as the input.
+///
+/// `hidden` (per vertex of the mesh, or empty for none) marks receivers a
+/// surface covers from every side (`solve::hidden`): each takes the mean of
+/// its visible neighbours' values first, so that the interpolant across a
+/// contact line is the visible side's, and takes no correction itself.
+pub fn projected(mesh: &Mesh, pieces: Range<u32>, point: &[Vec3], hidden: &[bool]) -> Vec<Vec3> {
+    let mut out = point.to_vec();
+    if pieces.is_empty() {
+        return out;
+    }
+    let first = mesh.pieces[pieces.start as usize].first_vertex;
+    for p in pieces {
+        project_piece(mesh, p, first, point, hidden, true, &mut out);
+    }
+    out
+}
+
+/// `point` with only the hidden vertices filled (no correction): the
+/// solution as shown when `solver.fill_hidden` is on.
+pub fn filled_hidden(mesh: &Mesh, point: &[Vec3], hidden: &[bool]) -> Vec<Vec3> {
+    let mut out = point.to_vec();
+    for p in 0..mesh.pieces.len() as u32 {
+        project_piece(mesh, p, 0, point, hidden, false, &mut out);
+    }
+    out
+}
+
+/// The projected values of every vertex of the mesh.
+pub fn projected_all(mesh: &Mesh, point: &[Vec3], hidden: &[bool]) -> Vec<Vec3> {
+    projected(mesh, 0..mesh.pieces.len() as u32, point, hidden)
+}
+
+/// Per vertex of a piece while its correction is formed.
+#[derive(Clone, Copy)]
+struct Ring {
+    /// Σ A_T/3 over incident triangles, m².
+    weight: f32,
+    /// Σ (A_T/12)(E_j + E_k − 2E_i) over incident triangles.
+    laplacian: Vec3,
+    /// Σ (A_T/12)(x_j + x_k − 2x_i): what a linear field puts into
+    /// `laplacian` on a ring that is not symmetric about its vertex, m³.
+    moment: Vec3,
+    /// Σ A_T·∇E_T per channel (the triangles' own gradients), W·m⁻¹.
+    gradient: [Vec3; 3],
+    /// Σ A_T, m².
+    area: f32,
+    /// Lowest and highest level of the incident elements.
+    levels: (u8, u8),
+    /// Whether an incident element is a fan (has T-vertices).
+    fan: bool,
+}
+
+fn project_piece(
+    mesh: &Mesh,
+    p: u32,
+    first: u32,
+    point: &[Vec3],
+    hidden: &[bool],
+    correct: bool,
+    out: &mut [Vec3],
+) {
+    let piece = &mesh.pieces[p as usize];
+    let base = piece.first_vertex;
+    let n = piece.vertex_count() as usize;
+    if n == 0 {
+        return;
+    }
+    let local = |v: u32| (v - base) as usize;
+    let is_hidden = |v: u32| hidden.get(v as usize).copied().unwrap_or(false);
+    let elements = piece.first_element..piece.first_element + piece.element_count;
+    // Hidden vertices first take their visible neighbours' mean.
+    let mut values: Vec<Vec3> = (0..n).map(|k| point[(base - first) as usize + k]).collect();
+    if (base..base + n as u32).any(is_hidden) {
+        let mut sums = vec![(Vec3::ZERO, 0u32); n];
+        for e in elements.clone() {
+            for t in mesh.elements[e as usize].triangles().as_slice() {
+                for k in 0..3 {
+                    if !is_hidden(t[k]) {
+                        continue;
+                    }
+                    for w in [t[(k + 1) % 3], t[(k + 2) % 3]] {
+                        if !is_hidden(w) {
+                            let s = &mut sums[local(t[k])];
+                            s.0 += values[local(w)];
+                            s.1 += 1;
+                        }
+                    }
+                }
+            }
+        }
+        for (k, (s, count)) in sums.into_iter().enumerate() {
+            if count > 0 {
+                values[k] = s / count as f32;
+            }
+        }
+    }
+    let value = |v: u32| values[local(v)];
+    let mut rings = vec![
+        Ring {
+            weight: 0.0,
+            laplacian: Vec3::ZERO,
+            moment: Vec3::ZERO,
+            gradient: [Vec3::ZERO; 3],
+            area: 0.0,
+            levels: (u8::MAX, 0),
+            fan: false,
+        };
+        n
+    ];
+    for e in elements.clone() {
+        let element = &mesh.elements[e as usize];
+        for t in element.triangles().as_slice() {
+            let x = t.map(|v| mesh.vertices[v as usize].position);
+            let normal = (x[1] - x[0]).cross(x[2] - x[0]);
+            let twice_area = normal.length();
+            if twice_area <= 0.0 {
+                continue;
+            }
+            let area = 0.5 * twice_area;
+            let n = normal / twice_area;
+            let e3 = t.map(value);
+            // ∇λ_k = n × (x_{k+2} − x_{k+1}) / 2A: the P1 gradient.
+            let mut gradient = [Vec3::ZERO; 3];
+            for k in 0..3 {
+                let g = n.cross(x[(k + 2) % 3] - x[(k + 1) % 3]) / twice_area;
+                for (ch, gc) in gradient.iter_mut().enumerate() {
+                    *gc += e3[k][ch] * g;
+                }
+            }
+            for k in 0..3 {
+                let (j, l) = ((k + 1) % 3, (k + 2) % 3);
+                let r = &mut rings[local(t[k])];
+                r.weight += area / 3.0;
+                r.area += area;
+                r.laplacian += (area / 12.0) * (e3[j] + e3[l] - 2.0 * e3[k]);
+                r.moment += (area / 12.0) * (x[j] + x[l] - 2.0 * x[k]);
+                for (total, g) in r.gradient.iter_mut().zip(gradient) {
+                    *total += area * g;
+                }
+            }
+        }
+        for &v in element.vertices.iter().chain(&element.midpoints) {
+            if v == super::quadtree::NO_VERTEX {
+                continue;
+            }
+            let r = &mut rings[local(v)];
+            r.levels = (r.levels.0.min(element.level), r.levels.1.max(element.level));
+            r.fan |= !element.is_plain();
+        }
+        if !element.is_plain() {
+            rings[local(element.centre)].fan = true;
+        }
+    }
+    let (w, h) = (piece.nu << piece.max_level, piece.nv << piece.max_level);
+    let correction: Vec<Option<Vec3>> = (0..n)
+        .map(|k| {
+            let r = &rings[k];
+            let key = mesh.vertices[base as usize + k].node;
+            let (x, y) = ((key >> 32) as u32, key as u32);
+            let inside = x > 0 && y > 0 && x < w && y < h;
+            let plain = !r.fan && r.levels.0 == r.levels.1 && !is_hidden(base + k as u32);
+            (correct && inside && plain && r.weight > 0.0).then(|| {
+                // Less the linear part, which a skewed ring (a trapezoid
+                // piece's grid) would otherwise read as curvature.
+                let linear = Vec3::from_array(std::array::from_fn(|ch| {
+                    r.gradient[ch].dot(r.moment) / r.area
+                }));
+                -0.5 * (r.laplacian - linear) / r.weight
+            })
+        })
+        .collect();
+    // Minmod over each vertex's neighbours that take a correction.
+    let mut limited: Vec<Option<Vec3>> = correction.clone();
+    for e in elements {
+        for t in mesh.elements[e as usize].triangles().as_slice() {
+            for k in 0..3 {
+                let i = local(t[k]);
+                for j in [local(t[(k + 1) % 3]), local(t[(k + 2) % 3])] {
+                    if let (Some(m), Some(c)) = (limited[i], correction[j]) {
+                        limited[i] = Some(minmod(m, c));
+                    }
+                }
+            }
+        }
+    }
+    for (k, c) in limited.iter().enumerate() {
+        let e = values[k];
+        // A correction never takes a value across zero.
+        out[(base - first) as usize + k] = match c {
+            Some(c) => Vec3::select(
+                e.cmpge(Vec3::ZERO),
+                (e + *c).max(Vec3::ZERO),
+                (e + *c).min(Vec3::ZERO),
+            ),
+            None => e,
+        };
+    }
+}
+
+/// Per channel: the smaller magnitude when both have one sign, else zero.
+fn minmod(a: Vec3, b: Vec3) -> Vec3 {
+    let m = |a: f32, b: f32| {
+        if a * b <= 0.0 {
+            0.0
+        } else if a > 0.0 {
+            a.min(b)
+        } else {
+            a.max(b)
+        }
+    };
+    Vec3::new(m(a.x, b.x), m(a.y, b.y), m(a.z, b.z))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tests_support::scene;
+
+    fn square(element: f32) -> Mesh {
+        Mesh::build(
+            &scene(
+                r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [ (name: "q", shape: Quad([(0,0,0), (1,0,0), (1,1,0), (0,1,0)]), material: "m") ],
+        )"#,
+            ),
+            element,
+        )
+        .unwrap()
+    }
+
+    /// Σ w·value over the mesh, in f64.
+    fn integral(mesh: &Mesh, values: &[Vec3]) -> f64 {
+        mesh.vertices
+            .iter()
+            .zip(values)
+            .map(|(v, e)| v.area_weight as f64 * e.x as f64)
+            .sum()
+    }
+
+    #[test]
+    fn a_quadratic_hump_integrates_exactly_after_projection() {
+        // E = 1 + x(1 − x) + y(1 − y) on the unit square: ∫E = 1 + 1/6 + 1/6.
+        // The trapezoid rule reads (h²/12)·∫∇²E = −h²/3 low. What the
+        // projection leaves is O(h³), two terms of −h³/3 each: the end term's
+        // slope taken as a first difference, E₁ − E₀ = h·E′ + h²E″/2, and the
+        // edge rows (weight h/2), whose vertices take no correction along the
+        // edge. So |error| ≤ (2/3)h³, and 0.75·h³ allows for the corner
+        // vertices' P1 weights.
+        let f = |p: Vec3| 1.0 + p.x * (1.0 - p.x) + p.y * (1.0 - p.y);
+        let exact = 1.0 + 1.0 / 3.0;
+        for h in [0.25f32, 0.125, 0.0625] {
+            let bound = 0.75 * (h as f64).powi(3);
+            let mesh = square(h);
+            let point: Vec<Vec3> = mesh
+                .vertices
+                .iter()
+                .map(|v| Vec3::splat(f(v.position)))
+                .collect();
+            let trapezoid = integral(&mesh, &point);
+            let projected = integral(&mesh, &projected_all(&mesh, &point, &[]));
+            let h2 = (h * h) as f64;
+            assert!(
+                ((trapezoid - exact) + h2 / 3.0).abs() < 0.05 * h2,
+                "h = {h}: the trapezoid rule should read −h²/3 low: {trapezoid} vs {exact}"
+            );
+            println!(
+                "h = {h}: trapezoid {:+.3e}, projected {:+.3e}",
+                trapezoid - exact,
+                projected - exact
+            );
+            assert!(
+                (projected - exact).abs() < bound,
+                "h = {h}: projected {projected} vs {exact} (trapezoid {trapezoid})"
+            );
+        }
+    }
+
+    #[test]
+    fn interior_vertices_move_by_h2_over_12_of_the_laplacian_and_edges_stay() {
+        // ∇²E = −4 for the hump above: interior values rise by h²/3.
+        let h = 0.125f32;
+        let mesh = square(h);
+        let f = |p: Vec3| 1.0 + p.x * (1.0 - p.x) + p.y * (1.0 - p.y);
+        let point: Vec<Vec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| Vec3::splat(f(v.position)))
+            .collect();
+        let got = projected_all(&mesh, &point, &[]);
+        let (mut inner, mut edge) = (0, 0);
+        for (v, (e, g)) in mesh.vertices.iter().zip(point.iter().zip(&got)) {
+            let p = v.position;
+            let on_edge = [p.x, p.y]
+                .iter()
+                .any(|&c| c.abs() < 1e-6 || (c - 1.0).abs() < 1e-6);
+            if on_edge {
+                assert_eq!(e, g, "edge vertex at {p} moved");
+                edge += 1;
+            } else {
+                assert!(
+                    (g.x - e.x - h * h / 3.0).abs() < 1e-5,
+                    "at {p}: {} → {}",
+                    e.x,
+                    g.x
+                );
+                inner += 1;
+            }
+        }
+        assert_eq!((inner, edge), (49, 32));
+    }
+
+    #[test]
+    fn a_step_is_left_alone_and_nothing_changes_sign() {
+        // A shadow edge: E = 1 for x > 0.45, else 0. The limiter drops the
+        // correction on both sides of the step; far from it E is flat.
+        let mesh = square(0.1);
+        let point: Vec<Vec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| Vec3::splat(if v.position.x > 0.45 { 1.0 } else { 0.0 }))
+            .collect();
+        let got = projected_all(&mesh, &point, &[]);
+        assert_eq!(got, point);
+        // Linear fields are reproduced exactly (no curvature).
+        let linear: Vec<Vec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| Vec3::new(v.position.x, 2.0 - v.position.y, 0.5))
+            .collect();
+        for (a, b) in projected_all(&mesh, &linear, &[]).iter().zip(&linear) {
+            assert!(a.distance(*b) < 1e-5, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn hidden_vertices_take_their_visible_neighbours_mean_and_no_correction() {
+        // A step that a cover hides: E = 1 for x < 0.55, 0 under the cover
+        // (x > 0.55). The hidden row next to the lit side takes the lit
+        // value, deeper hidden rows (no visible neighbour) keep their own.
+        let mesh = square(0.1);
+        let point: Vec<Vec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| Vec3::splat(if v.position.x < 0.55 { 1.0 } else { 0.0 }))
+            .collect();
+        let hidden: Vec<bool> = mesh.vertices.iter().map(|v| v.position.x > 0.55).collect();
+        let got = projected_all(&mesh, &point, &hidden);
+        let (mut filled, mut kept) = (0, 0);
+        for (v, g) in mesh.vertices.iter().zip(&got) {
+            let x = v.position.x;
+            let want = if x < 0.65 { 1.0 } else { 0.0 };
+            assert!(
+                (g.x - want).abs() < 1e-6,
+                "at {}: {} (want {want})",
+                v.position,
+                g.x
+            );
+            if (0.55..0.65).contains(&x) {
+                filled += 1;
+            } else if x > 0.65 {
+                kept += 1;
+            }
+        }
+        assert_eq!((filled, kept), (11, 44));
+    }
+}
