@@ -12,8 +12,9 @@ use crate::meter::{Metering, meter};
 use crate::ray_caster::RayCaster;
 use crate::refine::{self, RefinementStats};
 use crate::report::{PhaseTimes, Report};
-use crate::scene::{GatherSettings, MeshingMode, MeteringMode, MeteringSettings, Scene};
-use crate::solve::{Progress, ProgressiveSolver, Solution};
+use crate::scene::{GatherSettings, MeshingMode, MeteringMode, MeteringSettings, Mix, Scene};
+use crate::solve::groups::{self, MeshLights};
+use crate::solve::{Progress, ProgressiveSolver, Solution, StopReason};
 use crate::view::{RadianceImage, Samples, rasterize};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -69,6 +70,10 @@ pub struct Solved {
     pub refinement: Option<RefinementStats>,
     /// Seconds per phase so far (mesh, bvh and solve).
     pub times: PhaseTimes,
+    /// With more than one light group, each group's solution (in the order
+    /// of `mesh.light_groups.names`), of which `solution` is the mix; empty
+    /// with one group, whose solution `solution` is.
+    pub group_solutions: Vec<Solution>,
 }
 
 /// Meshes a scene and builds its BVH.
@@ -96,7 +101,14 @@ fn prepare_unnamed(scene: &Scene) -> Result<Prepared> {
 
 impl Prepared {
     /// Solves with the scene's solver settings; `observer` as in [`render`].
+    ///
+    /// With more than one light group, the mesh is fixed first (adaptive
+    /// meshing refines on the solve with every light on) and each group is
+    /// then solved on it alone: `solution` is their sum, every group at 1.
     pub fn solve(self, scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<Solved> {
+        if self.mesh.light_groups.len() > 1 {
+            return self.solve_groups(scene, observer);
+        }
         let mut times = self.times;
         let t = Instant::now();
         let (mesh, solution, refinement) = match scene.meshing.mode {
@@ -125,20 +137,102 @@ impl Prepared {
             solution,
             refinement,
             times,
+            group_solutions: Vec::new(),
+        })
+    }
+
+    /// [`Prepared::solve`] of a scene of several light groups: one mesh for
+    /// all (the solutions are added vertex by vertex), refined, with adaptive
+    /// meshing, on the solve with every light on, so that it resolves every
+    /// group's shadows where they show with all lights on; then one solve per
+    /// group on it, from scratch, with only that group's lights. After an
+    /// interruption the groups not yet solved keep their light unshot (shown
+    /// as the ambient term), as an interrupted solve's remaining power is.
+    fn solve_groups(
+        self,
+        scene: &Scene,
+        mut observer: impl FnMut(&Progress) -> bool,
+    ) -> Result<Solved> {
+        let mut times = self.times;
+        let t = Instant::now();
+        let in_file = |e: crate::Error| e.in_file(&scene.source);
+        let mut interrupted = false;
+        let (mut mesh, refinement) = match scene.meshing.mode {
+            MeshingMode::Uniform => (self.mesh, None),
+            MeshingMode::Adaptive => {
+                let refined = refine::solve(
+                    self.mesh,
+                    &self.caster,
+                    &scene.solver,
+                    &scene.meshing,
+                    &mut observer,
+                )
+                .map_err(in_file)?;
+                interrupted = refined.solution.stats.stop_reason == StopReason::Interrupted;
+                (refined.mesh, Some(refined.stats))
+            }
+        };
+        let lights = MeshLights::of(&mesh);
+        let count = mesh.light_groups.len();
+        let mut group_solutions = Vec::with_capacity(count);
+        for g in 0..count {
+            let name = &mesh.light_groups.names[g];
+            if !lights.group_emits(&mesh, g as u32) {
+                return Err(in_file(crate::Error::invalid(
+                    format!("light group '{name}'"),
+                    "none of its lights emits anything on the mesh (zero intensity, or faces skipped as degenerate)",
+                )));
+            }
+            lights.apply(&mut mesh, &groups::only(g, count));
+            let solver =
+                ProgressiveSolver::new(&mesh, &self.caster, &scene.solver).map_err(in_file)?;
+            let solution = if interrupted {
+                solver.finish(StopReason::Interrupted, 0, 0.0)
+            } else {
+                let s = solver.run(&mut observer);
+                interrupted = s.stats.stop_reason == StopReason::Interrupted;
+                s
+            };
+            group_solutions.push(solution);
+        }
+        lights.restore(&mut mesh);
+        let solution = groups::mixed(&group_solutions, &vec![1.0; count]);
+        times.solve = t.elapsed().as_secs_f64();
+        Ok(Solved {
+            mesh,
+            caster: self.caster,
+            solution,
+            refinement,
+            times,
+            group_solutions,
         })
     }
 
     /// Loads a solution saved by `solve --save` ([`crate::solution_file`]),
     /// which checks that it belongs to this scene's mesh.
     pub fn load_solution(self, path: &std::path::Path) -> Result<Solved> {
-        let (mesh, solution) = crate::solution_file::load(path, self.mesh)?;
+        let (mesh, mut group_solutions) = crate::solution_file::load(path, self.mesh)?;
+        let solution = if group_solutions.len() == 1 {
+            group_solutions.pop().expect("one solution")
+        } else {
+            groups::mixed(&group_solutions, &vec![1.0; group_solutions.len()])
+        };
         Ok(Solved {
             mesh,
             caster: self.caster,
             solution,
             refinement: None,
             times: self.times,
+            group_solutions,
         })
+    }
+
+    /// Dims the mesh's lights as `mix` asks (what the Monte Carlo reference
+    /// then reads); `flag` names the mix in errors.
+    pub fn mix_lights(&mut self, mix: &Mix, flag: &str) -> Result<()> {
+        let weights = mix.per_group(&self.mesh.light_groups.names, flag)?;
+        MeshLights::of(&self.mesh).apply(&mut self.mesh, &weights);
+        Ok(())
     }
 }
 
@@ -148,6 +242,32 @@ pub fn solve(scene: &Scene, observer: impl FnMut(&Progress) -> bool) -> Result<S
 }
 
 impl Solved {
+    /// The solution of the light scene `mix`: each group's solution times its
+    /// weight, summed, with the mesh's lights dimmed alike, so that what
+    /// reads them directly (the emitters' own radiance in the view, the final
+    /// gather's direct light, the sky it reads) follows the mix too. `flag`
+    /// names the mix in errors (an unknown group, every weight 0).
+    pub fn mixed(mut self, mix: &Mix, flag: &str) -> Result<Solved> {
+        let weights = mix.per_group(&self.mesh.light_groups.names, flag)?;
+        self.solution = if self.group_solutions.is_empty() {
+            groups::mixed(std::slice::from_ref(&self.solution), &weights)
+        } else {
+            groups::mixed(&self.group_solutions, &weights)
+        };
+        MeshLights::of(&self.mesh).apply(&mut self.mesh, &weights);
+        Ok(self)
+    }
+
+    /// The solutions to save: each group's, in the order of
+    /// `mesh.light_groups.names` (one group: `solution`).
+    pub fn saved_solutions(&self) -> Vec<&Solution> {
+        if self.group_solutions.is_empty() {
+            vec![&self.solution]
+        } else {
+            self.group_solutions.iter().collect()
+        }
+    }
+
     /// Places the scene's diffusors and computes m.
     pub fn meter(&self, scene: &Scene) -> Result<Metering> {
         self.meter_through(&scene.metering, scene, &scene.camera)

@@ -23,13 +23,31 @@
 //! | 8 × 5 | fingerprint: vertices, elements, patches, position hash, material hash (u64) |
 //! | 8 | S: number of split flags (u64; 0 for a uniform mesh) |
 //! | S | split flags (u8, 0 or 1): every quadtree cell in pre-order, piece by piece and base cell by base cell in row order, 1 if it is split |
+//! | 4 | G: number of light groups (u32, ≥ 1) |
+//! | G × (4 + n) | each group's name: its length n in bytes (u32), then UTF-8, in the scene's order (sorted) |
+//!
+//! Then, G times, one group's solution with only its lights on (with one
+//! group, the solution):
+//!
+//! | bytes | content |
+//! | --- | --- |
 //! | 12 | ambient irradiance, W·m⁻² (3 × f32) |
 //! | 8 + 8 + 8 + 1 | shots (u64), rays (u64), unshot fraction (f64), stop reason (u8) |
 //! | 8 × 15 + 8 | emitted, absorbed, unshot, lost and sky power, W (5 × 3 × f64); solve seconds (f64) |
 //! | 12 × vertices | irradiance E, W·m⁻² (3 × f32 each) |
 //! | 12 × vertices | unshot irradiance ΔE, W·m⁻² (3 × f32 each) |
 //! | patches | emission pending (u8, 0 or 1 each) |
+//!
+//! And last:
+//!
+//! | bytes | content |
+//! | --- | --- |
 //! | 8 | FNV-1a 64 of every byte before it |
+//!
+//! Version 3 (before light groups) is the same without G and the names: one
+//! solution. It is still read, for a scene of one light group; the
+//! fingerprint hashes the groups only when there are several, so such a
+//! scene's fingerprint is what version 3 stored.
 //!
 //! FNV-1a is a dozen lines and catches every single-byte change for certain
 //! (each step is a bijection of the state), which is what a checksum against
@@ -45,8 +63,10 @@ use std::path::Path;
 
 /// The first eight bytes of every solution file.
 pub const MAGIC: [u8; 8] = *b"DIFFUSOL";
-/// The layout version this build writes and reads.
-pub const VERSION: u32 = 3;
+/// The layout version this build writes (it reads [`VERSION_BEFORE_GROUPS`] too).
+pub const VERSION: u32 = 4;
+/// The last layout without light groups: one solution, no group names.
+pub const VERSION_BEFORE_GROUPS: u32 = 3;
 /// Magic, version, reserved word, fingerprint and split flag count.
 const HEADER: usize = 8 + 4 + 4 + 8 * 5 + 8;
 /// Ambient and stats: the fixed-size part of the payload.
@@ -120,6 +140,22 @@ impl Fingerprint {
                 materials.write(&c.to_le_bytes());
             }
         }
+        // Which light is in which group decides what each stored solution
+        // lit; one group hashes as files before groups did.
+        let groups = &mesh.light_groups;
+        if groups.len() > 1 {
+            for name in &groups.names {
+                materials.write(&(name.len() as u32).to_le_bytes());
+                materials.write(name.as_bytes());
+            }
+            for p in &mesh.patches {
+                materials.write(&groups.face(p.object, p.material).to_le_bytes());
+            }
+            for i in 0..mesh.point_lights.len() {
+                materials.write(&groups.point_light(i).to_le_bytes());
+            }
+            materials.write(&groups.sky().to_le_bytes());
+        }
         Self {
             vertices: mesh.vertices.len() as u64,
             elements: mesh.elements.len() as u64,
@@ -144,18 +180,25 @@ impl Fingerprint {
             })
             .or_else(|| {
                 (self.materials != mesh.materials).then(|| {
-                    "the surfaces' materials or the lights (or the sky) differ from the scene's"
+                    "the surfaces' materials or the lights (or the sky, or the light groups) differ from the scene's"
                         .to_owned()
                 })
             })
     }
 }
 
-/// The file's bytes for `solution` on `mesh`.
-pub fn encode(mesh: &Mesh, solution: &Solution) -> Vec<u8> {
+/// The file's bytes for `solutions` on `mesh`: one per light group of
+/// `mesh.light_groups`, in its order (with one group, the solution).
+pub fn encode(mesh: &Mesh, solutions: &[&Solution]) -> Vec<u8> {
+    assert_eq!(
+        solutions.len(),
+        mesh.light_groups.len(),
+        "one solution per light group"
+    );
     let f = Fingerprint::of(mesh);
     let n = mesh.vertices.len();
-    let mut out = Vec::with_capacity(HEADER + FIXED + 24 * n + mesh.patches.len() + CHECKSUM);
+    let per_group = FIXED + 24 * n + mesh.patches.len();
+    let mut out = Vec::with_capacity(HEADER + 4 + solutions.len() * (per_group + 16) + CHECKSUM);
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
     out.extend_from_slice(&0u32.to_le_bytes());
@@ -165,12 +208,27 @@ pub fn encode(mesh: &Mesh, solution: &Solution) -> Vec<u8> {
     let flags = split_flags(mesh);
     out.extend_from_slice(&(flags.len() as u64).to_le_bytes());
     out.extend_from_slice(&flags);
+    out.extend_from_slice(&(solutions.len() as u32).to_le_bytes());
+    for name in &mesh.light_groups.names {
+        out.extend_from_slice(&(name.len() as u32).to_le_bytes());
+        out.extend_from_slice(name.as_bytes());
+    }
+    for solution in solutions {
+        encode_solution(&mut out, solution);
+    }
+    let sum = Fnv1a::hash(&out);
+    out.extend_from_slice(&sum.to_le_bytes());
+    out
+}
+
+/// One solution's part of the file (the second table of the module docs).
+fn encode_solution(out: &mut Vec<u8>, solution: &Solution) {
     let put_vec3 = |out: &mut Vec<u8>, v: Vec3| {
         for c in v.to_array() {
             out.extend_from_slice(&c.to_le_bytes());
         }
     };
-    put_vec3(&mut out, solution.ambient);
+    put_vec3(out, solution.ambient);
     let s = &solution.stats;
     out.extend_from_slice(&(s.shots as u64).to_le_bytes());
     out.extend_from_slice(&s.rays.to_le_bytes());
@@ -193,12 +251,9 @@ pub fn encode(mesh: &Mesh, solution: &Solution) -> Vec<u8> {
     }
     out.extend_from_slice(&s.seconds.to_le_bytes());
     for &e in solution.irradiance.iter().chain(&solution.unshot) {
-        put_vec3(&mut out, e);
+        put_vec3(out, e);
     }
     out.extend(solution.emission_pending.iter().map(|&p| p as u8));
-    let sum = Fnv1a::hash(&out);
-    out.extend_from_slice(&sum.to_le_bytes());
-    out
 }
 
 /// The quadtree cells in pre-order, 1 where split; empty when nothing is.
@@ -281,10 +336,11 @@ fn apply_split_flags(mesh: &mut Mesh, flags: &[u8]) -> std::result::Result<(), S
     Ok(())
 }
 
-/// Reads a solution from the file's bytes, checking it against `mesh` (the
-/// scene's mesh before refinement), and returns it with the mesh refined as it
-/// was when solved. `path` only names the file in errors.
-pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)> {
+/// Reads the solutions from the file's bytes, one per light group, checking
+/// them against `mesh` (the scene's mesh before refinement), and returns them
+/// with the mesh refined as it was when solved. `path` only names the file in
+/// errors.
+pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Vec<Solution>)> {
     let bad = |message: String| Error::SolutionFile {
         path: path.to_owned(),
         message,
@@ -309,9 +365,9 @@ pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)>
         at: MAGIC.len(),
     };
     let version = r.u32();
-    if version != VERSION {
+    if version != VERSION && version != VERSION_BEFORE_GROUPS {
         return Err(bad(format!(
-            "format version {version}; this diffusor reads version {VERSION} (solve the scene again)"
+            "format version {version}; this diffusor reads versions {VERSION_BEFORE_GROUPS} and {VERSION} (solve the scene again)"
         )));
     }
     r.u32(); // reserved
@@ -323,29 +379,46 @@ pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)>
         materials: r.u64(),
     };
     let flag_count = r.u64();
-    // The length the header promises, in u128 so that no corrupted count can
-    // overflow it.
-    let expected = (HEADER + FIXED + CHECKSUM) as u128
-        + flag_count as u128
-        + 24 * file.vertices as u128
-        + file.patches as u128;
+    // The group names, where the bytes hold them (`None`: they run past the
+    // end); in u128 so that no corrupted count can overflow.
+    let groups_at = HEADER as u128 + flag_count as u128;
+    let names = if version == VERSION {
+        group_names(bytes, groups_at)
+    } else {
+        Some((Vec::new(), groups_at))
+    };
+    let per_group = FIXED as u128 + 24 * file.vertices as u128 + file.patches as u128;
+    // The length the header promises.
+    let expected = names
+        .as_ref()
+        .map(|(n, end)| end + per_group * n.len().max(1) as u128 + CHECKSUM as u128);
     let stored = u64::from_le_bytes(bytes[len - CHECKSUM..].try_into().expect("8 bytes"));
     let checksum_ok = Fnv1a::hash(&bytes[..len - CHECKSUM]) == stored;
-    if (len as u128) < expected && !checksum_ok {
-        return Err(bad(format!(
-            "truncated: {len} bytes of the {expected} its header promises"
-        )));
-    }
     if !checksum_ok {
-        return Err(bad(
-            "corrupted: the checksum does not match the contents".into()
-        ));
+        return Err(bad(match expected {
+            Some(e) if (len as u128) >= e => {
+                "corrupted: the checksum does not match the contents".into()
+            }
+            Some(e) => format!("truncated: {len} bytes of the {e} its header promises"),
+            None => format!("truncated: {len} bytes, its light groups' names run past the end"),
+        }));
     }
+    let (names, groups_end) =
+        names.ok_or_else(|| bad("malformed: its light groups' names run past the end".into()))?;
+    let expected = expected.expect("known with the names");
     if len as u128 != expected {
         return Err(bad(format!(
             "malformed: {len} bytes where its header promises {expected}"
         )));
     }
+    if version == VERSION && names.is_empty() {
+        return Err(bad("malformed: it holds no light group".into()));
+    }
+    let names = names
+        .into_iter()
+        .map(String::from_utf8)
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map_err(|_| bad("malformed: a light group's name is not UTF-8".into()))?;
     let flags = r.slice(flag_count as usize);
     let mut mesh = mesh;
     // The checksum held, so flags that do not fit come from another mesh.
@@ -354,12 +427,58 @@ pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)>
             "does not belong to this scene's mesh: {why}. The scene (or --element-size) changed since it was saved; solve again"
         ))
     })?;
+    let scene_groups = &mesh.light_groups.names;
+    if version == VERSION_BEFORE_GROUPS && scene_groups.len() > 1 {
+        return Err(bad(format!(
+            "was saved before light groups (format version {version}), with every light on; the scene has the light groups {}: solve it again",
+            mesh.light_groups.listed()
+        )));
+    }
+    if version == VERSION && &names != scene_groups {
+        return Err(bad(format!(
+            "was solved for the light groups {}; the scene now has {}: solve it again",
+            names.join(", "),
+            mesh.light_groups.listed()
+        )));
+    }
     if let Some(why) = file.mismatch(&Fingerprint::of(&mesh)) {
         return Err(bad(format!(
             "does not belong to this scene's mesh: {why}. The scene (or --element-size) changed since it was saved; solve again"
         )));
     }
+    r.at = groups_end as usize;
+    let solutions = (0..scene_groups.len())
+        .map(|_| decode_solution(&mut r, &file, &bad))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((mesh, solutions))
+}
 
+/// The group names of a version-4 file whose group count sits at byte `at`,
+/// and where they end; `None` when they run past the end of `bytes`.
+fn group_names(bytes: &[u8], at: u128) -> Option<(Vec<Vec<u8>>, u128)> {
+    let word = |at: u128| -> Option<u32> {
+        let at = usize::try_from(at).ok()?;
+        Some(u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
+    };
+    let count = word(at)?;
+    let mut at = at + 4;
+    let mut names = Vec::new();
+    for _ in 0..count {
+        let n = word(at)? as u128;
+        let start = usize::try_from(at + 4).ok()?;
+        let end = usize::try_from(at + 4 + n).ok()?;
+        names.push(bytes.get(start..end)?.to_vec());
+        at += 4 + n;
+    }
+    Some((names, at))
+}
+
+/// One group's solution, read at `r` (whose length was checked).
+fn decode_solution(
+    r: &mut Reader,
+    file: &Fingerprint,
+    bad: &impl Fn(String) -> Error,
+) -> Result<Solution> {
     let ambient = r.vec3();
     let shots = r.u64();
     let rays = r.u64();
@@ -396,7 +515,7 @@ pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)>
     if !finite {
         return Err(bad("malformed: it holds non-finite irradiance".into()));
     }
-    let solution = Solution {
+    Ok(Solution {
         irradiance,
         unshot,
         emission_pending,
@@ -413,18 +532,19 @@ pub fn decode(bytes: &[u8], mesh: Mesh, path: &Path) -> Result<(Mesh, Solution)>
             sky_power: power[4],
             seconds,
         },
-    };
-    Ok((mesh, solution))
+    })
 }
 
-/// Saves `solution` (solved on `mesh`) to `path`, atomically.
-pub fn save(path: &Path, mesh: &Mesh, solution: &Solution) -> Result<()> {
-    output_file::write_atomically(path, &encode(mesh, solution))
+/// Saves `solutions` (solved on `mesh`, one per light group) to `path`,
+/// atomically.
+pub fn save(path: &Path, mesh: &Mesh, solutions: &[&Solution]) -> Result<()> {
+    output_file::write_atomically(path, &encode(mesh, solutions))
 }
 
-/// Loads the solution saved at `path`, checking that it belongs to `mesh` (the
-/// scene's unrefined mesh); returns the mesh as refined for it, and it.
-pub fn load(path: &Path, mesh: Mesh) -> Result<(Mesh, Solution)> {
+/// Loads the solutions saved at `path` (one per light group), checking that
+/// they belong to `mesh` (the scene's unrefined mesh); returns the mesh as
+/// refined for them, and them.
+pub fn load(path: &Path, mesh: Mesh) -> Result<(Mesh, Vec<Solution>)> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_owned(),
         source,
@@ -537,7 +657,8 @@ mod tests {
     fn round_trips_bit_for_bit() {
         let mesh = two_quads();
         let s = solution(&mesh);
-        let (_, back) = decode(&encode(&mesh, &s), mesh.clone(), Path::new("s.bin")).unwrap();
+        let (_, back) = decode(&encode(&mesh, &[&s]), mesh.clone(), Path::new("s.bin")).unwrap();
+        let back = &back[0];
         assert_eq!(back.irradiance, s.irradiance);
         assert_eq!(back.unshot, s.unshot);
         assert_eq!(back.emission_pending, s.emission_pending);
@@ -551,7 +672,7 @@ mod tests {
     #[test]
     fn every_truncation_and_every_flipped_byte_is_an_error() {
         let mesh = two_quads();
-        let bytes = encode(&mesh, &solution(&mesh));
+        let bytes = encode(&mesh, &[&solution(&mesh)]);
         let path = Path::new("dir/s.bin");
         for len in 0..bytes.len() {
             let err = decode(&bytes[..len], mesh.clone(), path)
@@ -575,15 +696,15 @@ mod tests {
     #[test]
     fn foreign_newer_and_mismatched_files_say_so() {
         let mesh = two_quads();
-        let bytes = encode(&mesh, &solution(&mesh));
+        let bytes = encode(&mesh, &[&solution(&mesh)]);
         let p = Path::new("s.bin");
         let err = decode(b"\x89PNG\r\n\x1a\n and more", mesh.clone(), p).unwrap_err();
         assert!(err.to_string().contains("not a diffusor solution"), "{err}");
 
         let mut newer = bytes.clone();
-        newer[8] = 4;
+        newer[8] = 5;
         let err = decode(&newer, mesh.clone(), p).unwrap_err();
-        assert!(err.to_string().contains("version 4"), "{err}");
+        assert!(err.to_string().contains("version 5"), "{err}");
 
         // The same counts but a moved vertex: the position hash catches it.
         let mut moved = mesh.clone();
@@ -607,7 +728,7 @@ mod tests {
         });
         let err = decode(&bytes, lit.clone(), p).unwrap_err();
         assert!(err.to_string().contains("lights"), "{err}");
-        let lit_bytes = encode(&lit, &solution(&lit));
+        let lit_bytes = encode(&lit, &[&solution(&lit)]);
         assert!(decode(&lit_bytes, lit.clone(), p).is_ok());
         let mut moved_light = lit;
         moved_light.point_lights[0].position.z += 1e-3;
@@ -618,7 +739,7 @@ mod tests {
         sky.sky = Some(crate::scene::Sky::Uniform(Vec3::ONE));
         let err = decode(&bytes, sky.clone(), p).unwrap_err();
         assert!(err.to_string().contains("lights"), "{err}");
-        let sky_bytes = encode(&sky, &solution(&sky));
+        let sky_bytes = encode(&sky, &[&solution(&sky)]);
         assert!(decode(&sky_bytes, sky.clone(), p).is_ok());
         let mut overcast = sky;
         overcast.sky = Some(crate::scene::Sky::CieOvercast(Vec3::ONE));
@@ -637,16 +758,110 @@ mod tests {
         let (mesh, _) = mesh.refined(&[0, 1]);
         assert!(mesh.elements.len() > base.elements.len());
         let s = solution(&mesh);
-        let bytes = encode(&mesh, &s);
+        let bytes = encode(&mesh, &[&s]);
         let (back_mesh, back) = decode(&bytes, base.clone(), Path::new("s.bin")).unwrap();
         assert_eq!(back_mesh.elements.len(), mesh.elements.len());
         assert_eq!(Fingerprint::of(&back_mesh), Fingerprint::of(&mesh));
-        assert_eq!(back.irradiance, s.irradiance);
+        assert_eq!(back[0].irradiance, s.irradiance);
         // The unrefined mesh's solution does not fit the refined file's flags
         // any more than the other way round.
-        let plain = encode(&base, &solution(&base));
+        let plain = encode(&base, &[&solution(&base)]);
         assert!(decode(&plain, base.clone(), Path::new("s.bin")).is_ok());
         let err = decode(&bytes[..bytes.len() - 9], base, Path::new("s.bin")).unwrap_err();
         assert!(err.to_string().contains("truncated"), "{err}");
+    }
+
+    /// Two quads facing each other, each emitting in its own light group.
+    fn two_groups() -> Mesh {
+        Mesh::build(
+            &crate::mesh::tests_support::scene(
+                r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5), emission: (1, 1, 1)) },
+            objects: [
+                (name: "floor", shape: Quad([(0,0,0), (1,0,0), (1,1,0), (0,1,0)]), material: "m", group: "floor"),
+                (name: "ceiling", shape: Quad([(0,0,1), (0,1,1), (1,1,1), (1,0,1)]), material: "m", group: "ceiling"),
+            ],
+        )"#,
+            ),
+            0.25,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn every_groups_solution_round_trips_and_the_groups_must_match() {
+        let mesh = two_groups();
+        assert_eq!(mesh.light_groups.names, ["ceiling", "floor"]);
+        let (a, mut b) = (solution(&mesh), solution(&mesh));
+        b.irradiance[0] = Vec3::splat(7.0);
+        b.stats.shots = 9;
+        let bytes = encode(&mesh, &[&a, &b]);
+        let p = Path::new("s.bin");
+        let (_, back) = decode(&bytes, mesh.clone(), p).unwrap();
+        assert_eq!(back.len(), 2);
+        assert_eq!(back[0].irradiance, a.irradiance);
+        assert_eq!(back[1].irradiance, b.irradiance);
+        assert_eq!(back[1].stats.shots, 9);
+        // The same surfaces with the groups renamed, or merged into one.
+        let mut renamed = mesh.clone();
+        renamed.light_groups.names[1] = "ground".into();
+        let err = decode(&bytes, renamed, p).unwrap_err().to_string();
+        assert!(
+            err.contains("light groups ceiling, floor; the scene now has ceiling, ground"),
+            "{err}"
+        );
+        let mut merged = mesh.clone();
+        merged.light_groups = Default::default();
+        let err = decode(&bytes, merged, p).unwrap_err().to_string();
+        assert!(err.contains("the scene now has default"), "{err}");
+        // Every truncation of a file of several groups is still called one.
+        for len in MAGIC.len()..bytes.len() {
+            let err = decode(&bytes[..len], mesh.clone(), p)
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains("truncated"), "{len}: {err}");
+        }
+    }
+
+    /// A version-3 file: version 4's bytes of one group without the group
+    /// count and name, version 3, and its own checksum.
+    fn as_version_3(v4: &[u8], mesh: &Mesh) -> Vec<u8> {
+        let flags = split_flags(mesh).len();
+        let names = 4 + mesh
+            .light_groups
+            .names
+            .iter()
+            .map(|n| 4 + n.len())
+            .sum::<usize>();
+        let at = HEADER + flags;
+        let mut v3 = [&v4[..at], &v4[at + names..v4.len() - CHECKSUM]].concat();
+        v3[8..12].copy_from_slice(&VERSION_BEFORE_GROUPS.to_le_bytes());
+        let sum = Fnv1a::hash(&v3);
+        v3.extend_from_slice(&sum.to_le_bytes());
+        v3
+    }
+
+    #[test]
+    fn a_version_3_file_is_read_for_one_group_and_refused_for_several() {
+        let mesh = two_quads();
+        let s = solution(&mesh);
+        let v3 = as_version_3(&encode(&mesh, &[&s]), &mesh);
+        let (_, back) = decode(&v3, mesh.clone(), Path::new("s.bin")).unwrap();
+        assert_eq!(back.len(), 1);
+        assert_eq!(back[0].irradiance, s.irradiance);
+        assert_eq!(back[0].unshot, s.unshot);
+        // Lights in two groups: a version-3 file was solved with all on.
+        let grouped = two_groups();
+        let mut merged = grouped.clone();
+        merged.light_groups = Default::default();
+        let v3 = as_version_3(&encode(&merged, &[&s]), &merged);
+        let err = decode(&v3, grouped, Path::new("s.bin"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("before light groups (format version 3)")
+                && err.contains("solve it again"),
+            "{err}"
+        );
     }
 }

@@ -176,6 +176,7 @@ pub fn big_room(wall_cuts: u32, objects: u32) -> Scene {
         units: Default::default(),
         grids: Vec::new(),
         sky: None,
+        light_groups: Default::default(),
     }
 }
 

@@ -2,7 +2,7 @@
 //! point to a CSV and summarised per grid (Ē, E_min, E_max, U0, E_min/E_max).
 
 use super::progress::Verbosity;
-use super::{SolveArgs, load, print_solve};
+use super::{MixArgs, SolveArgs, load, print_solve};
 use clap::Args;
 use diffusor::final_gather::FinalGather;
 use diffusor::grid::{self, GridLayout, GridReading, GridStatistics};
@@ -30,6 +30,8 @@ pub struct GridArgs {
     /// sixteenth as many shadow rays per emitter, at least 16); default 256.
     #[arg(long, value_name = "SAMPLES")]
     pub gather: Option<u32>,
+    #[command(flatten)]
+    pub mix: MixArgs,
 }
 
 /// One grid in the report.
@@ -62,6 +64,8 @@ struct GridReport {
     ambient_w_m2: [f32; 3],
     /// Rays cast reading the grids.
     rays: u64,
+    /// The light scene read (`--mix`), or `null`: every group on.
+    light_scene: Option<String>,
     seconds: Seconds,
     warnings: Vec<String>,
 }
@@ -97,6 +101,7 @@ pub fn run(args: GridArgs) -> Result<(), Error> {
     if args.gather == Some(0) {
         return Err(Error::invalid("--gather", "needs at least 1 ray"));
     }
+    let mix = args.mix.checked(&scene)?;
     secs.load = t.elapsed().as_secs_f64();
     let quiet = args.solve.verbosity() == Verbosity::Quiet;
     if !quiet {
@@ -135,7 +140,13 @@ pub fn run(args: GridArgs) -> Result<(), Error> {
     secs.bvh = prepared.times.bvh;
     let solved = super::solve_prepared_with_progress(prepared, &scene, &args.solve)?;
     secs.solve = solved.times.solve;
+    // The gather reads the lights directly, dimmed with the mix like the
+    // solution it reads the indirect light from.
+    let (solved, light_scene) = super::mixed(solved, mix.as_ref())?;
     if !quiet {
+        if let Some(line) = &light_scene {
+            eprintln!("{line}");
+        }
         print_solve(
             &solved.mesh,
             &solved.solution.stats,
@@ -218,6 +229,7 @@ pub fn run(args: GridArgs) -> Result<(), Error> {
             },
             ambient_w_m2: solution.ambient.to_array(),
             rays,
+            light_scene,
             seconds: secs,
             warnings,
         };

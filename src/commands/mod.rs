@@ -133,6 +133,50 @@ impl SolveArgs {
     }
 }
 
+/// The light-scene flag of the commands that read a solution (`render`,
+/// `probe`, `grid`).
+#[derive(Args)]
+pub struct MixArgs {
+    /// A light scene: each light group's weight, GROUP=W,GROUP=W (e.g.
+    /// desk=0.5,ceiling=1), from the groups' solutions without solving again;
+    /// groups not named are off (0). Without it every group is on at 1.
+    /// Groups are the scene's `group` and `sky_group` (lights without one are
+    /// in `default`).
+    #[arg(long, value_name = "GROUP=W,...")]
+    pub mix: Option<String>,
+}
+
+impl MixArgs {
+    /// The mix asked for, checked against the scene's groups before anything
+    /// is solved.
+    pub fn checked(&self, scene: &Scene) -> Result<Option<diffusor::scene::Mix>, Error> {
+        let Some(text) = &self.mix else {
+            return Ok(None);
+        };
+        let mix = diffusor::scene::Mix::parse(text, "--mix")?;
+        mix.per_group(&scene.light_groups.names, "--mix")?;
+        Ok(Some(mix))
+    }
+}
+
+/// `solved` as the light scene `mix` has it (unchanged without one), and
+/// the line that says so.
+pub fn mixed(
+    solved: diffusor::pipeline::Solved,
+    mix: Option<&diffusor::scene::Mix>,
+) -> Result<(diffusor::pipeline::Solved, Option<String>), Error> {
+    match mix {
+        None => Ok((solved, None)),
+        Some(mix) => {
+            let line = format!(
+                "light scene (--mix): {}",
+                mix.describe(&solved.mesh.light_groups.names)
+            );
+            Ok((solved.mixed(mix, "--mix")?, Some(line)))
+        }
+    }
+}
+
 /// The view's flags, for every command whose output depends on the camera
 /// (the image, the automatic diffusors); they override the scene file's
 /// `camera` (or, without one, the framing camera).

@@ -1,7 +1,7 @@
 //! `diffusor probe`: irradiance at given points, from the solution or the
 //! Monte Carlo reference.
 
-use super::{SolveArgs, load};
+use super::{MixArgs, SolveArgs, load};
 use clap::Args;
 use diffusor::final_gather::FinalGather;
 use diffusor::probe::{self, Status};
@@ -40,6 +40,8 @@ pub struct ProbeArgs {
     /// the scene's diagonal).
     #[arg(long)]
     pub tolerance: Option<f32>,
+    #[command(flatten)]
+    pub mix: MixArgs,
     /// Also print the relative RMS error against this reference CSV (same
     /// points, columns x,y,z,E_r,E_g,E_b, e.g. a `--reference` run's output).
     #[arg(long)]
@@ -72,6 +74,8 @@ struct ProbeReport {
     /// Rays cast by the reference gather or the final gather (0 when reading the solution).
     reference_rays: u64,
     relative_rms_vs_compare: Option<f64>,
+    /// The light scene read (`--mix`), or `null`: every group on.
+    light_scene: Option<String>,
     seconds: Seconds,
     warnings: Vec<String>,
 }
@@ -105,9 +109,11 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
     let t = Instant::now();
     let scene = load(&args.solve)?;
     let points = probe::read_points(&args.points)?;
+    let mix = args.mix.checked(&scene)?;
     secs.load = t.elapsed().as_secs_f64();
 
-    let prepared = pipeline::prepare(&scene)?;
+    let mut prepared = pipeline::prepare(&scene)?;
+    let mut light_scene = None;
     secs.mesh = prepared.times.mesh;
     secs.bvh = prepared.times.bvh;
     let tolerance = tolerance(args.tolerance, prepared.mesh.scene_diagonal)?;
@@ -115,6 +121,14 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
         Some(samples) => {
             if samples < 2 {
                 return Err(Error::invalid("--reference", "needs at least 2 samples"));
+            }
+            // The reference traces the mesh's lights: dimmed as the mix asks.
+            if let Some(mix) = &mix {
+                light_scene = Some(format!(
+                    "light scene (--mix): {}",
+                    mix.describe(&prepared.mesh.light_groups.names)
+                ));
+                prepared.mix_lights(mix, "--mix")?;
             }
             let t = Instant::now();
             let probed = read_reference(&prepared, &scene, &points, tolerance, samples);
@@ -124,6 +138,8 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
         None => {
             let solved = super::solve_prepared_with_progress(prepared, &scene, &args.solve)?;
             secs.solve = solved.times.solve;
+            let (solved, line) = super::mixed(solved, mix.as_ref())?;
+            light_scene = line;
             let t = Instant::now();
             let probed = read_solution(&solved, &scene, &points, tolerance, args.gather);
             secs.probe = t.elapsed().as_secs_f64();
@@ -186,6 +202,7 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
         ambient,
         reference_rays: rays,
         relative_rms_vs_compare: compare.and_then(|c| c.0),
+        light_scene,
         seconds: secs,
         warnings: mesh.warnings.clone(),
     };
@@ -204,6 +221,9 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
                 100.0 * s.unshot_fraction,
                 s.stop_reason
             );
+        }
+        if let Some(line) = &report.light_scene {
+            eprintln!("{line}");
         }
         eprintln!(
             "{} points from {}: {} ok, {} off-surface, {} normal-mismatch, {} free-space",

@@ -1,7 +1,7 @@
 //! `diffusor render`: solve (or load a saved solution), meter, rasterize, write.
 
 use super::progress::Verbosity;
-use super::{CameraArgs, FalseColorArgs, MeterArgs, SolveArgs, load_with};
+use super::{CameraArgs, FalseColorArgs, MeterArgs, MixArgs, SolveArgs, load_with};
 use clap::Args;
 use diffusor::scene::{MeteringMode, Overrides};
 use diffusor::view::false_color::QuantityImage;
@@ -39,6 +39,8 @@ pub struct RenderArgs {
     pub gather: Option<u32>,
     #[command(flatten)]
     pub meter: MeterArgs,
+    #[command(flatten)]
+    pub mix: MixArgs,
     /// Metering: incident (default), or a reflected-light baseline for
     /// comparison: mean, log-average, ward, fixed:M (overrides metering.mode).
     #[arg(long, value_name = "MODE")]
@@ -114,8 +116,9 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             }
         }
     }
-    // A bad camera path is refused before anything is solved.
+    // A bad camera path or mix is refused before anything is solved.
     let camera_path = walkthrough::load(&args, &scene)?;
+    let mix = args.mix.checked(&scene)?;
     let load_time = t.elapsed().as_secs_f64();
     let solved = match &args.solution {
         Some(path) => {
@@ -124,6 +127,12 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         }
         None => super::solve_with_progress(&scene, &args.solve)?,
     };
+    let (solved, mix_line) = super::mixed(solved, mix.as_ref())?;
+    if let Some(line) = &mix_line
+        && args.solve.verbosity() >= Verbosity::Normal
+    {
+        eprintln!("{line}");
+    }
     // --gather is metering.gather (set in the overrides above): the view and
     // the diffusors gather alike.
     let options = pipeline::RenderOptions {
@@ -179,6 +188,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     }
     rendered.times.write = t.elapsed().as_secs_f64();
     let mut report = rendered.report(&scene);
+    report.notes.extend(mix_line);
     report.notes.extend(notes);
     if let Some(path) = &args.report {
         super::write_json(path, &report)?;

@@ -86,9 +86,23 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
         if args.solve.verbosity() >= Verbosity::Verbose {
             print_energy(&solved.solution.stats);
         }
+        if !solved.group_solutions.is_empty() {
+            let shots: Vec<String> = solved
+                .mesh
+                .light_groups
+                .names
+                .iter()
+                .zip(&solved.group_solutions)
+                .map(|(n, s)| format!("{n} ({} shots)", s.stats.shots))
+                .collect();
+            eprintln!(
+                "light groups, each solved alone: {}; exports show all at 1, `--mix GROUP=W,...` on render, probe and grid mixes them",
+                shots.join(", ")
+            );
+        }
     }
     if let Some(path) = &args.save {
-        solution_file::save(path, &solved.mesh, &solved.solution)?;
+        solution_file::save(path, &solved.mesh, &solved.saved_solutions())?;
         if !quiet {
             eprintln!("wrote {}", path.display());
         }

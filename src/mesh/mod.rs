@@ -28,7 +28,7 @@ pub mod quadtree;
 pub mod surface;
 
 use crate::error::{Error, Result};
-use crate::scene::{MAX_ELEMENTS, PointLight, Scene, Sky};
+use crate::scene::{LightGroups, MAX_ELEMENTS, PointLight, Scene, Sky};
 use glam::{Vec2, Vec3};
 use polygon::PieceShape;
 use quadtree::{Cell, NO_VERTEX};
@@ -347,6 +347,10 @@ pub struct Mesh {
     /// The scene's sky ([`Scene::sky`]): it shoots before everything else
     /// ([`crate::form_factor::sky`]).
     pub sky: Option<Sky>,
+    /// The scene's light groups ([`Scene::light_groups`]): a patch's is
+    /// [`LightGroups::face`] of its object and material, a point light's
+    /// [`LightGroups::point_light`] of its index.
+    pub light_groups: LightGroups,
 }
 
 impl Mesh {
@@ -367,6 +371,7 @@ impl Mesh {
             element_size,
             point_lights: scene.point_lights.clone(),
             sky: scene.sky,
+            light_groups: scene.light_groups.clone(),
         };
         // Exact duplicates (same vertex set) are kept once: two coincident patches
         // would each shoot and receive, doubling that surface's power.

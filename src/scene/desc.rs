@@ -53,6 +53,10 @@ pub struct SceneDesc {
     /// Luminaires from photometric files (IES LM-63, EULUMDAT).
     #[serde(default)]
     pub luminaires: Vec<LuminaireDesc>,
+    /// The light group of the sky ([`crate::scene::LightGroups`]; default
+    /// [`crate::scene::DEFAULT_GROUP`]).
+    #[serde(default)]
+    pub sky_group: Option<String>,
 }
 
 /// The sky: radiance from every direction in which a ray meets no surface.
@@ -88,6 +92,10 @@ pub struct LuminaireDesc {
     /// Colour filter per RGB channel, ≥ 0; (1, 1, 1) keeps the lumens.
     #[serde(default = "white")]
     pub color: [f32; 3],
+    /// The light group it switches with (default
+    /// [`crate::scene::DEFAULT_GROUP`]).
+    #[serde(default)]
+    pub group: Option<String>,
 }
 
 fn straight_down() -> [f32; 3] {
@@ -108,6 +116,9 @@ pub enum LightDesc {
         position: [f32; 3],
         /// Radiant intensity per RGB channel, W·sr⁻¹, ≥ 0.
         intensity: [f32; 3],
+        /// The light group it switches with.
+        #[serde(default)]
+        group: Option<String>,
     },
     /// A cone of light with a smooth edge.
     Spot {
@@ -121,7 +132,19 @@ pub enum LightDesc {
         inner_angle_degrees: f32,
         /// Half-angle beyond which there is no light, degrees, in [inner, 90].
         outer_angle_degrees: f32,
+        /// The light group it switches with.
+        #[serde(default)]
+        group: Option<String>,
     },
+}
+
+impl LightDesc {
+    /// The light group it names, if any.
+    pub fn group(&self) -> Option<&str> {
+        match self {
+            LightDesc::Point { group, .. } | LightDesc::Spot { group, .. } => group.as_deref(),
+        }
+    }
 }
 
 /// A Lambertian material.
@@ -137,6 +160,10 @@ pub struct MaterialDesc {
     /// of it is meshed twice, back to back (see [`crate::mesh::Side`]).
     #[serde(default)]
     pub two_sided: bool,
+    /// The light group its emission switches with (only for an emitting
+    /// material; an object's `group` wins over it).
+    #[serde(default)]
+    pub group: Option<String>,
 }
 
 /// One object: a shape, a transform and its materials.
@@ -160,6 +187,10 @@ pub struct ObjectDesc {
     /// Every face of the object is two-sided, whatever its material says.
     #[serde(default)]
     pub two_sided: bool,
+    /// The light group of the object's emitting faces, whatever their
+    /// materials' `group` says.
+    #[serde(default)]
+    pub group: Option<String>,
 }
 
 /// Geometry sources.

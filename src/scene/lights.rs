@@ -115,6 +115,7 @@ impl PointLight {
             LightDesc::Point {
                 position,
                 intensity,
+                ..
             }
             | LightDesc::Spot {
                 position,
@@ -184,6 +185,7 @@ mod tests {
                 intensity: [1.0, 2.0, 3.0],
                 inner_angle_degrees: inner,
                 outer_angle_degrees: outer,
+                group: None,
             },
         )
         .unwrap()
@@ -250,11 +252,13 @@ mod tests {
         let e = bad(LightDesc::Point {
             position: [0.0; 3],
             intensity: [1.0, -1.0, 0.0],
+            group: None,
         });
         assert!(e.contains("lights[2]") && e.contains("intensity"), "{e}");
         let e = bad(LightDesc::Point {
             position: [f32::NAN, 0.0, 0.0],
             intensity: [1.0; 3],
+            group: None,
         });
         assert!(e.contains("lights[2]") && e.contains("position"), "{e}");
         for (inner, outer) in [(0.0, 10.0), (20.0, 10.0), (10.0, 91.0), (f32::NAN, 10.0)] {
@@ -264,6 +268,7 @@ mod tests {
                 intensity: [1.0; 3],
                 inner_angle_degrees: inner,
                 outer_angle_degrees: outer,
+                group: None,
             });
             assert!(e.contains("lights[2]") && e.contains("angle"), "{e}");
         }
@@ -273,6 +278,7 @@ mod tests {
             intensity: [1.0; 3],
             inner_angle_degrees: 10.0,
             outer_angle_degrees: 20.0,
+            group: None,
         });
         assert!(e.contains("lights[2]") && e.contains("direction"), "{e}");
     }

@@ -16,6 +16,7 @@ pub mod desc;
 mod gltf;
 pub mod grids;
 mod import_warnings;
+mod light_groups;
 mod lights;
 mod luminaire;
 mod obj;
@@ -28,6 +29,7 @@ mod sky;
 pub use gltf::{PunctualKind, PunctualLight};
 pub use grids::{CalculationGrid, GridSpacing, GridSurface, Side};
 pub use import_warnings::{ImportWarning, WarningKind, strict_error, summary};
+pub use light_groups::{DEFAULT_GROUP, LightGroups, Mix};
 pub use lights::{LUMENS_PER_WATT, PointLight, SpotCone};
 pub use luminaire::{
     Format as PhotometricFormat, Luminaire, MAX_NEAR_FIELD_CELLS, Opening, Photometry, Tilt, Web,
@@ -209,6 +211,9 @@ pub struct Scene {
     /// model (OBJ, glTF) in which nothing emits, [`Sky::WHITE`] with a
     /// [`WarningKind::NoLight`] warning.
     pub sky: Option<Sky>,
+    /// Which lights switch together (`group`, `sky_group`): every light's
+    /// group, at least one group.
+    pub light_groups: LightGroups,
 }
 
 /// What a model file or a scene's objects make: faces, materials and what the
@@ -246,7 +251,7 @@ impl Scene {
             let mut desc = bare_model();
             desc.camera = imported.camera;
             overrides.apply(&mut desc);
-            return Self::assembled(desc, path, overrides, imported.model)
+            return Self::assembled(desc, path, overrides, imported.model, &[])
                 .map(|s| s.lit_by_white_sky_if_dark(path))
                 .map_err(|e| overrides.name_flags(e).in_file(path));
         }
@@ -292,8 +297,12 @@ impl Scene {
         }
         let mut objects = Vec::new();
         let mut warnings = Vec::new();
+        let mut object_groups = Vec::new();
         for o in &desc.objects {
-            objects.extend(object(o, base, &mut materials, &mut warnings)?);
+            let made = object(o, base, &mut materials, &mut warnings)?;
+            // An OBJ's groups are objects of their own; each takes the group.
+            object_groups.extend(made.iter().map(|_| o.group.clone()));
+            objects.extend(made);
         }
         let model = Model {
             materials: materials.list,
@@ -307,15 +316,18 @@ impl Scene {
                 .map(|(i, l)| luminaire::checked(i, l, base))
                 .collect::<Result<Vec<_>>>()?,
         };
-        Self::assembled(desc, source, overrides, model)
+        Self::assembled(desc, source, overrides, model, &object_groups)
     }
 
-    /// The scene of a description's settings and camera over `model`'s objects.
+    /// The scene of a description's settings and camera over `model`'s
+    /// objects; `object_groups` is the light group each object names (none
+    /// past its end).
     fn assembled(
         desc: SceneDesc,
         source: &Path,
         overrides: &Overrides,
         model: Model,
+        object_groups: &[Option<String>],
     ) -> Result<Self> {
         let scene_error = |message| Error::invalid(source.display().to_string(), message);
         let Model {
@@ -356,6 +368,14 @@ impl Scene {
             .map(Sky::checked)
             .transpose()?
             .map(|s| s.scaled(desc.units.input_to_radiometric()));
+        let light_groups = light_groups_of(
+            &desc,
+            &materials,
+            &objects,
+            object_groups,
+            point_lights.len(),
+            sky.is_some(),
+        )?;
         let element_size = settings::element_size(&desc.mesh, diagonal)?;
         let meshing = Meshing::checked(&desc.mesh, diagonal)?;
         let solver = SolverSettings::checked(&desc.solver)?;
@@ -380,6 +400,7 @@ impl Scene {
             units: desc.units,
             grids,
             sky,
+            light_groups,
         })
     }
 
@@ -417,6 +438,70 @@ impl Scene {
     }
 }
 
+/// The light groups of a scene: its materials' (the scene file's come first,
+/// in name order), its objects', its point lights' (the file's `lights`, then
+/// its `luminaires`, then any a model brings, which name none) and its sky's.
+fn light_groups_of<'a>(
+    desc: &'a SceneDesc,
+    materials: &'a [Material],
+    objects: &'a [SceneObject],
+    object_groups: &'a [Option<String>],
+    point_lights: usize,
+    has_sky: bool,
+) -> Result<LightGroups> {
+    let file_materials: Vec<Option<&str>> = desc
+        .materials
+        .values()
+        .map(|m| m.group.as_deref())
+        .collect();
+    let emitting_faces: Vec<Vec<usize>> = objects
+        .iter()
+        .map(|o| {
+            o.faces
+                .iter()
+                .map(|f| f.material)
+                .filter(|&m| materials[m].is_emitter())
+                .collect()
+        })
+        .collect();
+    let mut lights: Vec<(String, Option<&str>)> = desc
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (format!("lights[{i}]"), l.group()))
+        .chain(
+            desc.luminaires
+                .iter()
+                .enumerate()
+                .map(|(i, l)| (format!("luminaires[{i}]"), l.group.as_deref())),
+        )
+        .collect();
+    while lights.len() < point_lights {
+        lights.push((format!("light {}", lights.len()), None));
+    }
+    light_groups::LightGroups::resolved(&light_groups::GroupNames {
+        materials: materials
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let group = file_materials.get(i).copied().flatten();
+                (m.name.as_str(), m.is_emitter(), group)
+            })
+            .collect(),
+        objects: objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                let group = object_groups.get(i).and_then(|g| g.as_deref());
+                (o.name.as_str(), !emitting_faces[i].is_empty(), group)
+            })
+            .collect(),
+        point_lights: lights,
+        sky: (has_sky, desc.sky_group.as_deref()),
+        emitting_faces,
+    })
+}
+
 /// A bare OBJ as a scene description: its MTL materials, default settings, no
 /// camera (so a framing one).
 fn bare_obj(path: &Path) -> SceneDesc {
@@ -432,6 +517,7 @@ fn bare_obj(path: &Path) -> SceneDesc {
             material: None,
             material_overrides: BTreeMap::new(),
             two_sided: false,
+            group: None,
         }],
         ..bare_model()
     }
@@ -452,6 +538,7 @@ fn bare_model() -> SceneDesc {
         grids: Vec::new(),
         sky: None,
         luminaires: Vec::new(),
+        sky_group: None,
     }
 }
 
@@ -875,6 +962,101 @@ mod tests {
         assert_eq!(s.camera.eye, Vec3::new(0.5, 0.5, 3.0));
         assert_eq!(s.camera.fov_y_degrees, 30.0);
         assert!((s.camera.forward - Vec3::NEG_Z).length() < 1e-6);
+    }
+
+    /// A room of every kind of light, each naming a group or not.
+    const GROUPED: &str = r#"(
+        materials: {
+            "grey": (reflectance: (0.5, 0.5, 0.5)),
+            "panel": (reflectance: (0.5, 0.5, 0.5), emission: (1, 1, 1), group: "ceiling"),
+            "strip": (reflectance: (0.5, 0.5, 0.5), emission: (1, 1, 1)),
+        },
+        objects: [
+            (name: "room", shape: Box(min: (0,0,0), max: (4,3,4), inward: true), material: "grey"),
+            (name: "panel", shape: Quad([(1,2.9,1), (2,2.9,1), (2,2.9,2), (1,2.9,2)]), material: "panel"),
+            (name: "desk lamp", shape: Quad([(3,1,1), (3.5,1,1), (3.5,1,1.5), (3,1,1.5)]), material: "panel", group: "desk"),
+            (name: "strip", shape: Quad([(0,1,1), (0.5,1,1), (0.5,1,1.5), (0,1,1.5)]), material: "strip"),
+        ],
+        lights: [
+            Point(position: (2, 2, 2), intensity: (1, 1, 1), group: "desk"),
+            Spot(position: (1, 2, 1), direction: (0, -1, 0), intensity: (1, 1, 1),
+                 inner_angle_degrees: 10, outer_angle_degrees: 20),
+        ],
+        sky: Uniform((1, 1, 1)),
+        sky_group: "daylight",
+    )"#;
+
+    #[test]
+    fn every_light_is_in_its_group_the_objects_before_the_materials() {
+        let s = parse(GROUPED).unwrap();
+        let g = &s.light_groups;
+        assert_eq!(g.names, ["ceiling", "daylight", "default", "desk"]);
+        let object = |name: &str| s.objects.iter().position(|o| o.name == name).unwrap() as u32;
+        let material = |name: &str| s.materials.iter().position(|m| m.name == name).unwrap() as u32;
+        let name = |i: u32| g.names[i as usize].as_str();
+        assert_eq!(name(g.face(object("panel"), material("panel"))), "ceiling");
+        assert_eq!(name(g.face(object("desk lamp"), material("panel"))), "desk");
+        assert_eq!(name(g.face(object("strip"), material("strip"))), "default");
+        assert_eq!(name(g.point_light(0)), "desk");
+        assert_eq!(name(g.point_light(1)), "default");
+        assert_eq!(name(g.sky()), "daylight");
+        // Without any group, one: the default.
+        assert_eq!(
+            parse(
+                QUAD.replace("(0.5, 0.5, 0.5))", "(0.5, 0.5, 0.5), emission: (1, 1, 1))")
+                    .as_str()
+            )
+            .unwrap()
+            .light_groups
+            .names,
+            [DEFAULT_GROUP]
+        );
+    }
+
+    #[test]
+    fn bad_groups_are_refused_naming_what_names_them() {
+        let cases = [
+            (
+                GROUPED.replace("group: \"desk\")", "group: \"a=b\")"),
+                "t.ron: object 'desk lamp': group name 'a=b'",
+            ),
+            (
+                GROUPED.replace("group: \"ceiling\"", "group: \"\""),
+                "t.ron: material 'panel': group name '' is empty",
+            ),
+            (
+                GROUPED.replace("(1, 1, 1), group: \"desk\")", "(1, 1, 1), group: \"x,y\")"),
+                "t.ron: lights[0]: group name 'x,y'",
+            ),
+            (
+                GROUPED.replace("sky_group: \"daylight\"", "sky_group: \" sun\""),
+                "t.ron: sky_group: group name ' sun'",
+            ),
+            (
+                GROUPED.replace(
+                    "material: \"grey\")",
+                    "material: \"grey\", group: \"walls\")",
+                ),
+                "t.ron: object 'room': group 'walls': none of the object's faces emits",
+            ),
+            (
+                GROUPED.replace(
+                    "\"grey\": (reflectance: (0.5, 0.5, 0.5))",
+                    "\"grey\": (reflectance: (0.5, 0.5, 0.5), group: \"walls\")",
+                ),
+                "t.ron: material 'grey': group 'walls': the material emits nothing",
+            ),
+            (
+                GROUPED.replace("sky: Uniform((1, 1, 1)),", ""),
+                "t.ron: sky_group: group 'daylight' for a sky the scene does not have",
+            ),
+        ];
+        for (text, says) in &cases {
+            assert_ne!(text, GROUPED, "{says}");
+            let err = parse(text).unwrap_err().to_string();
+            assert!(err.starts_with(says), "{err}");
+        }
+        assert_eq!(cases.len(), 7);
     }
 
     /// `units: Photometric` divides the scene file's emission (cd/m²),

@@ -27,6 +27,8 @@
 //! shoots, its unoccluded bound π·L_max·ΣA stands for it, as emitted and
 //! unshot, so that the first residual test shoots it.
 
+pub mod groups;
+
 use crate::error::{Error, Result};
 use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex, point_light, sky};
 use crate::mesh::Mesh;

@@ -16,6 +16,7 @@ mod final_gather;
 mod form_factors;
 mod furnace;
 mod grids;
+mod light_groups;
 mod lights;
 mod luminaires;
 mod metering;

@@ -464,7 +464,7 @@ fn a_saved_solution_renders_the_same_images_new_views_included() {
     let (_, scene) = load(&dir, ROOM);
     let direct = pipeline::render(&scene, |_| true).unwrap();
     let saved = dir.join("room.solution");
-    solution_file::save(&saved, &direct.mesh, &direct.solution).unwrap();
+    solution_file::save(&saved, &direct.mesh, &[&direct.solution]).unwrap();
 
     // Another view and image size of the same scene: the mesh is unchanged.
     let moved = ROOM
@@ -505,7 +505,7 @@ fn damaged_foreign_and_stale_solution_files_are_clear_errors() {
     let dir = temp_dir("damaged");
     let (_, scene) = load(&dir, ROOM);
     let solved = pipeline::solve(&scene, |_| true).unwrap();
-    let good = solution_file::encode(&solved.mesh, &solved.solution);
+    let good = solution_file::encode(&solved.mesh, &[&solved.solution]);
     let path = dir.join("s.bin");
     let name = path.display().to_string();
     let error_for = |bytes: &[u8], mesh: &Mesh| {
