@@ -14,6 +14,7 @@ mod false_color_cli;
 mod fuzz_regressions;
 mod gltf_input;
 mod grid_cli;
+mod light_groups_cli;
 mod metering_flags;
 mod obj_input;
 mod photometric_units;

@@ -10,5 +10,6 @@ mod determinism;
 mod export;
 mod false_color;
 mod layering;
+mod light_groups;
 mod reference_images;
 mod thread_count;
