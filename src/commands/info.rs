@@ -228,6 +228,13 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
             );
         }
     }
+    if scene.light_groups.len() > 1 {
+        let _ = writeln!(
+            s,
+            "light groups: {} (each solved alone; --mix GROUP=W,... on render, probe and grid)",
+            scene.light_groups.listed()
+        );
+    }
     s
 }
 

@@ -127,12 +127,8 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         }
         None => super::solve_with_progress(&scene, &args.solve)?,
     };
+    // Printed and reported with the run's notes.
     let (solved, mix_line) = super::mixed(solved, mix.as_ref())?;
-    if let Some(line) = &mix_line
-        && args.solve.verbosity() >= Verbosity::Normal
-    {
-        eprintln!("{line}");
-    }
     // --gather is metering.gather (set in the overrides above): the view and
     // the diffusors gather alike.
     let options = pipeline::RenderOptions {
@@ -140,6 +136,11 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         samples: view::Samples::new(args.samples)?,
     };
     if let Some(path) = &camera_path {
+        if let Some(line) = &mix_line
+            && args.solve.verbosity() >= Verbosity::Normal
+        {
+            eprintln!("{line}");
+        }
         return walkthrough::run(&args, path, &scene, &solved, &options);
     }
     let mut rendered = solved.render_with(&scene, &options)?;
