@@ -196,8 +196,12 @@ impl Prepared {
             group_solutions.push(solution);
         }
         lights.restore(&mut mesh);
-        let solution = groups::mixed(&group_solutions, &vec![1.0; count]);
+        let mut solution = groups::mixed(&group_solutions, &vec![1.0; count]);
         times.solve = t.elapsed().as_secs_f64();
+        // The whole solve's time, the refinement's included, as one group's
+        // solve reports it; shots and rays are the groups' (the refinement's
+        // own solve is summarised in `refinement`).
+        solution.stats.seconds = times.solve;
         Ok(Solved {
             mesh,
             caster: self.caster,

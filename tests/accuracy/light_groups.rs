@@ -105,6 +105,10 @@ fn the_groups_mixed_at_one_are_the_solve_with_every_light_on() {
     // near-field sub-cells; plus what the unshot radiosity left at the stop
     // could still bring either side (`unshot_bound`).
     let terms = (all.solution.stats.shots + mixed.solution.stats.shots + 4 + 64 * 64) as f32;
+    // (Every emitter has shot, so nothing but ΔE is left to bring.)
+    for s in [&all, &mixed] {
+        assert!(s.solution.emission_pending.iter().all(|p| !p));
+    }
     let remainder = unshot_bound(&all) + unshot_bound(&mixed);
     let mut worst = 0.0f32;
     for v in 0..all.mesh.vertices.len() {
