@@ -103,6 +103,10 @@ pub struct Report {
     /// The photometric figures of a `units: Photometric` scene (683 × Y of
     /// the radiometric ones, [`crate::units`]); `null` otherwise.
     pub photometric: Option<PhotometricFigures>,
+    /// The scene's light groups (`default` for lights that name none); with
+    /// several, each was solved alone and the solution reported is their mix
+    /// (every group at 1 unless `--mix`, which `notes` states).
+    pub light_groups: Vec<String>,
 }
 
 /// A photometric scene's report figures in photometric units.
@@ -187,6 +191,7 @@ impl Report {
                     .map(|m| LUMENS_PER_WATT * m.median_irradiance),
                 ambient_lx: scene.units.illuminance(solution.ambient),
             }),
+            light_groups: mesh.light_groups.names.clone(),
         }
     }
 }

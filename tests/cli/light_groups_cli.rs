@@ -189,5 +189,80 @@ fn a_grid_follows_the_mix_and_a_saved_solution_renders_any_mix() {
         pngs.push(std::fs::read(&png).unwrap());
     }
     assert_ne!(pngs[0], pngs[1], "two light scenes, two pictures");
+    let report = d.join("render.json").display().to_string();
+    let png = d.join("r.png").display().to_string();
+    let out = run(&[
+        "render",
+        &scene,
+        "--solution",
+        &saved,
+        "--mix",
+        "panel=0.5",
+        "-o",
+        &png,
+        "--report",
+        &report,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json = std::fs::read_to_string(&report).unwrap();
+    assert!(
+        json.contains("\"light_groups\": [\n    \"lamp\",\n    \"panel\"\n  ]"),
+        "{json}"
+    );
+    assert!(
+        json.contains("light scene (--mix): panel × 0.5; off: lamp"),
+        "{json}"
+    );
+
+    // The Monte Carlo reference reads the lights as the mix dims them.
+    let points = d.join("points.csv");
+    std::fs::write(&points, "0.2,0,0.1,0,1,0\n").unwrap();
+    let probe = |mix: &str| -> f32 {
+        let csv = d.join(format!("probe-{mix}.csv"));
+        let out = run(&[
+            "probe",
+            &scene,
+            "--points",
+            &points.display().to_string(),
+            "-o",
+            &csv.display().to_string(),
+            "--reference",
+            "256",
+            "--mix",
+            mix,
+            "-q",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = header.iter().position(|h| *h == "E_g").unwrap();
+        lines
+            .next()
+            .unwrap()
+            .split(',')
+            .nth(col)
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    // One group on, at 1 or at 2: the same paths with the same seed carry
+    // twice the light (2 is a power of two, so exactly, bar the rounding of
+    // the paths' sum: 256 terms, each at most u = 2^-24 of it).
+    let (lamp, twice, panel) = (probe("lamp=1"), probe("lamp=2"), probe("panel=1"));
+    assert!(lamp > 0.0 && panel > 0.0, "{lamp} {panel}");
+    assert!(
+        (twice - 2.0 * lamp).abs() <= 256.0 * f32::EPSILON * lamp,
+        "{twice} vs 2 × {lamp}"
+    );
+    assert_ne!(lamp, panel, "each group its own light");
     std::fs::remove_dir_all(&d).unwrap();
 }
