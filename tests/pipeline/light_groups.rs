@@ -113,3 +113,56 @@ fn several_groups_are_the_same_on_any_thread_count_and_after_a_save() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Ctrl-C's anytime result with groups: the group being solved stops where
+/// it is, the ones after it keep all their light unshot (shown as the
+/// ambient term), and every group's books still balance.
+#[test]
+fn an_interrupted_solve_of_several_groups_is_an_anytime_result() {
+    let mut scene = room(", group: \"panel\"", ", group: \"spot\"", "");
+    scene.meshing.mode = diffusor::scene::MeshingMode::Uniform;
+    let mut seen = 0;
+    let solved = pipeline::solve(&scene, |_| {
+        seen += 1;
+        seen < 3
+    })
+    .unwrap();
+    let [panel, spot] = solved.group_solutions.as_slice() else {
+        panic!("two groups");
+    };
+    assert_eq!(panel.stats.shots, 3);
+    assert_eq!(spot.stats.shots, 0, "not started after the interrupt");
+    assert_eq!(solved.solution.stats.shots, 3);
+    for s in [panel, spot, &solved.solution] {
+        assert_eq!(
+            s.stats.stop_reason,
+            diffusor::solve::StopReason::Interrupted
+        );
+        let st = &s.stats;
+        for c in 0..3 {
+            // f64 books of f32 deliveries: 1e-6 of what was emitted.
+            let residue =
+                st.emitted_power[c] - st.absorbed_power[c] - st.unshot_power[c] - st.lost_power[c];
+            assert!(residue.abs() <= 1e-6 * st.emitted_power[c], "{residue}");
+        }
+    }
+    // The spot's light is all unshot: shown as ambient, never zero.
+    assert!(spot.irradiance.iter().all(|e| *e == glam::Vec3::ZERO));
+    assert!(spot.ambient.min_element() > 0.0);
+}
+
+/// A luminaire's `group` puts it in that group, after the file's `lights`.
+#[test]
+fn a_luminaire_is_in_its_group() {
+    let scene = room(
+        ", group: \"panel\"",
+        "",
+        "luminaires: [(file: \"scenes/downlight.ies\", position: (1, 1.45, 1), group: \"downlight\")],",
+    );
+    let g = &scene.light_groups;
+    assert_eq!(g.names, ["default", "downlight", "panel"]);
+    assert_eq!(scene.point_lights.len(), 2);
+    assert!(scene.point_lights[1].luminaire.is_some());
+    assert_eq!(g.names[g.point_light(0) as usize], "default", "the spot");
+    assert_eq!(g.names[g.point_light(1) as usize], "downlight");
+}
