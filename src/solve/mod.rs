@@ -27,6 +27,7 @@
 //! shoots, its unoccluded bound π·L_max·ΣA stands for it, as emitted and
 //! unshot, so that the first residual test shoots it.
 
+pub mod groups;
 pub mod hidden;
 
 use crate::error::{Error, Result};
