@@ -2,7 +2,16 @@
 //! Monte Carlo reference (docs/accuracy.md explains each tolerance).
 //!
 //! Every test prints its figures (`cargo test --test accuracy analytic:: -- --nocapture`).
+//!
+//! This file is also included by path in `examples/accuracy_tables.rs`, which
+//! writes the figures the tests assert on into docs/accuracy-tables.md: each
+//! test is a `pub fn …(size)` that computes its figures and a `#[test]` that
+//! asserts on them at [`Size::Full`] (the example's `--quick` uses
+//! [`Size::Quick`]: fewer paths, for CI's check that the tables can be made).
 
+#![allow(dead_code)] // the example uses what the tests do not, and back
+
+use super::cie171::Size;
 use diffusor::lambert::point_to_polygon;
 use diffusor::mesh::Mesh;
 use diffusor::meter::irradiance_at;
@@ -88,11 +97,34 @@ fn factor_at_origin(text: &str, le: f32, samples: u32) -> (f64, f64, f64) {
     (solver, r.irradiance[0] / scale, r.std_error[0] / scale)
 }
 
-#[test]
-fn point_under_rectangle_corner() {
-    // (a, b, h) → F from the notes' closed form.
+/// Paths per reference point: the tests' `full`, or a sixteenth of it in
+/// [`Size::Quick`] (σ four times larger).
+pub fn paths(size: Size, full: u32) -> u32 {
+    match size {
+        Size::Full => full,
+        Size::Quick => full / 16,
+    }
+}
+
+/// F = E/(π Le) at a point, from the solver and from the reference, against
+/// the exact factor (or the interval it is known to lie in).
+#[derive(Clone, Debug)]
+pub struct FactorRow {
+    /// The geometry, e.g. "1, 1, 1".
+    pub case: String,
+    /// The exact factor lies in [lo, hi] (lo = hi for a closed form).
+    pub exact: (f64, f64),
+    /// The solver's factor.
+    pub solver: f64,
+    /// The reference's factor and its standard error.
+    pub reference: (f64, f64),
+}
+
+/// The point under a rectangle's corner (a, b, h), F from the notes' closed
+/// form: black floor, emitter facing down, one shot.
+pub fn corner_factors(size: Size) -> Vec<FactorRow> {
     let le = 3.0;
-    let mut table = String::new();
+    let mut rows = Vec::new();
     for &(a, b, h, f) in &[
         (1.0f32, 1.0f32, 1.0f32, 0.138532f64),
         (2.0, 1.0, 1.0, 0.167375),
@@ -105,30 +137,55 @@ fn point_under_rectangle_corner() {
             [[0.0, h, 0.0], [a, h, 0.0], [a, h, b], [0.0, h, b]],
         );
         let text = lamp_scene(&emitter, le, 3.0, 0.25);
-        let (solver, reference, se) = factor_at_origin(&text, le, 16384);
+        let (solver, reference, se) = factor_at_origin(&text, le, paths(size, 16384));
+        rows.push(FactorRow {
+            case: format!("{a}, {b}, {h}"),
+            exact: (f, f),
+            solver,
+            reference: (reference, se),
+        });
+    }
+    rows
+}
+
+fn factor_table(rows: &[FactorRow]) -> String {
+    let mut table = String::new();
+    for r in rows {
         writeln!(
             table,
-            "corner {a}×{b} at {h}: exact {f:.6}, solver {solver:.6}, reference {reference:.6} ± {se:.6}"
+            "{}: exact [{:.6}, {:.6}], solver {:.6}, reference {:.6} ± {:.6}",
+            r.case, r.exact.0, r.exact.1, r.solver, r.reference.0, r.reference.1
         )
         .unwrap();
+    }
+    table
+}
+
+#[test]
+fn point_under_rectangle_corner() {
+    let rows = corner_factors(Size::Full);
+    let table = factor_table(&rows);
+    println!("{table}");
+    assert_eq!(rows.len(), 3, "cases checked");
+    for r in &rows {
+        let (f, (reference, se)) = (r.exact.0, r.reference);
         // Solver: exact Lambert per source cell, unoccluded: f32 rounding plus the
         // receiver offset (1e-4 of the way to the floor's centre, 3e-4 m here,
         // times |∇F| < 0.2 /m) stay below 1e-4.
-        assert!((solver - f).abs() < 1e-4, "{table}");
+        assert!((r.solver - f).abs() < 1e-4, "{table}");
         // Reference: unbiased (no bounces on black surfaces): within 4 σ.
         assert!((reference - f).abs() < 4.0 * se, "{table}");
         assert!(se < 0.01 * f, "{table}");
     }
-    println!("{table}");
 }
 
-#[test]
-fn point_under_coaxial_disk() {
-    // A regular 256-gon of circumradius R stands in for the disk: it lies between
-    // the disks of radius R cos(π/256) and R, so F lies between their factors.
+/// The point under a coaxial disk (R, h): a regular 256-gon of circumradius R
+/// stands in for the disk; it lies between the disks of radius R cos(π/256)
+/// and R, so F lies between their factors R²/(R² + h²).
+pub fn disk_factors(size: Size) -> Vec<FactorRow> {
     let n = 256;
     let le = 2.0;
-    let mut table = String::new();
+    let mut rows = Vec::new();
     for &(r, h, f) in &[(1.0f64, 1.0f64, 0.5f64), (0.5, 1.0, 0.2), (2.0, 1.0, 0.8)] {
         let disk = |r: f64| r * r / (r * r + h * h);
         assert!((disk(r) - f).abs() < 1e-12);
@@ -144,25 +201,52 @@ fn point_under_coaxial_disk() {
             pts.join(", ")
         );
         let text = lamp_scene(&emitter, le, 3.0, 1.0);
-        let (solver, reference, se) = factor_at_origin(&text, le, 16384);
-        writeln!(
-            table,
-            "disk R={r} h={h}: exact {f:.6} (256-gon in [{lo:.6}, {f:.6}]), solver {solver:.6}, reference {reference:.6} ± {se:.6}"
-        )
-        .unwrap();
-        assert!(solver > lo - 1e-4 && solver < f + 1e-4, "{table}");
+        let (solver, reference, se) = factor_at_origin(&text, le, paths(size, 16384));
+        rows.push(FactorRow {
+            case: format!("{r}, {h}"),
+            exact: (lo, f),
+            solver,
+            reference: (reference, se),
+        });
+    }
+    rows
+}
+
+#[test]
+fn point_under_coaxial_disk() {
+    let rows = disk_factors(Size::Full);
+    let table = factor_table(&rows);
+    println!("{table}");
+    assert_eq!(rows.len(), 3, "cases checked");
+    for r in &rows {
+        let ((lo, f), (reference, se)) = (r.exact, r.reference);
+        assert!(r.solver > lo - 1e-4 && r.solver < f + 1e-4, "{table}");
         assert!(
             reference > lo - 4.0 * se && reference < f + 4.0 * se,
             "{table}"
         );
     }
-    println!("{table}");
 }
 
-#[test]
-fn direct_irradiance_on_a_parallel_plane() {
-    // A 1 × 0.6 m emitter at h = 0.8 over the floor; E at every floor vertex
-    // against π Le F from the superposed corner formula.
+/// Direct irradiance on a parallel plane: every floor vertex against π Le F,
+/// and the reference at points off the vertices.
+#[derive(Clone, Debug)]
+pub struct ParallelPlane {
+    /// Floor vertices compared.
+    pub vertices: usize,
+    /// Worst |E − E_exact| over them, W/m².
+    pub worst: f64,
+    /// The solver's tolerance, W/m².
+    pub tolerance: f64,
+    /// E at the floor point under the emitter's centre, W/m².
+    pub e_max: f64,
+    /// Reference points: (x, z), estimate, standard error, exact.
+    pub reference: Vec<((f32, f32), f64, f64, f64)>,
+}
+
+/// A 1 × 0.6 m emitter at h = 0.8 over the floor; E at every floor vertex
+/// against π Le F from the superposed corner formula.
+pub fn parallel_plane(size: Size) -> ParallelPlane {
     let (le, h) = (5.0f32, 0.8f32);
     let rect = [-0.3f32, 0.7, -0.2, 0.4];
     let emitter = quad(
@@ -190,31 +274,115 @@ fn direct_irradiance_on_a_parallel_plane() {
     }
     // Tolerance: f32 rounding and the receiver offset (≤ 1e-4 · 2.1 m toward the
     // floor's centre, |∇E| ≤ π Le · 1 /m) give ≤ 2e-4 · π Le.
-    let tol = 2e-4 * PI * le as f64;
-    println!(
-        "parallel plane: {count} vertices, worst |E − E_exact| = {worst:.2e} W/m² (tolerance {tol:.2e}, E_max = {:.3})",
-        PI * le as f64 * rect_factor(0.2, 0.1, rect64, h as f64)
-    );
-    assert!(worst < tol);
-    // The reference at a few points off the vertices.
+    let tolerance = 2e-4 * PI * le as f64;
     let r = Reference::new(&mesh, 3);
-    for (i, &(x, z)) in [(0.2f32, 0.1f32), (0.9, 0.5), (-0.55, -0.6), (1.3, 1.3)]
+    let reference = [(0.2f32, 0.1f32), (0.9, 0.5), (-0.55, -0.6), (1.3, 1.3)]
         .iter()
         .enumerate()
-    {
-        let exact = PI * le as f64 * rect_factor(x as f64, z as f64, rect64, h as f64);
-        let est = r.irradiance(Vec3::new(x, 0.0, z), Vec3::Y, Some(0), 8192, i as u64);
-        println!(
-            "  reference at ({x}, {z}): {:.4} ± {:.4}, exact {exact:.4}",
-            est.irradiance[0], est.std_error[0]
-        );
-        assert!((est.irradiance[0] - exact).abs() < 4.0 * est.std_error[0] + 1e-9);
+        .map(|(i, &(x, z))| {
+            let exact = PI * le as f64 * rect_factor(x as f64, z as f64, rect64, h as f64);
+            let est = r.irradiance(
+                Vec3::new(x, 0.0, z),
+                Vec3::Y,
+                Some(0),
+                paths(size, 8192),
+                i as u64,
+            );
+            ((x, z), est.irradiance[0], est.std_error[0], exact)
+        })
+        .collect();
+    ParallelPlane {
+        vertices: count,
+        worst,
+        tolerance,
+        e_max: PI * le as f64 * rect_factor(0.2, 0.1, rect64, h as f64),
+        reference,
+    }
+}
+
+#[test]
+fn direct_irradiance_on_a_parallel_plane() {
+    let p = parallel_plane(Size::Full);
+    println!(
+        "parallel plane: {} vertices, worst |E − E_exact| = {:.2e} W/m² (tolerance {:.2e}, E_max = {:.3})",
+        p.vertices, p.worst, p.tolerance, p.e_max
+    );
+    // The 3 × 3 m floor at 0.1 m: 31 × 31 vertices.
+    assert_eq!(p.vertices, 31 * 31, "vertices checked");
+    assert!(p.worst < p.tolerance);
+    assert_eq!(p.reference.len(), 4, "reference points checked");
+    for &((x, z), e, se, exact) in &p.reference {
+        println!("  reference at ({x}, {z}): {e:.4} ± {se:.4}, exact {exact:.4}");
+        assert!((e - exact).abs() < 4.0 * se + 1e-9);
     }
 }
 
 // The CIE 171 TC 5.8 room (`cie_room`) is shared with the other CIE 171
 // cases and the validation table (tests/accuracy/cie171.rs).
 use super::cie171::cie_room;
+
+/// One ρ of the CIE 171 TC 5.8 room.
+#[derive(Clone, Debug)]
+pub struct RoomRow {
+    /// Reflectance of every surface.
+    pub rho: f32,
+    /// Element size, m.
+    pub h: f32,
+    /// Φ/(S_T(1 − ρ)), W/m².
+    pub closed: f64,
+    /// Area-weighted mean E with the ambient, and without it.
+    pub mean: f64,
+    /// Without the ambient.
+    pub raw: f64,
+    /// Shots taken.
+    pub shots: usize,
+    /// Unshot fraction at the stop.
+    pub unshot: f64,
+    /// Lost power / emitted.
+    pub lost: f64,
+}
+
+/// The room at each ρ. Element sizes from the measured O(h²) closure error
+/// of the vertex estimator (docs/accuracy.md): per-shot loss ≈ 0.054·h², Ē
+/// error ≤ loss/(1 − ρ), so h = 0.25, 0.2, 0.125 m keep it below 0.45 %
+/// (twice those in [`Size::Quick`]).
+pub fn cie_room_rows(size: Size) -> Vec<RoomRow> {
+    let scale = if size == Size::Quick { 2.0 } else { 1.0 };
+    [(0.2f32, 0.25f32), (0.5, 0.2), (0.8, 0.125)]
+        .iter()
+        .map(|&(rho, h)| {
+            let h = h * scale;
+            let s = scene(&cie_room(rho, h, ""));
+            let (mesh, _, sol) = solve(&s);
+            let centre = Vec3::splat(2.0);
+            for p in &mesh.pieces {
+                assert!(
+                    p.normal.dot(centre - p.corners[0]) > 0.0,
+                    "faces look inwards"
+                );
+            }
+            assert!((mesh.area() - 96.0).abs() < 1e-3);
+            let (mut sum, mut sum_raw, mut weight) = (0.0f64, 0.0f64, 0.0f64);
+            for (v, vert) in mesh.vertices.iter().enumerate() {
+                let w = vert.area_weight as f64;
+                sum += w * sol.shown_irradiance(v).x as f64;
+                sum_raw += w * sol.irradiance[v].x as f64;
+                weight += w;
+            }
+            let st = &sol.stats;
+            RoomRow {
+                rho,
+                h,
+                closed: 10_000.0 / (96.0 * (1.0 - rho as f64)),
+                mean: sum / weight,
+                raw: sum_raw / weight,
+                shots: st.shots,
+                unshot: st.unshot_fraction,
+                lost: st.lost_power[0] / st.emitted_power[0],
+            }
+        })
+        .collect()
+}
 
 /// CIE 171:2006 TC 5.8. The mean with the ambient is **bookkeeping** as far as
 /// the ambient goes: Ē = (Φ − lost)/(S_T(1 − ρ)) algebraically (the ambient adds
@@ -225,55 +393,56 @@ use super::cie171::cie_room;
 /// (closed form with interreflection) and the reference comparisons.
 #[test]
 fn cie_171_room_power_closure() {
+    let rows = cie_room_rows(Size::Full);
     let mut table = String::new();
-    // Element sizes from the measured O(h²) closure error of the vertex
-    // estimator (docs/accuracy.md): per-shot loss ≈ 0.054·h², Ē error ≤
-    // loss/(1 − ρ), so h = 0.25, 0.2, 0.125 m keep it below 0.45 %.
-    for &(rho, expected, h) in &[
-        (0.2f32, 130.21f64, 0.25f32),
-        (0.5, 208.33, 0.2),
-        (0.8, 520.83, 0.125),
-    ] {
-        let s = scene(&cie_room(rho, h, ""));
-        let (mesh, _, sol) = solve(&s);
-        let centre = Vec3::splat(2.0);
-        for p in &mesh.pieces {
-            assert!(
-                p.normal.dot(centre - p.corners[0]) > 0.0,
-                "faces look inwards"
-            );
-        }
-        assert!((mesh.area() - 96.0).abs() < 1e-3);
-        let (mut sum, mut sum_raw, mut weight) = (0.0f64, 0.0f64, 0.0f64);
-        for (v, vert) in mesh.vertices.iter().enumerate() {
-            let w = vert.area_weight as f64;
-            sum += w * sol.shown_irradiance(v).x as f64;
-            sum_raw += w * sol.irradiance[v].x as f64;
-            weight += w;
-        }
-        let (mean, raw) = (sum / weight, sum_raw / weight);
-        let closed = 10_000.0 / (96.0 * (1.0 - rho as f64));
-        let st = &sol.stats;
-        let lost = st.lost_power[0] / st.emitted_power[0];
+    for r in &rows {
         writeln!(
             table,
-            "ρ = {rho}, h = {h} m: mean E with ambient {mean:.2} (without {raw:.2}), expected {expected} (closed form {closed:.3}); {} shots, unshot {:.4} %, lost {:.4} %",
-            st.shots,
-            100.0 * st.unshot_fraction,
-            100.0 * lost
+            "ρ = {}, h = {} m: mean E with ambient {:.2} (without {:.2}), closed form {:.3}; {} shots, unshot {:.4} %, lost {:.4} %",
+            r.rho,
+            r.h,
+            r.mean,
+            r.raw,
+            r.closed,
+            r.shots,
+            100.0 * r.unshot,
+            100.0 * r.lost
         )
         .unwrap();
-        assert!((closed - expected).abs() < 0.01);
-        // With the ambient, Ē = (Φ − lost)/(S_T(1 − ρ)) exactly (see
-        // docs/accuracy.md), so this checks the estimator's power closure.
-        assert!((mean / closed - 1.0).abs() < 0.005, "{table}");
-        // Without it the deficit is the unshot fraction plus the loss: also small.
-        assert!(
-            (raw / closed - 1.0).abs() < 0.005 + st.unshot_fraction,
-            "{table}"
-        );
     }
     println!("{table}");
+    assert_eq!(rows.len(), 3, "reflectances checked");
+    for (r, expected) in rows.iter().zip([130.21f64, 208.33, 520.83]) {
+        assert!((r.closed - expected).abs() < 0.01);
+        // With the ambient, Ē = (Φ − lost)/(S_T(1 − ρ)) exactly (see
+        // docs/accuracy.md), so this checks the estimator's power closure.
+        assert!((r.mean / r.closed - 1.0).abs() < 0.005, "{table}");
+        // Without it the deficit is the unshot fraction plus the loss: also small.
+        assert!((r.raw / r.closed - 1.0).abs() < 0.005 + r.unshot, "{table}");
+    }
+}
+
+/// The vertex estimator's power closure against the element size: the
+/// fraction of Φ the first shot of the ρ = 0.2 room loses, at h = 1, 0.5,
+/// 0.25, 0.125 m (the last left out in [`Size::Quick`]). Not asserted by a
+/// test (the per-shot loss is what `cie_171_room_power_closure` bounds through
+/// the mean); the figures behind the element sizes chosen there.
+pub fn first_shot_loss(size: Size) -> Vec<(f32, f64)> {
+    let sizes: &[f32] = match size {
+        Size::Full => &[1.0, 0.5, 0.25, 0.125],
+        Size::Quick => &[1.0, 0.5, 0.25],
+    };
+    sizes
+        .iter()
+        .map(|&h| {
+            let mut s = scene(&cie_room(0.2, h, ""));
+            s.solver.max_shots = 1;
+            let (_, _, sol) = solve(&s);
+            let st = &sol.stats;
+            assert_eq!(st.shots, 1);
+            (h, st.lost_power[0] / st.emitted_power[0])
+        })
+        .collect()
 }
 
 /// A UV sphere of radius `r` with `rings` × `segments` faces looking inwards;
@@ -337,23 +506,33 @@ fn sphere(
     )
 }
 
-#[test]
-fn sphere_interior_closure_and_uniform_form_factors() {
-    // 1. Every face emits: from any point inside a closed polyhedron the
-    //    hemisphere sees only its faces, so Σ_j F = 1 and E = π Le exactly.
+/// The sphere interior's two identities.
+#[derive(Clone, Debug)]
+pub struct SphereIdentities {
+    /// Patches of the all-emitting sphere.
+    pub closure_patches: usize,
+    /// Worst |E/(π Le) − 1| = |Σ_j F − 1| over its vertices.
+    pub closure_worst: f64,
+    /// Faces at ≥ 90° from the one emitting face.
+    pub identity_faces: usize,
+    /// Worst relative deviation of F from A_j/(4πR'²) over them.
+    pub identity_worst: f64,
+}
+
+/// 1. Every face emits: from any point inside a closed polyhedron the
+///    hemisphere sees only its faces, so Σ_j F = 1 and E = π Le exactly.
+/// 2. One face j emits: F(x → j) = A_j / (4πR'²) at the centroid x of every
+///    face far from j (central angle ≥ 90°), R' the centroids' radius.
+///
+/// No reference paths, so [`Size`] changes nothing here.
+pub fn sphere_identities(_size: Size) -> SphereIdentities {
     let s = scene(&sphere(1.0, 12, 24, |_, _| "lamp"));
     let (mesh, _, sol) = solve(&s);
-    let worst = (0..mesh.vertices.len())
+    let closure_worst = (0..mesh.vertices.len())
         .map(|v| (sol.irradiance[v].x as f64 / PI - 1.0).abs())
         .fold(0.0, f64::max);
-    println!(
-        "sphere closure: {} patches, worst |Σ_j F − 1| = {worst:.2e}",
-        mesh.patches.len()
-    );
-    assert!(worst < 1e-3);
+    let closure_patches = mesh.patches.len();
 
-    // 2. One face j emits: F(x → j) = A_j / (4πR'²) at the centroid x of every
-    //    face far from j (central angle ≥ 90°), R' the centroids' radius.
     let (rings, segments) = (24, 48);
     let s = scene(&sphere(1.0, rings, segments, |i, j| {
         if i == rings / 2 && j == 0 {
@@ -387,36 +566,84 @@ fn sphere_interior_closure_and_uniform_form_factors() {
         assert!((exact / identity - 1.0).abs() < 0.01, "{exact} {identity}");
         count += 1;
     }
+    SphereIdentities {
+        closure_patches,
+        closure_worst,
+        identity_faces: count,
+        identity_worst: worst,
+    }
+}
+
+#[test]
+fn sphere_interior_closure_and_uniform_form_factors() {
+    let s = sphere_identities(Size::Full);
     println!(
-        "sphere identity: {count} faces, worst relative deviation from A_j/(4πR'²) = {worst:.4}"
+        "sphere closure: {} patches, worst |Σ_j F − 1| = {:.2e}",
+        s.closure_patches, s.closure_worst
+    );
+    assert!(s.closure_worst < 1e-3);
+    println!(
+        "sphere identity: {} faces, worst relative deviation from A_j/(4πR'²) = {:.4}",
+        s.identity_faces, s.identity_worst
     );
     // Every quad face of the far hemisphere was checked: 22 quad rings (the
     // two polar rings are triangle caps) × 48 segments, half of them at ≥ 90°
     // from j, which sits on the equator.
-    assert_eq!(count, 22 * 48 / 2, "faces checked");
-    assert!(worst < 0.01);
+    assert_eq!(s.identity_faces, 22 * 48 / 2, "faces checked");
+    assert!(s.identity_worst < 0.01);
 }
 
-#[test]
-fn reference_and_solver_agree_in_the_cornell_box() {
+/// One Cornell-box probe point: solver and reference, per channel.
+#[derive(Clone, Debug)]
+pub struct ProbeRow {
+    /// Where, metres.
+    pub position: Vec3,
+    /// The solver's E, W/m².
+    pub solver: Vec3,
+    /// The reference's E and its standard error, W/m².
+    pub reference: Vec3,
+    /// Standard error of `reference`.
+    pub se: Vec3,
+}
+
+/// `scenes/cornell-box.ron` on its uniform mesh at the scene's element size
+/// (×4 in [`Size::Quick`]) against the reference at the 20 points of
+/// `docs/cornell-probe-points.csv`.
+pub fn cornell_probe_rows(size: Size) -> Vec<ProbeRow> {
     use diffusor::probe::{Status, probe_reference, probe_solution, read_points};
-    let s = Scene::load(Path::new("scenes/cornell-box.ron")).unwrap();
+    let mut s = Scene::load(Path::new("scenes/cornell-box.ron")).unwrap();
+    if size == Size::Quick {
+        s.element_size *= 4.0;
+    }
     let points = read_points(Path::new("docs/cornell-probe-points.csv")).unwrap();
     assert_eq!(points.len(), 20);
     let (mesh, _, sol) = solve(&s);
     let tol = 1e-3 * mesh.scene_diagonal;
     let solved = probe_solution(&mesh, &sol, &points, tol);
     let reference = Reference::new(&mesh, 1);
-    let gathered = probe_reference(&reference, &points, tol, 16384);
+    let gathered = probe_reference(&reference, &points, tol, paths(size, 16384));
+    solved
+        .iter()
+        .zip(&gathered)
+        .map(|(a, b)| {
+            assert_eq!(a.located.status, Status::Ok, "{:?}", a.point);
+            ProbeRow {
+                position: a.point.position,
+                solver: a.irradiance.unwrap(),
+                reference: b.irradiance.unwrap(),
+                se: b.std_error.unwrap(),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn reference_and_solver_agree_in_the_cornell_box() {
+    let rows = cornell_probe_rows(Size::Full);
     let mut table = String::new();
     let mut bad = 0;
-    for (a, b) in solved.iter().zip(&gathered) {
-        assert_eq!(a.located.status, Status::Ok, "{:?}", a.point);
-        let (es, er, se) = (
-            a.irradiance.unwrap(),
-            b.irradiance.unwrap(),
-            b.std_error.unwrap(),
-        );
+    for r in &rows {
+        let (es, er, se) = (r.solver, r.reference, r.se);
         for c in 0..3 {
             let allowed = 4.0 * se[c] + ALLOWANCE * er[c];
             let ok = (es[c] - er[c]).abs() <= allowed;
@@ -425,7 +652,7 @@ fn reference_and_solver_agree_in_the_cornell_box() {
                 writeln!(
                     table,
                     "{:?} ch{c}: solver {:.4} reference {:.4} ± {:.4} ({:+.2} σ, {:+.2} %){}",
-                    a.point.position.to_array(),
+                    r.position.to_array(),
                     es[c],
                     er[c],
                     se[c],
@@ -438,6 +665,7 @@ fn reference_and_solver_agree_in_the_cornell_box() {
         }
     }
     println!("{table}");
+    assert_eq!(rows.len(), 20, "points checked");
     assert_eq!(bad, 0, "{table}");
 }
 
@@ -457,11 +685,23 @@ const ALLOWANCE: f32 = 0.025;
 /// the O(Δ²) law to 15° faces (× 4 = 2.6 %), rounded up to 3 %.
 const TESSELLATION: f64 = 0.03;
 
-#[test]
-fn sphere_interior_with_interreflection() {
-    // One emitting face (power Φ = π Le A_j) in a sphere of reflectance ρ: E =
-    // Φ/(4πR²(1 − ρ)) everywhere (direct Φ/(4πR²) plus uniform indirect). This
-    // checks the reference's bounces and the solver's interreflection.
+/// One face of the interreflecting sphere: expected, solver, reference ± σ.
+#[derive(Clone, Debug)]
+pub struct SphereFace {
+    /// Piece index.
+    pub piece: usize,
+    /// Φ/(4πR'²(1 − ρ)), W/m².
+    pub expected: f64,
+    /// The solver's E at the face's centroid.
+    pub solver: f64,
+    /// The reference's E and its standard error.
+    pub reference: (f64, f64),
+}
+
+/// One emitting face (power Φ = π Le A_j) in a sphere of reflectance ρ: E =
+/// Φ/(4πR²(1 − ρ)) everywhere (direct Φ/(4πR²) plus uniform indirect). At
+/// every 11th quad face at ≥ 90° from the emitter.
+pub fn sphere_interreflection(size: Size) -> Vec<SphereFace> {
     let (rings, segments, rho) = (12usize, 24usize, 0.5f32);
     let text = sphere(1.0, rings, segments, |i, j| {
         if i == rings / 2 && j == 0 {
@@ -493,8 +733,7 @@ fn sphere_interior_with_interreflection() {
         .sum::<Vec3>()
         / 4.0;
     let reference = Reference::new(&mesh, 9);
-    let mut table = String::new();
-    let mut checked = 0;
+    let mut faces = Vec::new();
     for (k, (pi, piece)) in mesh
         .pieces
         .iter()
@@ -508,35 +747,76 @@ fn sphere_interior_with_interreflection() {
             continue;
         }
         let r = (0.5 * (c.length() + cj.length())) as f64;
-        let expected = phi / (4.0 * PI * r * r * (1.0 - rho as f64));
-        let solver = irradiance_at(&mesh, &sol, pi as u32, c).x as f64;
-        let est = reference.irradiance(c, piece.normal, Some(piece.patch), 8192, k as u64);
-        writeln!(table, "face {pi}: expected {expected:.5}, solver {solver:.5} ({:+.2} %), reference {:.5} ± {:.5} ({:+.2} %)",
-            100.0 * (solver / expected - 1.0), est.irradiance[0], est.std_error[0], 100.0 * (est.irradiance[0] / expected - 1.0)).unwrap();
-        // The identity holds for a true sphere; for 15° flat faces it is off by
-        // up to 0.65 % × (15/7.5)² ≈ 2.6 % (the 7.5° figure is measured by the
-        // exact flat-face factor in the test above; the error is O(Δ²)): 3 %.
-        assert!((solver / expected - 1.0).abs() < TESSELLATION, "{table}");
-        assert!(
-            (est.irradiance[0] - expected).abs() < 4.0 * est.std_error[0] + TESSELLATION * expected,
-            "{table}"
+        let est = reference.irradiance(
+            c,
+            piece.normal,
+            Some(piece.patch),
+            paths(size, 8192),
+            k as u64,
         );
-        checked += 1;
+        faces.push(SphereFace {
+            piece: pi,
+            expected: phi / (4.0 * PI * r * r * (1.0 - rho as f64)),
+            solver: irradiance_at(&mesh, &sol, pi as u32, c).x as f64,
+            reference: (est.irradiance[0], est.std_error[0]),
+        });
     }
-    println!("{table}");
-    // Every 11th of the 10 × 24 quads is 22 faces, 11 of them at ≥ 90° from
-    // the emitter: a filter that skipped them all would pass unseen otherwise.
-    assert_eq!(checked, 11, "faces checked\n{table}");
+    faces
 }
 
 #[test]
-fn furnace_box() {
-    // Every surface of a closed box emits Le and reflects ρ: E = π Le/(1 − ρ)
-    // at every vertex. The field is uniform, so interpolation is exact and the
-    // error left is the estimator's power closure (O(h²), see the CIE test):
-    // held to the CIE criterion, 0.5 %. The reference (MIS of next-event and
-    // cosine sampling, needed here: every emitter touches the receiver) must be
-    // within 4 σ at four points, one near a corner.
+fn sphere_interior_with_interreflection() {
+    let faces = sphere_interreflection(Size::Full);
+    let mut table = String::new();
+    for f in &faces {
+        writeln!(
+            table,
+            "face {}: expected {:.5}, solver {:.5} ({:+.2} %), reference {:.5} ± {:.5} ({:+.2} %)",
+            f.piece,
+            f.expected,
+            f.solver,
+            100.0 * (f.solver / f.expected - 1.0),
+            f.reference.0,
+            f.reference.1,
+            100.0 * (f.reference.0 / f.expected - 1.0)
+        )
+        .unwrap();
+    }
+    println!("{table}");
+    for f in &faces {
+        // The identity holds for a true sphere; for 15° flat faces it is off by
+        // up to 0.65 % × (15/7.5)² ≈ 2.6 % (the 7.5° figure is measured by the
+        // exact flat-face factor in the test above; the error is O(Δ²)): 3 %.
+        assert!(
+            (f.solver / f.expected - 1.0).abs() < TESSELLATION,
+            "{table}"
+        );
+        assert!(
+            (f.reference.0 - f.expected).abs() < 4.0 * f.reference.1 + TESSELLATION * f.expected,
+            "{table}"
+        );
+    }
+    // Every 11th of the 10 × 24 quads is 22 faces, 11 of them at ≥ 90° from
+    // the emitter: a filter that skipped them all would pass unseen otherwise.
+    assert_eq!(faces.len(), 11, "faces checked\n{table}");
+}
+
+/// The furnace box: the solver's worst vertex and the reference at four points.
+#[derive(Clone, Debug)]
+pub struct Furnace {
+    /// π Le/(1 − ρ), W/m².
+    pub exact: f64,
+    /// Vertices compared.
+    pub vertices: usize,
+    /// Worst relative error over them.
+    pub worst: f64,
+    /// Reference points: position, estimate, standard error.
+    pub reference: Vec<(Vec3, f64, f64)>,
+}
+
+/// Every surface of a closed box emits Le and reflects ρ: E = π Le/(1 − ρ)
+/// at every vertex.
+pub fn furnace(size: Size) -> Furnace {
     let (le, rho) = (1.0f64, 0.5f32);
     let text = format!(
         "(materials: {{ \"m\": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
@@ -552,47 +832,72 @@ fn furnace_box() {
     let worst = (0..mesh.vertices.len())
         .map(|v| (sol.shown_irradiance(v).x as f64 / exact - 1.0).abs())
         .fold(0.0, f64::max);
-    let mut table = format!(
-        "furnace: exact {exact:.5}; solver worst relative error over {} vertices {worst:.2e}\n",
-        mesh.vertices.len()
-    );
     let reference = Reference::new(&mesh, 2);
-    let mut bad = 0;
-    for (k, &(p, n)) in [
+    let points = [
         (Vec3::new(0.5, 0.0, 0.3), Vec3::Y),
         (Vec3::new(0.02, 0.0, 0.02), Vec3::Y),
         (Vec3::new(1.0, 0.4, 0.3), Vec3::NEG_X),
         (Vec3::new(0.3, 0.8, 0.55), Vec3::NEG_Y),
-    ]
-    .iter()
-    .enumerate()
-    {
-        let piece = diffusor::probe::locate(&mesh, p, n, 1e-4).piece.unwrap();
-        let patch = mesh.pieces[piece as usize].patch;
-        let est = reference.irradiance(p, n, Some(patch), 16384, k as u64);
-        let (e, se) = (est.irradiance[0], est.std_error[0]);
-        bad += ((e - exact).abs() > 4.0 * se) as usize;
+    ];
+    let reference = points
+        .iter()
+        .enumerate()
+        .map(|(k, &(p, n))| {
+            let piece = diffusor::probe::locate(&mesh, p, n, 1e-4).piece.unwrap();
+            let patch = mesh.pieces[piece as usize].patch;
+            let est = reference.irradiance(p, n, Some(patch), paths(size, 16384), k as u64);
+            (p, est.irradiance[0], est.std_error[0])
+        })
+        .collect();
+    Furnace {
+        exact,
+        vertices: mesh.vertices.len(),
+        worst,
+        reference,
+    }
+}
+
+#[test]
+fn furnace_box() {
+    // The field is uniform, so interpolation is exact and the error left is
+    // the estimator's power closure (O(h²), see the CIE test): held to the CIE
+    // criterion, 0.5 %. The reference (MIS of next-event and cosine sampling,
+    // needed here: every emitter touches the receiver) must be within 4 σ at
+    // four points, one near a corner.
+    let f = furnace(Size::Full);
+    let mut table = format!(
+        "furnace: exact {:.5}; solver worst relative error over {} vertices {:.2e}\n",
+        f.exact, f.vertices, f.worst
+    );
+    let mut bad = 0;
+    for &(p, e, se) in &f.reference {
+        bad += ((e - f.exact).abs() > 4.0 * se) as usize;
         writeln!(
             table,
             "  reference at {p}: {e:.5} ± {se:.5} ({:+.2} σ)",
-            (e - exact) / se
+            (e - f.exact) / se
         )
         .unwrap();
     }
     println!("{table}");
-    assert!(worst < 5e-3, "{table}");
+    assert_eq!(f.reference.len(), 4, "reference points checked");
+    assert!(f.worst < 5e-3, "{table}");
     assert_eq!(bad, 0, "{table}");
 }
 
-#[test]
-fn shooting_estimator_conserves_power_and_is_deterministic() {
+/// The CIE room with ρ = 0.5 solved by Monte Carlo shooting (16 384 rays per
+/// shot; 4 096 and h = 0.5 m in [`Size::Quick`]): (mean Ē, closed form,
+/// shots, rays, lost / emitted), and whether one thread gives the same
+/// irradiance bit for bit.
+pub fn shooting_room(size: Size) -> (f64, f64, usize, u64, f64, bool) {
     use diffusor::scene::EstimatorKind;
-    // The CIE room with ρ = 0.5 solved by Monte Carlo shooting: in a closed room
-    // every ray delivers its power, so the mean is Φ/(S_T(1 − ρ)) up to the noise
-    // of the rays' origin sampling (stratified, 16384 rays per shot: < 0.1 %).
-    let mut s = scene(&cie_room(0.5, 0.25, ""));
+    let (h, rays) = match size {
+        Size::Full => (0.25, 16384),
+        Size::Quick => (0.5, 4096),
+    };
+    let mut s = scene(&cie_room(0.5, h, ""));
     s.solver.estimator = EstimatorKind::Shooting;
-    s.solver.shooting_rays = 16384;
+    s.solver.shooting_rays = rays;
     let (mesh, caster, sol) = solve(&s);
     let (mut sum, mut weight) = (0.0f64, 0.0f64);
     for (v, vert) in mesh.vertices.iter().enumerate() {
@@ -601,16 +906,6 @@ fn shooting_estimator_conserves_power_and_is_deterministic() {
     }
     let closed = 10_000.0 / (96.0 * 0.5);
     let st = &sol.stats;
-    println!(
-        "shooting, CIE room ρ = 0.5: mean {:.3} vs {closed:.3} ({:+.3} %), {} shots, {} rays, lost {:.4} %",
-        sum / weight,
-        100.0 * (sum / weight / closed - 1.0),
-        st.shots,
-        st.rays,
-        100.0 * st.lost_power[0] / st.emitted_power[0]
-    );
-    assert!((sum / weight / closed - 1.0).abs() < 0.005);
-    // Same result on one thread.
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -620,5 +915,28 @@ fn shooting_estimator_conserves_power_and_is_deterministic() {
             .unwrap()
             .run(|_| true)
     });
-    assert_eq!(sol.irradiance, again.irradiance);
+    (
+        sum / weight,
+        closed,
+        st.shots,
+        st.rays,
+        st.lost_power[0] / st.emitted_power[0],
+        sol.irradiance == again.irradiance,
+    )
+}
+
+#[test]
+fn shooting_estimator_conserves_power_and_is_deterministic() {
+    // In a closed room every ray delivers its power, so the mean is
+    // Φ/(S_T(1 − ρ)) up to the noise of the rays' origin sampling
+    // (stratified, 16384 rays per shot: < 0.1 %).
+    let (mean, closed, shots, rays, lost, same_on_one_thread) = shooting_room(Size::Full);
+    println!(
+        "shooting, CIE room ρ = 0.5: mean {mean:.3} vs {closed:.3} ({:+.3} %), {shots} shots, {rays} rays, lost {:.4} %",
+        100.0 * (mean / closed - 1.0),
+        100.0 * lost
+    );
+    assert!((mean / closed - 1.0).abs() < 0.005);
+    // Same result on one thread.
+    assert!(same_on_one_thread);
 }

@@ -2,16 +2,19 @@
 //! ("coal", reflectance 0.2) and bright ("snow", 0.9), under the same light (a
 //! ceiling lamp behind the camera, so that no view is dominated by the lamp
 //! itself). Only incident metering keeps the first dark and the second bright.
+//!
+//! Also included by path in `examples/accuracy_tables.rs`, which writes the
+//! side-by-side table of docs/accuracy-tables.md with [`mean_display`].
+
+#![allow(dead_code)] // the example uses what the tests do not, and back
 
 use crate::support;
 
 use diffusor::color::luminance;
 use diffusor::pipeline;
-use diffusor::scene::MeteringMode;
-use glam::Vec3;
-use std::f32::consts::PI;
 
-fn room(rho: f32, mode: &str) -> String {
+/// The room at reflectance `rho`, metered by `mode` (RON `MeteringMode`).
+pub fn room(rho: f32, mode: &str) -> String {
     format!(
         r#"(
         materials: {{
@@ -32,7 +35,7 @@ fn room(rho: f32, mode: &str) -> String {
 }
 
 /// Mean display luminance (before sRGB) over the covered pixels.
-fn mean_display(rho: f32, mode: &str) -> f32 {
+pub fn mean_display(rho: f32, mode: &str) -> f32 {
     let r = pipeline::render(&support::scene(&room(rho, mode)), |_| true).unwrap();
     let shown: Vec<f32> = r
         .image
@@ -53,6 +56,8 @@ fn mean_display(rho: f32, mode: &str) -> f32 {
 /// the mean instead of the median moves it.
 #[test]
 fn a_grey_card_at_the_median_diffusor_shows_its_albedo() {
+    use glam::Vec3;
+    use std::f32::consts::PI;
     for rho in [0.2f32, 0.9] {
         let r = pipeline::render(&support::scene(&room(rho, "Incident")), |_| true).unwrap();
         let mut scalars: Vec<f32> = r.metering.diffusors.iter().map(|d| d.scalar).collect();
@@ -145,6 +150,7 @@ fn exposure_bias_doubles_the_displayed_value() {
 
 #[test]
 fn cli_metering_flag_parses_every_mode() {
+    use diffusor::scene::MeteringMode;
     for m in ["incident", "mean", "log-average", "ward", "fixed:3"] {
         assert!(m.parse::<MeteringMode>().is_ok(), "{m}");
     }

@@ -1,0 +1,603 @@
+//! Writes docs/accuracy-tables.md: every table of docs/accuracy.md's figures,
+//! computed from the library by the same code the tests assert on
+//! (`tests/accuracy/analytic.rs` and `metering_baselines.rs`, included by
+//! path, as `validation_table` includes `cie171.rs`), plus the Cornell box's
+//! element-size and estimator sweep and its ceiling beside the light, which
+//! no test asserts (they are the figures behind the tests' allowances).
+//!
+//! ```text
+//! cargo run --release --example accuracy_tables -- \
+//!     --chart-csv docs/speed-vs-accuracy.csv docs/accuracy-tables.md
+//! cargo run --profile test --example accuracy_tables -- --quick \
+//!     --chart-csv target/docs-figures/speed-vs-accuracy.csv target/docs-figures/accuracy-tables.md
+//! ```
+//!
+//! `--chart-csv` is the CSV `diffusor chart` wrote (`.ci/docs-figures` makes
+//! it first), rendered as the speed-against-accuracy table. `--quick` uses a
+//! sixteenth of the reference paths and coarser meshes (under a minute in the
+//! test profile on two cores), for CI's check that the tables can be made; its
+//! figures are not the documented ones.
+
+#[path = "../tests/accuracy/analytic.rs"]
+mod analytic;
+#[path = "../tests/accuracy/cie171.rs"]
+mod cie171;
+#[path = "../tests/accuracy/metering_baselines.rs"]
+mod metering_baselines;
+#[path = "../tests/support/mod.rs"]
+mod support;
+
+use cie171::Size;
+use diffusor::color::luminance;
+use diffusor::error_metrics::relative_rms;
+use diffusor::mesh::Mesh;
+use diffusor::probe::{ProbePoint, probe_reference, probe_solution, read_points};
+use diffusor::ray_caster::RayCaster;
+use diffusor::reference::Reference;
+use diffusor::scene::{EstimatorKind, MeshingMode, Scene};
+use diffusor::solve::ProgressiveSolver;
+use glam::Vec3;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+use std::time::Instant;
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("accuracy_tables: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), String> {
+    let mut quick = false;
+    let mut chart_csv: Option<PathBuf> = None;
+    let mut out: Option<PathBuf> = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        match arg.as_str() {
+            "--quick" => quick = true,
+            "--chart-csv" => {
+                chart_csv = Some(PathBuf::from(
+                    args.next().ok_or("--chart-csv needs a file")?,
+                ))
+            }
+            a if a.starts_with('-') => return Err(format!("unknown flag {a}")),
+            a if out.is_none() => out = Some(PathBuf::from(a)),
+            a => return Err(format!("one output file only (also got {a})")),
+        }
+    }
+    let usage = "usage: accuracy_tables [--quick] --chart-csv CHART.csv OUTPUT.md";
+    let out = out.ok_or(usage)?;
+    let chart_csv = chart_csv.ok_or(usage)?;
+    // Read first: a missing chart should not cost the whole run.
+    let chart =
+        std::fs::read_to_string(&chart_csv).map_err(|e| format!("{}: {e}", chart_csv.display()))?;
+    let size = if quick { Size::Quick } else { Size::Full };
+    let start = Instant::now();
+    let mut s = header(quick);
+    let timed = |name: &str, s: &mut String, step: fn(Size, &mut String) -> Result<(), String>| {
+        let t = Instant::now();
+        step(size, s)?;
+        eprintln!(
+            "accuracy_tables: {name} in {:.1} s",
+            t.elapsed().as_secs_f64()
+        );
+        Ok::<(), String>(())
+    };
+    timed("analytic", &mut s, analytic_tables)?;
+    timed("cornell", &mut s, cornell_tables)?;
+    chart_table(&chart, &chart_csv, &mut s)?;
+    timed("metering", &mut s, metering_table)?;
+    timed("ceiling", &mut s, ceiling_table)?;
+    let seconds = start.elapsed().as_secs_f64();
+    writeln!(s, "\n(All tables: {seconds:.0} s.)").unwrap();
+    diffusor::output_file::write_atomically(&out, s.as_bytes()).map_err(|e| e.to_string())?;
+    eprintln!("accuracy_tables: {seconds:.1} s → {}", out.display());
+    Ok(())
+}
+
+/// `git` output, or "unknown" outside a checkout.
+fn git(args: &[&str]) -> String {
+    Command::new("git")
+        .args(args)
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "unknown".to_string())
+}
+
+fn header(quick: bool) -> String {
+    let commit = git(&["rev-parse", "--short=12", "HEAD"]);
+    let dirty = match git(&["status", "--porcelain", "--untracked-files=no"]).as_str() {
+        "unknown" => "",
+        _ => " (with uncommitted changes)",
+    };
+    let date = git(&["log", "-1", "--format=%cs"]);
+    let mut s = String::new();
+    s += "# Accuracy: the tables\n\n";
+    s += "Generated by\n\n";
+    s += "    cargo run --release --example accuracy_tables -- \\\n";
+    s += "        --chart-csv docs/speed-vs-accuracy.csv docs/accuracy-tables.md\n\n";
+    s += "(do not edit by hand; `.ci/docs-figures` runs it after `diffusor chart`).\n";
+    s += "The prose, the tolerances' derivations and the findings are in\n";
+    s += "docs/accuracy.md. Each table is computed by the function named under it,\n";
+    s += "the one the test named there asserts on. Values are the red channel unless\n";
+    s += "said otherwise; E in W·m⁻².\n\n";
+    writeln!(
+        s,
+        "Run on commit `{commit}`{dirty} of {date}; {} mode.",
+        if quick {
+            "**quick** (a sixteenth of the reference paths, coarser meshes: not the documented figures)"
+        } else {
+            "full"
+        }
+    )
+    .unwrap();
+    s
+}
+
+fn analytic_tables(size: Size, s: &mut String) -> Result<(), String> {
+    let factor_rows = |s: &mut String, rows: &[analytic::FactorRow]| {
+        for r in rows {
+            let exact = if r.exact.0 == r.exact.1 {
+                format!("{:.6}", r.exact.0)
+            } else {
+                format!("[{:.6}, {:.6}]", r.exact.0, r.exact.1)
+            };
+            writeln!(
+                s,
+                "| {} | {exact} | {:.6} | {:.6} ± {:.6} |",
+                r.case, r.solver, r.reference.0, r.reference.1
+            )
+            .unwrap();
+        }
+    };
+    let refs = |full: u32| analytic::paths(size, full);
+
+    *s += "\n## Point under a rectangle's corner\n\n";
+    writeln!(
+        s,
+        "`analytic::corner_factors`, asserted by `point_under_rectangle_corner`. F = E/(π Le) at the origin; reference {} paths.\n",
+        refs(16384)
+    )
+    .unwrap();
+    *s += "| (a, b, h) | exact | solver | reference ± σ |\n|---|---|---|---|\n";
+    factor_rows(s, &analytic::corner_factors(size));
+
+    *s += "\n## Point under a coaxial disk (a 256-gon)\n\n";
+    writeln!(
+        s,
+        "`analytic::disk_factors`, asserted by `point_under_coaxial_disk`. The exact column is the interval the 256-gon's factor lies in; reference {} paths.\n",
+        refs(16384)
+    )
+    .unwrap();
+    *s += "| (R, h) | exact | solver | reference ± σ |\n|---|---|---|---|\n";
+    factor_rows(s, &analytic::disk_factors(size));
+
+    let p = analytic::parallel_plane(size);
+    *s += "\n## Direct irradiance on a parallel plane\n\n";
+    writeln!(
+        s,
+        "`analytic::parallel_plane`, asserted by `direct_irradiance_on_a_parallel_plane`. Solver: worst |E − E_exact| = {:.2e} W/m² over {} floor vertices (tolerance {:.2e}; E_max = {:.4}). Reference ({} paths) at four points off the vertices:\n",
+        p.worst,
+        p.vertices,
+        p.tolerance,
+        p.e_max,
+        refs(8192)
+    )
+    .unwrap();
+    *s += "| (x, z) | exact | reference ± σ | (ref − exact)/σ |\n|---|---|---|---|\n";
+    for &((x, z), e, se, exact) in &p.reference {
+        writeln!(
+            s,
+            "| {x}, {z} | {exact:.4} | {e:.4} ± {se:.4} | {:+.2} |",
+            (e - exact) / se
+        )
+        .unwrap();
+    }
+
+    *s += "\n## CIE 171 TC 5.8 room: power closure\n\n";
+    *s += "`analytic::cie_room_rows`, asserted by `cie_171_room_power_closure`. Ē = Σ w_v E_v / Σ w_v; error and lost relative to the closed form and to Φ.\n\n";
+    *s += "| ρ | element h | closed form | Ē with ambient | without | error | shots | unshot | lost |\n";
+    *s += "|---|---|---|---|---|---|---|---|---|\n";
+    for r in analytic::cie_room_rows(size) {
+        writeln!(
+            s,
+            "| {} | {} m | {:.2} | {:.2} | {:.2} | {:+.2} % | {} | {:.3} % | {:+.3} % |",
+            r.rho,
+            r.h,
+            r.closed,
+            r.mean,
+            r.raw,
+            100.0 * (r.mean / r.closed - 1.0),
+            r.shots,
+            100.0 * r.unshot,
+            100.0 * r.lost
+        )
+        .unwrap();
+    }
+    *s += "\nThe first shot's loss against the element size, ρ = 0.2 (`analytic::first_shot_loss`, not asserted):\n\n";
+    *s += "| h | lost / Φ | ratio to the next coarser |\n|---|---|---|\n";
+    let mut previous: Option<f64> = None;
+    for (h, lost) in analytic::first_shot_loss(size) {
+        let ratio = previous.map_or("—".to_string(), |p| format!("{:.2}", p / lost));
+        writeln!(s, "| {h} m | {:.3} % | {ratio} |", 100.0 * lost).unwrap();
+        previous = Some(lost);
+    }
+    let (mean, closed, shots, rays, lost, same) = analytic::shooting_room(size);
+    writeln!(
+        s,
+        "\nShooting estimator, ρ = 0.5 (`analytic::shooting_room`, asserted by `shooting_estimator_conserves_power_and_is_deterministic`): Ē = {mean:.3} against {closed:.3} ({:+.3} %), {shots} shots, {rays} rays, lost {:+.4} %; one thread {}.",
+        100.0 * (mean / closed - 1.0),
+        100.0 * lost,
+        if same { "gives the same irradiance bit for bit" } else { "**differs**" }
+    )
+    .unwrap();
+
+    let sp = analytic::sphere_identities(size);
+    *s += "\n## Sphere interior\n\n";
+    writeln!(
+        s,
+        "`analytic::sphere_identities`, asserted by `sphere_interior_closure_and_uniform_form_factors`: closure (12 × 24 faces, all emitting, {} patches) worst |Σ_j F − 1| = {:.2e}; uniform factors (24 × 48 faces, one emitting) worst deviation from A_j/(4πR'²) = {:.2} % over {} faces.\n",
+        sp.closure_patches,
+        sp.closure_worst,
+        100.0 * sp.identity_worst,
+        sp.identity_faces
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "With interreflection (`analytic::sphere_interreflection`, asserted by `sphere_interior_with_interreflection`; ρ = 0.5, 12 × 24 faces, reference {} paths):\n",
+        refs(8192)
+    )
+    .unwrap();
+    *s +=
+        "| face | expected | solver | error | reference ± σ | error |\n|---|---|---|---|---|---|\n";
+    for f in analytic::sphere_interreflection(size) {
+        writeln!(
+            s,
+            "| {} | {:.5} | {:.5} | {:+.2} % | {:.5} ± {:.5} | {:+.2} % |",
+            f.piece,
+            f.expected,
+            f.solver,
+            100.0 * (f.solver / f.expected - 1.0),
+            f.reference.0,
+            f.reference.1,
+            100.0 * (f.reference.0 / f.expected - 1.0)
+        )
+        .unwrap();
+    }
+
+    let f = analytic::furnace(size);
+    *s += "\n## Furnace box\n\n";
+    writeln!(
+        s,
+        "`analytic::furnace`, asserted by `furnace_box`: E = π Le/(1 − ρ) = {:.5}; solver worst relative error {:.2e} over {} vertices; reference ({} paths):\n",
+        f.exact,
+        f.worst,
+        f.vertices,
+        refs(16384)
+    )
+    .unwrap();
+    *s += "| point | reference ± σ | (ref − exact)/σ |\n|---|---|---|\n";
+    for (p, e, se) in f.reference {
+        writeln!(
+            s,
+            "| {} | {e:.5} ± {se:.5} | {:+.2} |",
+            fmt_point(p),
+            (e - f.exact) / se
+        )
+        .unwrap();
+    }
+    Ok(())
+}
+
+fn fmt_point(p: Vec3) -> String {
+    format!("({}, {}, {})", p.x, p.y, p.z)
+}
+
+/// Solves the Cornell box on a uniform mesh at `h` with `estimator` (and
+/// `rays` per shot for shooting): (irradiance at the points, seconds, rays
+/// cast, shots).
+fn cornell_uniform(
+    base: &Scene,
+    h: f32,
+    estimator: EstimatorKind,
+    rays: usize,
+    points: &[ProbePoint],
+) -> (Vec<Vec3>, f64, u64, usize) {
+    let mut s = base.clone();
+    s.element_size = h;
+    s.meshing.mode = MeshingMode::Uniform;
+    s.solver.estimator = estimator;
+    s.solver.shooting_rays = rays;
+    let t = Instant::now();
+    let mesh = Mesh::build(&s, h).expect("the Cornell box meshes");
+    let caster = RayCaster::new(&mesh);
+    let sol = ProgressiveSolver::new(&mesh, &caster, &s.solver)
+        .expect("the Cornell box's settings are valid")
+        .run(|_| true);
+    let seconds = t.elapsed().as_secs_f64();
+    let tol = 1e-3 * mesh.scene_diagonal;
+    let e = probe_solution(&mesh, &sol, points, tol)
+        .iter()
+        .map(|r| r.irradiance.expect("every probe point is on a surface"))
+        .collect();
+    (e, seconds, sol.stats.rays, sol.stats.shots)
+}
+
+fn cornell_tables(size: Size, s: &mut String) -> Result<(), String> {
+    let rows = analytic::cornell_probe_rows(size);
+    let base = Scene::load(Path::new("scenes/cornell-box.ron")).map_err(|e| e.to_string())?;
+    let h0 = base.element_size * if size == Size::Quick { 4.0 } else { 1.0 };
+    *s += "\n## Cornell box: reference against the solver at 20 points\n\n";
+    writeln!(
+        s,
+        "`analytic::cornell_probe_rows`, asserted by `reference_and_solver_agree_in_the_cornell_box`: `scenes/cornell-box.ron` on a uniform mesh at h = {} mm (the scene's element size, × 4 in quick mode; the test allows 4 σ + 2.5 % of the reference per channel), points `docs/cornell-probe-points.csv`, reference {} paths per point. Red channel:\n",
+        1000.0 * h0,
+        analytic::paths(size, 16384)
+    )
+    .unwrap();
+    *s += "| point (m) | solver | reference ± σ | difference | (solver − ref)/σ |\n|---|---|---|---|---|\n";
+    let mut below = 0;
+    let mut worst = 0.0f32;
+    let mut worst_allowance = 0.0f32;
+    for r in &rows {
+        let (es, er, se) = (r.solver.x, r.reference.x, r.se.x);
+        below += (es < er) as usize;
+        worst = worst.min(es / er - 1.0);
+        for c in 0..3 {
+            let d = (r.solver[c] - r.reference[c]).abs();
+            let allowed = 4.0 * r.se[c] + 0.025 * r.reference[c];
+            worst_allowance = worst_allowance.max(d / allowed);
+        }
+        writeln!(
+            s,
+            "| {} | {es:.4} | {er:.4} ± {se:.4} | {:+.2} % | {:+.2} |",
+            fmt_point(r.position),
+            100.0 * (es / er - 1.0),
+            (es - er) / se
+        )
+        .unwrap();
+    }
+    let solver: Vec<Vec3> = rows.iter().map(|r| r.solver).collect();
+    let reference: Vec<Vec3> = rows.iter().map(|r| r.reference).collect();
+    let noise = {
+        let se2: f64 = rows.iter().map(|r| r.se.as_dvec3().length_squared()).sum();
+        let e2: f64 = rows
+            .iter()
+            .map(|r| r.reference.as_dvec3().length_squared())
+            .sum();
+        (se2 / e2).sqrt()
+    };
+    writeln!(
+        s,
+        "\n{below} of {} points read below the reference in red (worst {:+.2} %); the worst channel uses {:.2} of its allowance. Relative RMS over the three channels {:.2} %; the reference's own relative noise over the points {:.2} %.",
+        rows.len(),
+        100.0 * worst,
+        worst_allowance,
+        100.0 * relative_rms(&solver, &reference).unwrap_or(f64::NAN),
+        100.0 * noise
+    )
+    .unwrap();
+
+    // The sweep: the same reference, other element sizes and estimators.
+    let points =
+        read_points(Path::new("docs/cornell-probe-points.csv")).map_err(|e| e.to_string())?;
+    let (sizes, ray_counts): (Vec<f32>, Vec<usize>) = match size {
+        Size::Full => (vec![0.05, 0.025, 0.0125], vec![16384, 65536, 262144]),
+        Size::Quick => (vec![0.2, 0.1], vec![4096, 16384]),
+    };
+    *s += "\n### Element size and estimator (uniform meshes)\n\n";
+    writeln!(
+        s,
+        "Made here (`cornell_uniform` in the example; not asserted): each run solves the box on a uniform mesh with the scene's residual and is compared with the reference above by relative RMS over the 20 points and three channels; shooting runs at h = {} mm. Wall time on whatever machine ran this, so noisy; rays are the load-independent cost.\n",
+        1000.0 * h0
+    )
+    .unwrap();
+    *s += "| run | rel. RMS vs reference | s | rays | shots |\n|---|---|---|---|---|\n";
+    for &h in &sizes {
+        let (e, sec, rays, shots) = cornell_uniform(&base, h, EstimatorKind::Vertex, 0, &points);
+        writeln!(
+            s,
+            "| vertex, h = {} mm | {:.2} % | {sec:.2} | {rays} | {shots} |",
+            1000.0 * h,
+            100.0 * relative_rms(&e, &reference).unwrap_or(f64::NAN)
+        )
+        .unwrap();
+    }
+    for &n in &ray_counts {
+        let (e, sec, rays, shots) = cornell_uniform(&base, h0, EstimatorKind::Shooting, n, &points);
+        writeln!(
+            s,
+            "| shooting, {n} rays/shot | {:.2} % | {sec:.2} | {rays} | {shots} |",
+            100.0 * relative_rms(&e, &reference).unwrap_or(f64::NAN)
+        )
+        .unwrap();
+    }
+    if size == Size::Full {
+        // The shipped default: adaptive meshing as the scene says.
+        let t = Instant::now();
+        let solved = diffusor::pipeline::solve(&base, |_| true).map_err(|e| e.to_string())?;
+        let sec = t.elapsed().as_secs_f64();
+        let tol = 1e-3 * solved.mesh.scene_diagonal;
+        let e: Vec<Vec3> = probe_solution(&solved.mesh, &solved.solution, &points, tol)
+            .iter()
+            .map(|r| r.irradiance.expect("every probe point is on a surface"))
+            .collect();
+        writeln!(
+            s,
+            "| the shipped default (adaptive from {} mm, {} vertices) | {:.2} % | {sec:.2} | {} | {} |",
+            1000.0 * base.element_size,
+            solved.mesh.vertices.len(),
+            100.0 * relative_rms(&e, &reference).unwrap_or(f64::NAN),
+            solved.solution.stats.rays,
+            solved.solution.stats.shots
+        )
+        .unwrap();
+    }
+    Ok(())
+}
+
+fn chart_table(csv: &str, path: &Path, s: &mut String) -> Result<(), String> {
+    *s += "\n## Speed against accuracy: `diffusor chart`\n\n";
+    writeln!(
+        s,
+        "Read from `{}`, which `diffusor chart scenes/cornell-box.ron -o docs/speed-vs-accuracy.png --csv docs/speed-vs-accuracy.csv --points docs/cornell-probe-points.csv` wrote (`.ci/docs-figures`, just before this).\n",
+        path.display()
+    )
+    .unwrap();
+    *s += "| estimator | element | residual | rays/shot | s | rays | shots | rel. RMS |\n";
+    *s += "|---|---|---|---|---|---|---|---|\n";
+    let mut lines = csv.lines();
+    let want = "estimator,element_size_m,residual,shooting_rays,seconds,rays,shots,relative_rms";
+    match lines.next() {
+        Some(h) if h.trim() == want => {}
+        other => {
+            return Err(format!(
+                "{}:1: expected the header {want}, found {other:?}",
+                path.display()
+            ));
+        }
+    }
+    let mut count = 0;
+    for (i, line) in lines.enumerate() {
+        let f: Vec<&str> = line.trim().split(',').collect();
+        let bad = || format!("{}:{}: expected 8 fields: {line}", path.display(), i + 2);
+        if f.len() != 8 {
+            return Err(bad());
+        }
+        let num = |k: usize| f[k].parse::<f64>().map_err(|_| bad());
+        let rays_per_shot = if f[3] == "0" {
+            "—".to_string()
+        } else {
+            f[3].to_string()
+        };
+        writeln!(
+            s,
+            "| {} | {} mm | {:e} | {rays_per_shot} | {:.2} | {} | {} | {:.2} % |",
+            f[0],
+            1000.0 * num(1)?,
+            num(2)?,
+            num(4)?,
+            f[5],
+            f[6],
+            100.0 * num(7)?
+        )
+        .unwrap();
+        count += 1;
+    }
+    if count == 0 {
+        return Err(format!("{}: no rows", path.display()));
+    }
+    Ok(())
+}
+
+fn metering_table(size: Size, s: &mut String) -> Result<(), String> {
+    let _ = size; // the room is small already: the same in both modes
+    *s += "\n## Metering baselines side by side\n\n";
+    *s += "`metering_baselines::mean_display`, asserted by `incident_metering_keeps_coal_dark_and_reflected_metering_does_not` (incident ratio < 0.4, mean within 10 %). Mean display luminance over the covered pixels of the coal (ρ = 0.2) and snow (ρ = 0.9) room:\n\n";
+    *s += "| mode | coal | snow | coal / snow |\n|---|---|---|---|\n";
+    for (label, mode) in [
+        ("incident (default)", "Incident"),
+        ("mean value", "Mean"),
+        ("log-average (Reinhard, key 0.18)", "LogAverage"),
+        ("Ward 1994", "Ward"),
+        ("fixed 0.5", "Fixed(0.5)"),
+    ] {
+        let (coal, snow) = (
+            metering_baselines::mean_display(0.2, mode),
+            metering_baselines::mean_display(0.9, mode),
+        );
+        writeln!(
+            s,
+            "| {label} | {coal:.3} | {snow:.3} | {:.3} |",
+            coal / snow
+        )
+        .unwrap();
+    }
+    Ok(())
+}
+
+fn ceiling_table(size: Size, s: &mut String) -> Result<(), String> {
+    let mut scene = Scene::load(Path::new("scenes/cornell-box.ron")).map_err(|e| e.to_string())?;
+    if size == Size::Quick {
+        scene.element_size *= 4.0;
+        scene.meshing.mode = MeshingMode::Uniform;
+    }
+    let solved = diffusor::pipeline::solve(&scene, |_| true).map_err(|e| e.to_string())?;
+    let points: Vec<ProbePoint> = [
+        (
+            "ceiling beside the light",
+            Vec3::new(278.0, 548.8, 210.0),
+            Vec3::NEG_Y,
+        ),
+        ("floor corner", Vec3::new(540.0, 0.0, 15.0), Vec3::Y),
+        ("floor corner", Vec3::new(15.0, 0.0, 15.0), Vec3::Y),
+        (
+            "floor corner, in the tall block's shadow",
+            Vec3::new(540.0, 0.0, 545.0),
+            Vec3::Y,
+        ),
+        ("floor corner", Vec3::new(15.0, 0.0, 545.0), Vec3::Y),
+    ]
+    .iter()
+    .enumerate()
+    .map(|(i, &(_, p, n))| ProbePoint {
+        line: i + 1,
+        position: p * 0.001,
+        normal: n,
+    })
+    .collect();
+    let labels = [
+        "ceiling beside the light",
+        "floor corner",
+        "floor corner",
+        "floor corner, in the tall block's shadow",
+        "floor corner",
+    ];
+    let tol = 1e-3 * solved.mesh.scene_diagonal;
+    let solution = probe_solution(&solved.mesh, &solved.solution, &points, tol);
+    let paths = analytic::paths(size, 65536);
+    let reference = probe_reference(&Reference::new(&solved.mesh, 1), &points, tol, paths);
+    *s += "\n## The Cornell box's ceiling beside the light and the floor's corners\n\n";
+    writeln!(
+        s,
+        "Made here (`ceiling_table` in the example); `cornell_box::cornell_box_renders_plausibly_without_leaks` asserts the ordering that is physically true. Luminance irradiance, W/m²; the solution is `scenes/cornell-box.ron` {}; reference {paths} paths.\n",
+        if size == Size::Quick {
+            "on a uniform mesh (quick)"
+        } else {
+            "as shipped (adaptive meshing, the pipeline's default)"
+        }
+    )
+    .unwrap();
+    // Σ_c w_c σ_c bounds the luminance's σ whatever the channels' correlation.
+    *s += "| point (mm) | reference ± σ (bound) | solution |\n|---|---|---|\n";
+    for ((label, sol), reference) in labels.iter().zip(&solution).zip(&reference) {
+        let p = sol.point.position * 1000.0;
+        let (Some(e), Some(r), Some(se)) =
+            (sol.irradiance, reference.irradiance, reference.std_error)
+        else {
+            return Err(format!("{label} at {p} mm is not on a surface"));
+        };
+        writeln!(
+            s,
+            "| {label} ({:.0}, {:.1}, {:.0}) | {:.3} ± {:.3} | {:.3} |",
+            p.x,
+            p.y,
+            p.z,
+            luminance(r),
+            luminance(se),
+            luminance(e)
+        )
+        .unwrap();
+    }
+    Ok(())
+}
