@@ -1,7 +1,8 @@
 //! 4. High reflectance: the furnace at ρ = 0.95 and 0.99. Progressive
 //!    refinement (Southwell relaxation) needs about ln(residual)/ln(1 − (1 − ρ)/6)
-//!    shots in a six-patch box: the tests pin the shot counts, the converged
-//!    furnace value, and the shot limit.
+//!    shots in a six-patch box (an upper bound: `southwell_shots`): the tests
+//!    bound the shot counts by it, and check the converged furnace value and
+//!    the shot limit.
 
 use crate::common::{scene_text, solve};
 use crate::support::{patch_mean, scene};
@@ -27,6 +28,30 @@ struct Outcome {
     worst_with_ambient: f64,
     /// Relative error of the area-mean E without ambient.
     mean_without_ambient: f64,
+    /// Lost power / emitted (red channel).
+    lost: f64,
+    /// Patches in the box (each a face: the Southwell bound's n).
+    patches: usize,
+}
+
+/// Most shots Southwell relaxation can need in a closed box of `n` flat
+/// patches that all start unshot: the shooter holds the most unshot power P ≥
+/// U/n; a flat patch sees none of itself, so what it sends lands on the
+/// others, where a fraction ρ of what they receive becomes unshot again. A
+/// shot that delivers exactly what it sends leaves U ← U − (1 − ρ)·P ≤
+/// U·(1 − (1 − ρ)/n). The estimator's quadrature makes a shot deliver a
+/// little more or less than it sends (`lost`, O(h²): docs/accuracy.md); what
+/// is delivered beyond what was sent, summed over the shots, is δ of the
+/// emitted power, and adds at most ρ·δ to the unshot fraction. Starting from 1,
+/// the fraction is then below `residual` after at most
+/// ⌈ln(residual − ρδ)/ln(1 − (1 − ρ)/n)⌉ shots. δ is taken as the run's net
+/// over-delivery, −lost/emitted when lost < 0: exact if every shot errs the
+/// same way, which the box's six identical faces suggest but which is not
+/// checked shot by shot.
+fn southwell_shots(rho: f64, n: usize, residual: f64, over_delivered: f64) -> usize {
+    let floor = residual - rho * over_delivered.max(0.0);
+    assert!(floor > 0.0, "over-delivery {over_delivered} ≥ the residual");
+    (floor.ln() / (1.0 - (1.0 - rho) / n as f64).ln()).ceil() as usize
 }
 
 fn run(rho: f64, extra_solver: &str) -> Outcome {
@@ -53,28 +78,49 @@ fn run(rho: f64, extra_solver: &str) -> Outcome {
         unshot: s.unshot_fraction,
         worst_with_ambient: worst,
         mean_without_ambient: (mean.x as f64 - expected) / expected,
+        lost: s.lost_power[0] / s.emitted_power[0],
+        patches: mesh.patches.len(),
     }
 }
 
 #[test]
 fn furnace_converges_at_rho_095_and_099() {
-    for (rho, max_expected_shots) in [(0.95, 1200), (0.99, 6000)] {
+    let residual = 1e-3; // bright-box.ron's
+    for rho in [0.95, 0.99] {
         let o = run(rho, "");
+        let bound = southwell_shots(rho, o.patches, residual, -o.lost);
         println!(
-            "ρ = {rho}: {} shots ({:?}), unshot {:.2e}, worst vertex B error with ambient {:.3} %, mean E without ambient {:+.3} %",
+            "ρ = {rho}: {} shots ({:?}; Southwell bound {bound} for {} patches), unshot {:.2e}, lost {:+.2e}, worst vertex B error with ambient {:.3} %, mean E without ambient {:+.3} %",
             o.shots,
             o.stop,
+            o.patches,
             o.unshot,
+            o.lost,
             100.0 * o.worst_with_ambient,
             100.0 * o.mean_without_ambient
         );
         assert_eq!(o.stop, StopReason::Converged);
-        assert!(o.unshot < 1e-3);
-        assert!(o.shots <= max_expected_shots, "{} shots", o.shots);
+        assert!(o.unshot < residual);
+        assert_eq!(o.patches, 6, "the box's six faces");
+        assert!(o.shots <= bound, "{} shots, bound {bound}", o.shots);
+        // The CIE criterion (0.5 %) on a field that is uniform: what is left is
+        // the estimator's power closure.
         assert!(o.worst_with_ambient < 0.005, "{}", o.worst_with_ambient);
-        // Without the ambient term the solution is short by the unshot fraction
-        // (it is what would still be reflected), plus quadrature.
-        assert!(o.mean_without_ambient < 0.0 && o.mean_without_ambient > -(1e-3 + 2e-3));
+        // Without the ambient term the mean is short by what is still unshot
+        // and what was lost: absorbed = (1 − ρ)·Σ w·E = emitted − unshot − lost,
+        // so the relative error is −(unshot + lost)/emitted exactly
+        // (bookkeeping; f32 vertex values summed in f64: 1e-5). The physics in
+        // it is the loss, held to the closed-box bound |lost| < 1e-3 of the
+        // emitted power that docs/testing.md states for closed boxes (a
+        // project bound, not derived here; measured −4.3e-4 and −8.0e-4).
+        assert!(
+            (o.mean_without_ambient + o.unshot + o.lost).abs() < 1e-5,
+            "{} vs −({} + {})",
+            o.mean_without_ambient,
+            o.unshot,
+            o.lost
+        );
+        assert!(o.lost.abs() < 1e-3, "lost {}", o.lost);
     }
 }
 
@@ -158,12 +204,21 @@ fn overshooting_at_rho_09() {
             reference.stats.shots,
             100.0 * worst
         );
-        // Measured: 0.11 % plain (it shares its first 273 shots with the
-        // reference), 1.1 % overshooting: below the 2.6 % seed-to-seed noise.
+        // Not derived (docs/stability.md, "Bounds"): measured 0.11 % plain (it
+        // shares its first 273 shots with the reference) and 1.1 %
+        // overshooting; 2 % was set between that and the 2.6 % a solve with
+        // another seed differs by, which is one sample of the jitter noise,
+        // not a σ. A derived bound would be k·σ of that noise over several
+        // seeds; until then this only catches overshooting going badly wrong.
         assert!(worst < 0.02, "{worst}");
         room_shots[k] = st.shots;
     }
-    // Overshooting cuts the shot count by a third or more at ρ = 0.9.
+    // Overshooting cuts the shot count by a third or more at ρ = 0.9. Not
+    // derived: it is the gain claimed in docs/stability.md, and the furnace's
+    // measured gain (200 → 133 shots, 33.5 %) is just above it; the Southwell
+    // bound above says how many shots plain shooting may need, nothing about
+    // what overshooting saves. A failure here means the gain fell below the
+    // claim, not that a result is wrong.
     assert!(3 * furnace_shots[1] < 2 * furnace_shots[0]);
     assert!(3 * room_shots[1] < 2 * room_shots[0]);
 }

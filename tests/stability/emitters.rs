@@ -69,11 +69,15 @@ fn tiny_and_large_emitters_match_the_closed_form_close_up() {
                 "near field h = 0.1 ({rule}), {name}: on axis {on_axis:.4} W/m², worst vertex error vs closed form {:.3} %",
                 100.0 * err
             );
-            // Finding: the disk rule fails off-axis under the tiny emitter
-            // (25 % measured): a 0.1 m emitter meshed at 0.05 m has only 2 × 2
-            // source cells (cells never outnumber the shooter's elements), and
-            // beyond 4 √ΔA = 0.2 m one disk sample per 0.05 m cell misjudges the
-            // steep cos θ·cos θ'/r² field. The exact rule holds (0.07 %).
+            // Finding: the disk rule fails off-axis in the near field (large
+            // emitter 15.6 %, tiny 2.5 % measured at 2f28038; the tiny one read
+            // 25 % when an emitter's source cells were capped at its 2 × 2
+            // elements, before emitters shot with their full `shooter_cells`):
+            // beyond 4 √ΔA one disk sample per cell misjudges the steep
+            // cos θ·cos θ'/r² field. The exact rule holds (≤ 0.11 %).
+            // Exact: the catalogue's 2 % target. Disk: **not derived**, a pin
+            // set above the measured failure that only catches it growing
+            // (docs/stability.md, "Bounds").
             let bound = if rule == "Exact" { 0.02 } else { 0.30 };
             assert!(err < bound, "{rule} {name}: {err}");
         }

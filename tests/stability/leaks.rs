@@ -91,7 +91,10 @@ fn partition_blocks_floor_and_ceiling_with_and_without_straddling() {
                 // cells whose samples lie past the partition, so the leak is
                 // re-emitted into the dark room: 1.9 % of the lit level, 3
                 // elements deep. Remedy: split receivers where geometry crosses
-                // them (docs/stability.md).
+                // them (docs/stability.md). The 5 % and 6 elements are **not
+                // derived**: pins set above the measured failure (1.9 %, 3.0
+                // elements) that only catch it growing (docs/stability.md,
+                // "Bounds"); no bound follows until the remedy exists.
                 assert!(l.deep < 0.05, "{label} {surface}: {}", l.deep);
                 assert!(
                     l.width <= 6.0,

@@ -44,6 +44,12 @@ fn duplicates_dropped_partial_overlaps_and_back_to_back_faces_counted_as_surface
         let floor = irradiance(&mesh, &solution, p, Vec3::Y);
         let d = ((rug.x - floor.x) / floor.x).abs();
         worst = worst.max(d);
+        // Not derived: the rug and the floor have their own element grids,
+        // so each is its own linear interpolant of the same field and they
+        // differ by up to the sum of two interpolation errors, which is not
+        // bounded here; 2 % is a margin over the measured 0.44 %
+        // (docs/stability.md, "Bounds"). What cannot happen within it is
+        // shadowing: the rug would put the floor under it at 0.
         assert!(d < 0.02, "rug {rug} vs floor {floor} at {p}");
     }
     println!(

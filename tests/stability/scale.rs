@@ -46,6 +46,11 @@ fn a_scene_scaled_by_1e_3_or_1e2_gives_the_same_irradiance() {
             "scale {s}: {} shots, worst vertex irradiance difference {:.2e} of the mean",
             sol.stats.shots, worst
         );
+        // Not derived: scaling by 1e-3 or 1e2 (not powers of two) rounds every
+        // coordinate anew, which moves jittered samples by an ulp and can
+        // flip a sample's visibility at an edge, so no f32 bound follows;
+        // 1e-3 is 20× the measured 5e-5, far below the 1.34 × the mean the
+        // BVH's absolute epsilon gave (docs/stability.md, "Bounds").
         assert!(worst < 1e-3, "scale {s}: {worst}");
     }
 }
@@ -86,7 +91,9 @@ fn millimetre_die_in_a_100_m_hall() {
         );
         assert_eq!(bottom, 0.0, "the die's bottom faces the floor");
         // The floor value is interpolated between vertices 5.3 m apart, which
-        // reads the curved field 1.5 % low there; the die's own vertices are exact.
+        // reads the curved field 1.5 % low there; the die's own vertices are
+        // exact. The 3 % is a margin over that measured 1.5 %, not derived
+        // (docs/stability.md, "Bounds"); the scale check is the next one.
         assert!(
             (top / floor - 1.0).abs() < 0.03,
             "the die's top sees what the floor sees"

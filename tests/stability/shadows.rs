@@ -85,8 +85,16 @@ fn thin_occluder_shadow_is_kept_as_far_as_the_element_size_allows() {
                 "thin occluder ({rule}), element = {factor} × umbra: shallowest shadow over 8 placements {:.3}, worst loss vs prediction {:.3}",
                 worst_measured, worst_gap
             );
-            // One shadow ray per source cell (8 cells across the panel) in the
-            // penumbra: at most about one cell's share, 1/8, is misjudged.
+            // Derived: an emitter shoots with its full `shooter_cells` (64:
+            // 8 × 8 on the square panel), one shadow ray per cell. Seen from a
+            // penumbra vertex only one edge of the strip's shadow band crosses
+            // the panel (the band is 2 m wide in panel coordinates, the panel
+            // 0.2 m), so one column of cells is partly hidden and judged all or
+            // nothing: at most that column's share of the vertex's light is
+            // misjudged. The columns' shares differ by the cos θ·cos θ'/r²
+            // weights across the panel, ≤ 11 % from the floor's far edge
+            // (θ from 0.20 to 0.29 rad at 2 m), so the share is ≤ 1.11/8 =
+            // 0.139 < 0.15. Measured ≤ 0.013 (at 2 × umbra, both rules).
             assert!(
                 worst_gap < 0.15,
                 "{rule}, h = {factor} umbra: lost {worst_gap}"

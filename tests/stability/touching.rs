@@ -64,6 +64,10 @@ fn shared_edge_factors_within_two_percent_for_both_rules() {
                 "shared edge {x},{y},{z} ({rule}): F = {f:.6} vs {expected:.6} ({:+.3} %)",
                 100.0 * e
             );
+            // 2 % is the catalogue's target (issue 4), not a derived bound: the
+            // patch mean of the interpolated field near a shared edge, where
+            // ∂E/∂y diverges logarithmically, has no error bound we derived.
+            // Measured ≤ 0.14 % (Exact), 0.86 % (Disk).
             assert!(
                 f.is_finite() && e.abs() < 0.02,
                 "{rule} {x},{y},{z}: {f} vs {expected}"
@@ -90,7 +94,9 @@ fn shared_corner_factor_within_two_percent_for_both_rules() {
         // Finding: the disk rule fails here (−3.3 % measured): the shared corner's
         // factor comes from source cells 4–8 √ΔA away, beyond DISK_RATIO, where the
         // disk estimate of a cell seen at grazing angles reads low. The exact
-        // rule holds (+0.12 %).
+        // rule holds (+0.12 %). Exact: the 2 % target. Disk: **not derived**, a
+        // pin on a known failure set above the measured −3.3 %: it only catches
+        // the failure growing (docs/stability.md, "Bounds").
         let bound = if rule == "Exact" { 0.02 } else { 0.05 };
         assert!(
             f.is_finite() && e.abs() < bound,
@@ -150,9 +156,14 @@ fn no_spike_along_the_shared_edge() {
             100.0 * worst_edge,
             100.0 * worst_step
         );
+        // The 2 % target (measured 0.03 %); the 0.5 bound above is derived
+        // (a point at the foot of a unit-radiosity wall sees at most half its
+        // hemisphere's projected solid angle filled).
         assert!(worst_edge < 0.02, "{rule}: {worst_edge}");
         // The disk rule's ratio error (2.4 % measured) comes from the row next to
         // the edge, not the edge itself: no spike, but a 2 % dip one row in.
+        // Exact: the 2 % target (measured 0.02 %). Disk: **not derived**, a pin
+        // set above the measured 2.4 %.
         let bound = if rule == "Exact" { 0.02 } else { 0.04 };
         assert!(worst_step < bound, "{rule}: {worst_step}");
     }
