@@ -388,6 +388,8 @@ fn cornell_tables(size: Size, s: &mut String) -> Result<(), String> {
     )
     .unwrap();
 
+    indirect_deficit(size, &base, h0, &rows, s)?;
+
     // The sweep: the same reference, other element sizes and estimators.
     let points =
         read_points(Path::new("docs/cornell-probe-points.csv")).map_err(|e| e.to_string())?;
@@ -446,6 +448,84 @@ fn cornell_tables(size: Size, s: &mut String) -> Result<(), String> {
     Ok(())
 }
 
+/// The solver's indirect deficit at the 20 points: the direct part split off
+/// by a black copy of the box (every reflectance 0), solved and gathered the
+/// same way, so indirect = E − E_black for the solver and for the reference.
+/// The figure behind the measured part of `analytic::ALLOWANCE`.
+fn indirect_deficit(
+    size: Size,
+    base: &Scene,
+    h0: f32,
+    rows: &[analytic::ProbeRow],
+    s: &mut String,
+) -> Result<(), String> {
+    let mut black = base.clone();
+    for m in &mut black.materials {
+        m.reflectance = Vec3::ZERO;
+    }
+    black.element_size = h0;
+    let points =
+        read_points(Path::new("docs/cornell-probe-points.csv")).map_err(|e| e.to_string())?;
+    let mesh = Mesh::build(&black, h0).map_err(|e| e.to_string())?;
+    let caster = RayCaster::new(&mesh);
+    let sol = ProgressiveSolver::new(&mesh, &caster, &black.solver)
+        .map_err(|e| e.to_string())?
+        .run(|_| true);
+    let tol = 1e-3 * mesh.scene_diagonal;
+    let direct = probe_solution(&mesh, &sol, &points, tol);
+    let paths = analytic::paths(size, 16384);
+    let direct_ref = probe_reference(&Reference::new(&mesh, 1), &points, tol, paths);
+    *s += "\n### The solver's indirect deficit\n\n";
+    writeln!(
+        s,
+        "Made here (`indirect_deficit` in the example; not asserted): the same 20 points on a black copy of the box (every reflectance 0, the same uniform {} mm mesh; reference {paths} paths) give the direct light alone, so indirect = E − E_black for the solver and for the reference. Red channel; σ combines both reference runs. `analytic::ALLOWANCE` (2.5 % of E) counts the worst deficit × indirect share as measured, not derived.\n",
+        1000.0 * h0
+    )
+    .unwrap();
+    *s += "| point (m) | direct: solver / ref − 1 | indirect share of E | indirect: solver / ref − 1 ± σ | × share (of E) |\n|---|---|---|---|---|\n";
+    let mut worst_of_e = 0.0f32;
+    let mut worst_direct = 0.0f32;
+    for ((r, d), dr) in rows.iter().zip(&direct).zip(&direct_ref) {
+        let (Some(ds), Some(de), Some(dse)) = (d.irradiance, dr.irradiance, dr.std_error) else {
+            return Err(format!(
+                "{} is not on the black box's surface",
+                fmt_point(r.position)
+            ));
+        };
+        let (es, er, ese) = (r.solver.x, r.reference.x, r.se.x);
+        let (is, ir) = (es - ds.x, er - de.x);
+        let sigma = (ese * ese + dse.x * dse.x).sqrt() / ir;
+        let deficit = is / ir - 1.0;
+        let share = ir / er;
+        worst_of_e = worst_of_e.max((deficit * share).abs());
+        // The ceiling's points see no part of the lamp: no direct light.
+        let direct = if de.x > 0.0 {
+            worst_direct = worst_direct.max((ds.x / de.x - 1.0).abs());
+            format!("{:+.2} %", 100.0 * (ds.x / de.x - 1.0))
+        } else {
+            format!("none (solver {:.1e})", ds.x)
+        };
+        writeln!(
+            s,
+            "| {} | {direct} | {:.0} % | {:+.1} % ± {:.1} % | {:+.2} % |",
+            fmt_point(r.position),
+            100.0 * share,
+            100.0 * deficit,
+            100.0 * sigma,
+            100.0 * deficit * share
+        )
+        .unwrap();
+    }
+    writeln!(
+        s,
+        "\nWorst |deficit × share| {:.2} % of E; worst direct-only difference {:.2} % (the direct light's interpolation and the reference's noise).",
+        100.0 * worst_of_e,
+        100.0 * worst_direct
+    )
+    .unwrap();
+    Ok(())
+}
+
 fn chart_table(csv: &str, path: &Path, s: &mut String) -> Result<(), String> {
     *s += "\n## Speed against accuracy: `diffusor chart`\n\n";
     writeln!(
@@ -501,17 +581,23 @@ fn chart_table(csv: &str, path: &Path, s: &mut String) -> Result<(), String> {
 }
 
 fn metering_table(size: Size, s: &mut String) -> Result<(), String> {
-    let _ = size; // the room is small already: the same in both modes
     *s += "\n## Metering baselines side by side\n\n";
     *s += "`metering_baselines::mean_display`, asserted by `incident_metering_keeps_coal_dark_and_reflected_metering_does_not` (incident ratio < 0.4, mean within 10 %). Mean display luminance over the covered pixels of the coal (ρ = 0.2) and snow (ρ = 0.9) room:\n\n";
     *s += "| mode | coal | snow | coal / snow |\n|---|---|---|---|\n";
-    for (label, mode) in [
+    let modes = [
         ("incident (default)", "Incident"),
         ("mean value", "Mean"),
         ("log-average (Reinhard, key 0.18)", "LogAverage"),
         ("Ward 1994", "Ward"),
         ("fixed 0.5", "Fixed(0.5)"),
-    ] {
+    ];
+    // Two renders a mode: quick keeps the two the test asserts on.
+    let modes = if size == Size::Quick {
+        &modes[..2]
+    } else {
+        &modes[..]
+    };
+    for &(label, mode) in modes {
         let (coal, snow) = (
             metering_baselines::mean_display(0.2, mode),
             metering_baselines::mean_display(0.9, mode),
