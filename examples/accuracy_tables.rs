@@ -355,7 +355,7 @@ fn cornell_tables(size: Size, s: &mut String) -> Result<(), String> {
         worst = worst.min(es / er - 1.0);
         for c in 0..3 {
             let d = (r.solver[c] - r.reference[c]).abs();
-            let allowed = 4.0 * r.se[c] + 0.025 * r.reference[c];
+            let allowed = 4.0 * r.se[c] + analytic::ALLOWANCE * r.reference[c];
             worst_allowance = worst_allowance.max(d / allowed);
         }
         writeln!(

@@ -672,12 +672,16 @@ fn reference_and_solver_agree_in_the_cornell_box() {
 /// The solver's own error allowance at the Cornell probe points, as a fraction
 /// of E (docs/accuracy.md). Derived: linear interpolation of the direct light,
 /// h²/(2d²) ≤ 0.65 % at the point nearest the light (h = 0.025 m, d = 0.22 m).
-/// **Measured, not derived**: the solver's indirect deficit, 2–4 % of the
-/// indirect part (a black copy of the scene splits the direct part off), which
-/// is ≤ 40 % of E at these points (≤ 1.6 % of E); the remaining 0.25 % is
-/// margin. The shipped default pipeline's test (`default_pipeline.rs`) has a
-/// fully derived bound instead.
-const ALLOWANCE: f32 = 0.025;
+/// **Measured, not derived**: the solver's indirect deficit, taken as 1.6 %
+/// of E (2–4 % of the indirect part at three points, times "≤ 40 % of E
+/// indirect"); the remaining 0.25 % is margin. That argument does not hold
+/// at every point: the ceiling's four points are lit only indirectly, and
+/// regenerated at all 20 (docs/accuracy-tables.md, "The solver's indirect
+/// deficit") the deficit × indirect share reaches 2.4 % of E (−2.4 % ± 1.6 %
+/// at a ceiling point), inside the 4 σ_ref the bound adds. Left as it was
+/// (not re-fitted to today's figure); the shipped default pipeline's test
+/// (`default_pipeline.rs`) has a fully derived bound instead.
+pub const ALLOWANCE: f32 = 0.025;
 
 /// Tessellation error of the sphere identity for 15° faces. Partly measured:
 /// the flat-face deviation from A_j/(4πR'²) is measured at 0.65 % for 7.5°
