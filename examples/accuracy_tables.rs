@@ -619,7 +619,7 @@ fn ceiling_table(size: Size, s: &mut String) -> Result<(), String> {
         scene.meshing.mode = MeshingMode::Uniform;
     }
     let solved = diffusor::pipeline::solve(&scene, |_| true).map_err(|e| e.to_string())?;
-    let points: Vec<ProbePoint> = [
+    let places = [
         (
             "ceiling beside the light",
             Vec3::new(278.0, 548.8, 210.0),
@@ -633,22 +633,18 @@ fn ceiling_table(size: Size, s: &mut String) -> Result<(), String> {
             Vec3::Y,
         ),
         ("floor corner", Vec3::new(15.0, 0.0, 545.0), Vec3::Y),
-    ]
-    .iter()
-    .enumerate()
-    .map(|(i, &(_, p, n))| ProbePoint {
-        line: i + 1,
-        position: p * 0.001,
-        normal: n,
-    })
-    .collect();
-    let labels = [
-        "ceiling beside the light",
-        "floor corner",
-        "floor corner",
-        "floor corner, in the tall block's shadow",
-        "floor corner",
     ];
+    // Millimetres in the table, metres in the scene.
+    let points: Vec<ProbePoint> = places
+        .iter()
+        .enumerate()
+        .map(|(i, &(_, p, n))| ProbePoint {
+            line: i + 1,
+            position: p * 0.001,
+            normal: n,
+        })
+        .collect();
+    let labels = places.map(|p| p.0);
     let tol = 1e-3 * solved.mesh.scene_diagonal;
     let solution = probe_solution(&solved.mesh, &solved.solution, &points, tol);
     let paths = analytic::paths(size, 65536);
