@@ -24,7 +24,7 @@
 
 use crate::form_factor::point_light;
 use crate::lambert;
-use crate::mesh::{Mesh, RECEIVER_LIFT};
+use crate::mesh::{Mesh, RECEIVER_LIFT, projection};
 use crate::random;
 use crate::ray_caster::RayCaster;
 use crate::sampling::{Frame, cosine_hemisphere};
@@ -52,6 +52,11 @@ pub struct FinalGather<'a> {
     mesh: &'a Mesh,
     caster: &'a RayCaster,
     solution: &'a Solution,
+    /// The solution's irradiance as the indirect rays read it: L2-projected
+    /// ([`projection`]: linear, so a mix of light groups gathers as the sum
+    /// of its parts), so that a hemisphere of reads averages to the power
+    /// the surfaces carry rather than to the chords between point values.
+    indirect_irradiance: Vec<Vec3>,
     settings: GatherSettings,
     seed: u64,
     emitters: Vec<u32>,
@@ -77,6 +82,7 @@ impl<'a> FinalGather<'a> {
             mesh,
             caster,
             solution,
+            indirect_irradiance: projection::projected_all(mesh, &solution.irradiance, &[]),
             settings,
             seed,
             emitters,
@@ -236,7 +242,7 @@ impl<'a> FinalGather<'a> {
                     let rho = self.mesh.patches[h.patch as usize].reflectance;
                     let e = self
                         .mesh
-                        .value_at(h.piece, h.point, |v| self.solution.irradiance[v as usize])
+                        .value_at(h.piece, h.point, |v| self.indirect_irradiance[v as usize])
                         + self.solution.ambient;
                     return (rho * e / PI, Vec3::ZERO);
                 }

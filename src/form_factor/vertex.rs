@@ -535,7 +535,6 @@ impl FormFactorEstimator for SourceToVertex {
         } else {
             self.distribute_every_vertex(shot, mesh, caster, &reachable, out);
         }
-        self.integrate_shared_edges(shot, mesh, caster, &reachable, out);
     }
 }
 
@@ -565,118 +564,6 @@ impl SourceToVertex {
 }
 
 impl SourceToVertex {
-    /// The receiver vertices that lie on an edge the shooter shares with their
-    /// piece (a concave corner: floor and wall), each with the inward unit
-    /// direction across its piece, perpendicular to the edge, and the length
-    /// of its element along it, metres.
-    fn shared_edge_vertices(shot: &Shot, mesh: &Mesh, reachable: &[bool]) -> Vec<(u32, Vec3, f32)> {
-        let shooter = &mesh.patches[shot.patch as usize];
-        let sources = &mesh.pieces[shooter.pieces.start as usize..shooter.pieces.end as usize];
-        let tolerance = 1e-5 * mesh.scene_diagonal;
-        let mut found = Vec::new();
-        for (r, piece) in mesh.pieces.iter().enumerate() {
-            if !reachable[r] {
-                continue;
-            }
-            let (w, h) = (piece.nu << piece.max_level, piece.nv << piece.max_level);
-            for source in sources {
-                // Only planes at an angle meet along an edge the receiver sees.
-                let across = source.normal - source.normal.dot(piece.normal) * piece.normal;
-                if across.length() < 0.1 {
-                    continue;
-                }
-                let t = across.normalize();
-                for v in piece.first_vertex..piece.first_vertex + piece.vertex_count() {
-                    let vertex = &mesh.vertices[v as usize];
-                    let (x, y) = ((vertex.node >> 32) as u32, vertex.node as u32);
-                    // Inside the piece, or at one of its corners, where a
-                    // second surface bends the light along the edge too.
-                    let on_u = x == 0 || x == w;
-                    let on_v = y == 0 || y == h;
-                    if on_u == on_v {
-                        continue;
-                    }
-                    let p = vertex.position;
-                    if source.normal.dot(p - source.corners[0]).abs() > tolerance {
-                        continue;
-                    }
-                    let uv = source.parameters(p);
-                    if source.point(uv.x, uv.y).distance(p) > tolerance {
-                        continue;
-                    }
-                    let inside = p + t * (1e-3 * piece.corners[0].distance(piece.corners[2]));
-                    let (leaf, _, _) = mesh.leaf_at(r as u32, piece.parameters(inside));
-                    let element = &mesh.elements[leaf as usize];
-                    let length = element
-                        .vertices
-                        .iter()
-                        .map(|&c| (mesh.vertices[c as usize].position - p).dot(t))
-                        .fold(0.0f32, f32::max);
-                    if length > tolerance {
-                        found.push((v, t, length));
-                    }
-                }
-            }
-        }
-        found
-    }
-
-    /// Where a receiver's piece meets the shooter along an edge, the
-    /// irradiance across the first element is not the chord between its
-    /// vertices: with the shooter's radiosity varying towards the edge it
-    /// goes as d·ln d from it (a wall's light rising from a floor's corner),
-    /// whose slope at the edge is infinite, and the trapezoid rule misses a
-    /// share of the first element's power that falls only as h² ln h — the
-    /// largest error of a coarse mesh's indirect light (docs/performance.md,
-    /// "Shared edges"). So the edge vertex takes the value that makes the
-    /// element's chord integrate as Simpson's rule over E(0), E(h/2), E(h)
-    /// does: (E₀ + 4E_{h/2} − 2E_h)/3, kept within [0, max of the three].
-    fn integrate_shared_edges(
-        &self,
-        shot: &Shot,
-        mesh: &Mesh,
-        caster: &RayCaster,
-        reachable: &[bool],
-        out: &mut [Vec3],
-    ) {
-        let edges = Self::shared_edge_vertices(shot, mesh, reachable);
-        let values: Vec<(u32, Vec3, u64)> = edges
-            .par_iter()
-            .map_init(EdgeCache::default, |cache, &(v, t, length)| {
-                let vertex = &mesh.vertices[v as usize];
-                let p = vertex.position;
-                let e0 = out[v as usize];
-                let (half, r1) = self.point_irradiance(
-                    shot,
-                    mesh,
-                    caster,
-                    reachable,
-                    vertex.piece,
-                    p + 0.5 * length * t,
-                    cache,
-                );
-                let (far, r2) = self.point_irradiance(
-                    shot,
-                    mesh,
-                    caster,
-                    reachable,
-                    vertex.piece,
-                    p + length * t,
-                    cache,
-                );
-                let simpson = (e0 + 4.0 * half - 2.0 * far) / 3.0;
-                let top = e0.max(half).max(far);
-                (v, simpson.clamp(Vec3::ZERO, top.max(Vec3::ZERO)), r1 + r2)
-            })
-            .collect();
-        let mut rays = 0;
-        for (v, e, r) in values {
-            out[v as usize] = e;
-            rays += r;
-        }
-        caster.count_rays(rays);
-    }
-
     /// [`FormFactorEstimator::distribute`] with [`CoarseVisibility`].
     fn distribute_coarse(
         &self,
@@ -854,19 +741,10 @@ mod tests {
             far_field: FarFieldRule::Exact,
             visibility_stride: stride,
         };
-        // The rays of the visibility pass alone: the shared-edge pass after
-        // it casts the same rays whatever the stride.
-        let reachable = SourceToVertex::reachable(&shot, &mesh);
         let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
         caster.take_ray_count();
-        if stride > 1 {
-            estimator.distribute_coarse(&shot, &mesh, &caster, &reachable, &mut out);
-        } else {
-            estimator.distribute_every_vertex(&shot, &mesh, &caster, &reachable, &mut out);
-        }
-        let rays = caster.take_ray_count();
         estimator.distribute(&shot, &mesh, &caster, &mut out);
-        (out, rays)
+        (out, caster.take_ray_count())
     }
 
     #[test]

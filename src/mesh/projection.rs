@@ -25,11 +25,14 @@
 //!
 //! The correction is taken only where its derivation holds: at vertices
 //! inside a piece whose incident elements are plain (no T-vertex fan) and of
-//! one level, so the triangles around them are of one size. It is limited by
-//! minmod over the vertex and its neighbours: across a shadow edge the
-//! corrections of neighbouring vertices change sign and the limiter drops
-//! them (a step has no curvature to recover, and its overshoot would be a
-//! ring around every shadow). No value changes sign.
+//! one level, so the triangles around them are of one size. It is linear in
+//! the values, so the projection of a sum is the sum of the projections: the
+//! solver books every shot's power through it (`solve`), and the books of a
+//! sum of shots are the sum of the shots' books. Beside a shadow edge it
+//! rings by up to 1/12 of the step, both ways, moving no power (the columns
+//! of M − W sum to zero): what a shot or a gather integrates over it is
+//! unchanged, which is what the projection is for; the solution shown keeps
+//! its point values.
 
 use super::Mesh;
 use glam::Vec3;
@@ -50,9 +53,18 @@ pub fn projected(mesh: &Mesh, pieces: Range<u32>, point: &[Vec3], hidden: &[bool
     }
     let first = mesh.pieces[pieces.start as usize].first_vertex;
     for p in pieces {
-        project_piece(mesh, p, first, point, hidden, true, &mut out);
+        project_piece(mesh, p, first, point, hidden, Correction::Linear, &mut out);
     }
     out
+}
+
+/// Which correction [`project_piece`] applies.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Correction {
+    /// As derived, linear in the values.
+    Linear,
+    /// None: only the hidden vertices are filled.
+    None,
 }
 
 /// `point` with only the hidden vertices filled (no correction): the
@@ -60,7 +72,7 @@ pub fn projected(mesh: &Mesh, pieces: Range<u32>, point: &[Vec3], hidden: &[bool
 pub fn filled_hidden(mesh: &Mesh, point: &[Vec3], hidden: &[bool]) -> Vec<Vec3> {
     let mut out = point.to_vec();
     for p in 0..mesh.pieces.len() as u32 {
-        project_piece(mesh, p, 0, point, hidden, false, &mut out);
+        project_piece(mesh, p, 0, point, hidden, Correction::None, &mut out);
     }
     out
 }
@@ -96,7 +108,7 @@ fn project_piece(
     first: u32,
     point: &[Vec3],
     hidden: &[bool],
-    correct: bool,
+    mode: Correction,
     out: &mut [Vec3],
 ) {
     let piece = &mesh.pieces[p as usize];
@@ -199,7 +211,7 @@ fn project_piece(
             let (x, y) = ((key >> 32) as u32, key as u32);
             let inside = x > 0 && y > 0 && x < w && y < h;
             let plain = !r.fan && r.levels.0 == r.levels.1 && !is_hidden(base + k as u32);
-            (correct && inside && plain && r.weight > 0.0).then(|| {
+            (mode != Correction::None && inside && plain && r.weight > 0.0).then(|| {
                 // Less the linear part, which a skewed ring (a trapezoid
                 // piece's grid) would otherwise read as curvature.
                 let linear = Vec3::from_array(std::array::from_fn(|ch| {
@@ -209,46 +221,9 @@ fn project_piece(
             })
         })
         .collect();
-    // Minmod over each vertex's neighbours that take a correction.
-    let mut limited: Vec<Option<Vec3>> = correction.clone();
-    for e in elements {
-        for t in mesh.elements[e as usize].triangles().as_slice() {
-            for k in 0..3 {
-                let i = local(t[k]);
-                for j in [local(t[(k + 1) % 3]), local(t[(k + 2) % 3])] {
-                    if let (Some(m), Some(c)) = (limited[i], correction[j]) {
-                        limited[i] = Some(minmod(m, c));
-                    }
-                }
-            }
-        }
+    for (k, c) in correction.iter().enumerate() {
+        out[(base - first) as usize + k] = values[k] + c.unwrap_or(Vec3::ZERO);
     }
-    for (k, c) in limited.iter().enumerate() {
-        let e = values[k];
-        // A correction never takes a value across zero.
-        out[(base - first) as usize + k] = match c {
-            Some(c) => Vec3::select(
-                e.cmpge(Vec3::ZERO),
-                (e + *c).max(Vec3::ZERO),
-                (e + *c).min(Vec3::ZERO),
-            ),
-            None => e,
-        };
-    }
-}
-
-/// Per channel: the smaller magnitude when both have one sign, else zero.
-fn minmod(a: Vec3, b: Vec3) -> Vec3 {
-    let m = |a: f32, b: f32| {
-        if a * b <= 0.0 {
-            0.0
-        } else if a > 0.0 {
-            a.min(b)
-        } else {
-            a.max(b)
-        }
-    };
-    Vec3::new(m(a.x, b.x), m(a.y, b.y), m(a.z, b.z))
 }
 
 #[cfg(test)]
@@ -351,17 +326,8 @@ mod tests {
     }
 
     #[test]
-    fn a_step_is_left_alone_and_nothing_changes_sign() {
-        // A shadow edge: E = 1 for x > 0.45, else 0. The limiter drops the
-        // correction on both sides of the step; far from it E is flat.
+    fn linear_fields_are_reproduced() {
         let mesh = square(0.1);
-        let point: Vec<Vec3> = mesh
-            .vertices
-            .iter()
-            .map(|v| Vec3::splat(if v.position.x > 0.45 { 1.0 } else { 0.0 }))
-            .collect();
-        let got = projected_all(&mesh, &point, &[]);
-        assert_eq!(got, point);
         // Linear fields are reproduced exactly (no curvature).
         let linear: Vec<Vec3> = mesh
             .vertices
@@ -403,5 +369,48 @@ mod tests {
             }
         }
         assert_eq!((filled, kept), (11, 44));
+    }
+
+    #[test]
+    fn the_projection_is_linear_and_moves_no_power_off_a_step() {
+        // A step (a shadow edge) and a hump: the projection of their
+        // sum is the sum of their projections (to f32 rounding), and across
+        // the step the interior corrections sum to zero (the columns of
+        // M − W do), so only the edge rows' end terms change Σ w·E.
+        let mesh = square(0.1);
+        let step: Vec<Vec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| Vec3::splat(if v.position.x > 0.45 { 1.0 } else { 0.0 }))
+            .collect();
+        let hump: Vec<Vec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| Vec3::splat(v.position.y * (1.0 - v.position.y)))
+            .collect();
+        let sum: Vec<Vec3> = step.iter().zip(&hump).map(|(a, b)| *a + *b).collect();
+        let (ps, ph, psum) = (
+            projected_all(&mesh, &step, &[]),
+            projected_all(&mesh, &hump, &[]),
+            projected_all(&mesh, &sum, &[]),
+        );
+        for k in 0..sum.len() {
+            assert!(
+                (psum[k] - ps[k] - ph[k]).abs().max_element() < 1e-6,
+                "vertex {k}"
+            );
+        }
+        // The step rings: below 0 on its dark side, above 1 on its lit one,
+        // by at most 1/12 of the step.
+        assert!(ps.iter().any(|e| e.x < 0.0) && ps.iter().any(|e| e.x > 1.0));
+        assert!(
+            ps.iter()
+                .all(|e| e.x >= -1.0 / 12.0 - 1e-6 && e.x <= 1.0 + 1.0 / 12.0 + 1e-6)
+        );
+        // Σ w·E of the step moves only by the vertices beside the step on
+        // the edge rows y = h and y = 1 − h, whose stencils reach the
+        // uncorrected edge: at most 2 rows × 2 vertices × w·(1/12).
+        let moved = (integral(&mesh, &ps) - integral(&mesh, &step)).abs();
+        assert!(moved <= 4.0 * 0.01 / 12.0 + 1e-6, "{moved}");
     }
 }

@@ -14,7 +14,7 @@
 
 use crate::mesh::Mesh;
 use crate::solve::SolverState;
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 use rayon::prelude::*;
 
 /// The vertices of `refined` that the mesh before it did not have.
@@ -28,24 +28,17 @@ pub(super) fn new_vertices(refined: &Mesh, old_to_new: &[u32]) -> Vec<u32> {
         .collect()
 }
 
-/// Sets the fresh vertices' gathered irradiance and books the difference to
-/// their interpolated values, the coarse mesh's quadrature error there (see
-/// the module docs).
-pub(super) fn book_regathered(
-    mesh: &Mesh,
-    state: &mut SolverState,
-    fresh: &[u32],
-    gathered: &[Vec3],
-) {
-    let mut found = DVec3::ZERO;
+/// Sets the fresh vertices' gathered irradiance and adds the difference to
+/// their interpolated values to ΔE too (the caller books the power it
+/// makes, the coarse mesh's quadrature error there, against `lost`: see the
+/// module docs).
+pub(super) fn book_regathered(state: &mut SolverState, fresh: &[u32], gathered: &[Vec3]) {
     for (&v, &e) in fresh.iter().zip(gathered) {
         let v = v as usize;
         let correction = e - state.irradiance[v];
         state.irradiance[v] = e;
         state.unshot[v] += correction;
-        found += correction.as_dvec3() * mesh.vertices[v].area_weight as f64;
     }
-    state.lost -= found;
 }
 
 /// The state on the refined mesh: old vertices keep their values, the `fresh`

@@ -34,7 +34,7 @@ use crate::mesh::Mesh;
 use crate::ray_caster::RayCaster;
 use crate::scene::Meshing;
 use crate::scene::{EstimatorKind, SolverSettings};
-use crate::solve::{Progress, ProgressiveSolver, Solution, SolverState, StopReason};
+use crate::solve::{Progress, ProgressiveSolver, Solution, SolverState, StopReason, booked_power};
 use glam::Vec3;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -172,14 +172,20 @@ pub fn solve(
                 });
             }
         };
+        let state_before = solver.into_state();
+        let books_before = booked_power(&mesh, settings, &state_before);
         let mut carried = carry_over(
             &mesh,
             &split.mesh,
             &split.old_to_new,
             &split.fresh,
-            solver.into_state(),
+            state_before,
         );
-        book_regathered(&split.mesh, &mut carried, &split.fresh, &split.values);
+        book_regathered(&mut carried, &split.fresh, &split.values);
+        // What the same light is booked as on the refined mesh, less what it
+        // was on the old one, comes out of `lost`: the coarse mesh's
+        // quadrature error, found now.
+        carried.lost -= booked_power(&split.mesh, settings, &carried) - books_before;
         mesh = split.mesh;
         state = Some(carried);
         // With the limit reached, the next solve is the last.

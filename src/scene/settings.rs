@@ -51,12 +51,15 @@ pub enum SourceRadiosity {
     /// trapezoid rule's chord of it (the solution still shows the point
     /// values). Taken with the `Vertex` estimator, whose vertex values are point
     /// values; the `Shooting` estimator's are basis averages already and are
-    /// read as `Interpolated`.
-    #[default]
+    /// read as `Interpolated`. Not the default: with adaptive meshing the
+    /// projection's books are not refinement-consistent (its correction is
+    /// skipped at level changes), and a closed room's `lost` doubles
+    /// (docs/performance.md, "The low bias found").
     Projected,
     /// Interpolated at the sample's own position from the vertices' point
     /// values: a wall shoots as it is lit, the chords of its curvature
     /// included.
+    #[default]
     Interpolated,
     /// The patch's area-weighted average (classic progressive refinement): right
     /// only when patches are small enough that their radiosity is uniform.

@@ -35,7 +35,7 @@ use crate::form_factor::{FormFactorEstimator, Shooting, Shot, SourceToVertex, po
 use crate::mesh::{Mesh, projection};
 use crate::random;
 use crate::ray_caster::RayCaster;
-use crate::scene::{EstimatorKind, SolverSettings};
+use crate::scene::{EstimatorKind, SolverSettings, SourceRadiosity};
 use glam::{DVec3, Vec3};
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -267,6 +267,7 @@ impl<'a> ProgressiveSolver<'a> {
                 "does not fit the mesh it is resumed on",
             ));
         }
+        let booked_unshot = solver.booked(&state.unshot).into_owned();
         for (j, patch) in mesh.patches.iter().enumerate() {
             let pending = state.emission_pending[j];
             let emission = if pending {
@@ -282,7 +283,7 @@ impl<'a> ProgressiveSolver<'a> {
                         state.unshot[v as usize],
                         mesh.vertices[v as usize].area_weight,
                     );
-                    power += rho * de.as_dvec3() * w as f64;
+                    power += rho * booked_unshot[v as usize].as_dvec3() * w as f64;
                     magnitude += rho * de.abs().as_dvec3() * w as f64;
                 }
             }
@@ -448,9 +449,10 @@ impl<'a> ProgressiveSolver<'a> {
     /// receiving patches' unshot power; returns the power received.
     fn receive(&mut self, delta: &[Vec3]) -> DVec3 {
         let mesh = self.mesh;
+        let booked = self.booked(delta);
         let mut received = DVec3::ZERO;
-        for (v, d) in delta.iter().enumerate() {
-            if *d == Vec3::ZERO {
+        for (v, (d, b)) in delta.iter().zip(booked.iter()).enumerate() {
+            if *d == Vec3::ZERO && *b == Vec3::ZERO {
                 continue;
             }
             let vertex = &mesh.vertices[v];
@@ -458,7 +460,7 @@ impl<'a> ProgressiveSolver<'a> {
             self.state.irradiance[v] += *d;
             let before = self.state.unshot[v];
             self.state.unshot[v] += *d;
-            let power = d.as_dvec3() * vertex.area_weight as f64;
+            let power = b.as_dvec3() * vertex.area_weight as f64;
             received += power;
             let rho = mesh.patches[patch].reflectance.as_dvec3();
             self.patch_power[patch] += rho * power;
@@ -468,6 +470,20 @@ impl<'a> ProgressiveSolver<'a> {
             }
         }
         received
+    }
+
+    /// Per-vertex values as the books read them: the projection a shooter
+    /// reads its radiosity through ([`SourceRadiosity::Projected`]), linear,
+    /// so that what a patch is booked to hold is what it will shoot and the
+    /// books of many shots are the sum of theirs; else the values themselves.
+    /// (With `fill_hidden` the shots also fill hidden vertices; the books do
+    /// not, and `lost` takes the difference.)
+    fn booked<'v>(&self, values: &'v [Vec3]) -> std::borrow::Cow<'v, [Vec3]> {
+        if self.settings.source_radiosity_used() == SourceRadiosity::Projected {
+            std::borrow::Cow::Owned(projection::projected_all(self.mesh, values, &[]))
+        } else {
+            std::borrow::Cow::Borrowed(values)
+        }
     }
 
     /// Shoots until the residual, the shot limit, or until `observer` returns
@@ -507,7 +523,7 @@ impl<'a> ProgressiveSolver<'a> {
     pub fn finish(self, stop_reason: StopReason, rays: u64, seconds: f64) -> Solution {
         let mesh = self.mesh;
         let mut absorbed = DVec3::ZERO;
-        for (v, e) in self.state.irradiance.iter().enumerate() {
+        for (v, e) in self.booked(&self.state.irradiance).iter().enumerate() {
             let vertex = &mesh.vertices[v];
             let rho = mesh.patches[mesh.pieces[vertex.piece as usize].patch as usize].reflectance;
             absorbed += ((Vec3::ONE - rho) * *e).as_dvec3() * vertex.area_weight as f64;
@@ -546,6 +562,30 @@ impl<'a> ProgressiveSolver<'a> {
             },
         }
     }
+}
+
+/// What the books hold on the surfaces of `mesh` in `state`, W per channel:
+/// absorbed plus reflected-unshot power, Σ w·[(1 − ρ)·E + ρ·ΔE], read as the
+/// solver books them (through the projection with
+/// [`SourceRadiosity::Projected`]). A refinement that changes the mesh
+/// changes what the same light is booked as; the refiner moves the
+/// difference to `lost` so that emitted = absorbed + unshot + lost holds.
+pub fn booked_power(mesh: &Mesh, settings: &SolverSettings, state: &SolverState) -> DVec3 {
+    let project = settings.source_radiosity_used() == SourceRadiosity::Projected;
+    let read = |values: &[Vec3]| {
+        if project {
+            projection::projected_all(mesh, values, &[])
+        } else {
+            values.to_vec()
+        }
+    };
+    let (e, de) = (read(&state.irradiance), read(&state.unshot));
+    let mut total = DVec3::ZERO;
+    for (v, vertex) in mesh.vertices.iter().enumerate() {
+        let rho = mesh.patches[mesh.pieces[vertex.piece as usize].patch as usize].reflectance;
+        total += ((Vec3::ONE - rho) * e[v] + rho * de[v]).as_dvec3() * vertex.area_weight as f64;
+    }
+    total
 }
 
 /// The ambient term: unshot power spread over all surfaces and reflected
