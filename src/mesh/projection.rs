@@ -6,7 +6,7 @@
 //! that interpolant, Σ_v w_v·E_v — the trapezoid rule. Where E is curved the
 //! interpolant lies on the chord, so a lit wall's hump of light integrates
 //! low by ≈ (h²/12)·∫∇²E, every bounce, and the indirect light of a coarse
-//! mesh reads several per cent low (docs/performance.md, "The low bias").
+//! mesh reads several per cent low (docs/performance.md, "The low bias found").
 //!
 //! The remedy is the L2 projection onto the interpolation basis: values ẽ
 //! with M·ẽ = b, M the consistent mass matrix (M_ij = ∫φ_iφ_j) and
@@ -26,9 +26,12 @@
 //! The correction is taken only where its derivation holds: at vertices
 //! inside a piece whose incident elements are plain (no T-vertex fan) and of
 //! one level, so the triangles around them are of one size. It is linear in
-//! the values, so the projection of a sum is the sum of the projections: the
-//! solver books every shot's power through it (`solve`), and the books of a
-//! sum of shots are the sum of the shots' books. Beside a shadow edge it
+//! the values (its linear part, which a skewed ring would read as curvature,
+//! removed), so the projection of a sum is the sum of the projections: the
+//! final gather's indirect rays read the solution through it (a mix of light
+//! groups gathers as the sum of its parts), and with `source_radiosity:
+//! Projected` the shots read their radiosity and the solver books every
+//! shot's power through it, the books of many shots being the sum of theirs. Beside a shadow edge it
 //! rings by up to 1/12 of the step, both ways, moving no power (the columns
 //! of M − W sum to zero): what a shot or a gather integrates over it is
 //! unchanged, which is what the projection is for; the solution shown keeps
