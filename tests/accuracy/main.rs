@@ -9,6 +9,7 @@ mod support;
 
 mod adaptive_meshing;
 mod analytic;
+mod bare_obj_room;
 mod cie171;
 mod cornell_box;
 mod default_pipeline;

@@ -1,0 +1,161 @@
+//! The CIE 171 TC 5.8 room as a user brings it: a bare OBJ/MTL, no scene
+//! file, every setting at its default (adaptive meshing from the size the
+//! model implies, the default residual and estimator).
+//!
+//! Issue 14 asked that the room's mean irradiance at ρ = 0.8 read within
+//! 0.5 % of Φ/(S(1 − ρ)) at the defaults: a per-bounce power-closure error δ
+//! of the estimator shows in the mean as δ/(1 − ρ) = 5δ here, so the bound
+//! holds the default pipeline's closure to 0.1 % per bounce. The mean is read
+//! two ways: as the solution integrates (Σ w·E over the vertices, ambient
+//! included) and as a user's probes see it (the mean of E at points
+//! stratified over every face, interpolated), which shares no weights with
+//! the books.
+
+use diffusor::pipeline;
+use diffusor::scene::Scene;
+use glam::Vec3;
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+
+/// The room's faces (4 × 4 × 4 m, a 0.5 × 0.5 m lamp set into the
+/// ceiling), each wound to face the room's centre.
+fn room_obj(rho: f64) -> (String, String) {
+    let le = 10_000.0 / (PI * 0.25);
+    let ceiling = |x0: f64, x1: f64, z0: f64, z1: f64| {
+        [[x0, 4.0, z0], [x1, 4.0, z0], [x1, 4.0, z1], [x0, 4.0, z1]]
+    };
+    let faces: Vec<(&str, [[f64; 3]; 4])> = vec![
+        (
+            "floor",
+            [
+                [0.0, 0.0, 0.0],
+                [0.0, 0.0, 4.0],
+                [4.0, 0.0, 4.0],
+                [4.0, 0.0, 0.0],
+            ],
+        ),
+        (
+            "x0",
+            [
+                [0.0, 0.0, 0.0],
+                [0.0, 4.0, 0.0],
+                [0.0, 4.0, 4.0],
+                [0.0, 0.0, 4.0],
+            ],
+        ),
+        (
+            "x4",
+            [
+                [4.0, 0.0, 0.0],
+                [4.0, 0.0, 4.0],
+                [4.0, 4.0, 4.0],
+                [4.0, 4.0, 0.0],
+            ],
+        ),
+        (
+            "z0",
+            [
+                [0.0, 0.0, 0.0],
+                [4.0, 0.0, 0.0],
+                [4.0, 4.0, 0.0],
+                [0.0, 4.0, 0.0],
+            ],
+        ),
+        (
+            "z4",
+            [
+                [0.0, 0.0, 4.0],
+                [0.0, 4.0, 4.0],
+                [4.0, 4.0, 4.0],
+                [4.0, 0.0, 4.0],
+            ],
+        ),
+        ("c1", ceiling(0.0, 4.0, 0.0, 1.75)),
+        ("c2", ceiling(0.0, 4.0, 2.25, 4.0)),
+        ("c3", ceiling(0.0, 1.75, 1.75, 2.25)),
+        ("c4", ceiling(2.25, 4.0, 1.75, 2.25)),
+        ("lamp", ceiling(1.75, 2.25, 1.75, 2.25)),
+    ];
+    let mut obj = String::from("mtllib room.mtl\n");
+    let mut n = 0;
+    for (name, mut q) in faces {
+        let [a, b, c] = [q[0], q[1], q[2]].map(glam::DVec3::from_array);
+        let normal = (b - a).cross(c - a);
+        if normal.dot(glam::DVec3::splat(2.0) - a) < 0.0 {
+            q.reverse();
+        }
+        let m = if name == "lamp" { "lamp" } else { "wall" };
+        writeln!(obj, "o {name}\nusemtl {m}").unwrap();
+        for p in q {
+            writeln!(obj, "v {} {} {}", p[0], p[1], p[2]).unwrap();
+        }
+        writeln!(obj, "f {} {} {} {}", n + 1, n + 2, n + 3, n + 4).unwrap();
+        n += 4;
+    }
+    let mtl = format!(
+        "newmtl wall\nKd {rho} {rho} {rho}\nnewmtl lamp\nKd {rho} {rho} {rho}\nKe {le} {le} {le}\n"
+    );
+    (obj, mtl)
+}
+
+#[test]
+fn the_cie_room_as_a_bare_obj_closes_its_power_at_the_defaults() {
+    let rho = 0.8;
+    let dir = std::env::temp_dir().join(format!("diffusor-bare-room-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (obj, mtl) = room_obj(rho);
+    std::fs::write(dir.join("room.obj"), obj).unwrap();
+    std::fs::write(dir.join("room.mtl"), mtl).unwrap();
+    let scene = Scene::load(&dir.join("room.obj")).unwrap();
+    let solved = pipeline::solve(&scene, |_| true).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let closed = 10_000.0 / (96.0 * (1.0 - rho));
+
+    // As the solution integrates.
+    let (mut sum, mut weight) = (0.0f64, 0.0f64);
+    for (v, vertex) in solved.mesh.vertices.iter().enumerate() {
+        let w = vertex.area_weight as f64;
+        sum += w * solved.solution.shown_irradiance(v).x as f64;
+        weight += w;
+    }
+    assert!((weight - 96.0).abs() < 1e-3, "area {weight}");
+    let integrated = sum / weight / closed - 1.0;
+
+    // As probes see it: 20 × 20 stratified points on each of the six faces
+    // (the lamp's face included), E read where the mesh shows it.
+    let faces = [
+        (1usize, 0.0f32, Vec3::Y),
+        (1, 4.0, Vec3::NEG_Y),
+        (0, 0.0, Vec3::X),
+        (0, 4.0, Vec3::NEG_X),
+        (2, 0.0, Vec3::Z),
+        (2, 4.0, Vec3::NEG_Z),
+    ];
+    let (mut probed, mut count) = (0.0f64, 0);
+    for (axis, at, n) in faces {
+        for i in 0..20 {
+            for j in 0..20 {
+                let (a, b) = ((i as f32 + 0.5) * 0.2, (j as f32 + 0.5) * 0.2);
+                let p = match axis {
+                    0 => Vec3::new(at, a, b),
+                    1 => Vec3::new(a, at, b),
+                    _ => Vec3::new(a, b, at),
+                };
+                let e = crate::support::irradiance(&solved.mesh, &solved.solution, p, n);
+                probed += e.x as f64;
+                count += 1;
+            }
+        }
+    }
+    assert_eq!(count, 2400);
+    let probed = probed / count as f64 / closed - 1.0;
+    println!(
+        "bare OBJ room, ρ = {rho}: {} elements, {} shots; mean E {:+.3} % integrated, {:+.3} % at 2400 points",
+        solved.mesh.elements.len(),
+        solved.solution.stats.shots,
+        100.0 * integrated,
+        100.0 * probed
+    );
+    assert!(integrated.abs() < 0.005, "integrated mean {integrated}");
+    assert!(probed.abs() < 0.005, "probed mean {probed}");
+}
