@@ -52,7 +52,10 @@ fn p(s: &str) -> &Path {
 
 #[test]
 fn a_camera_path_renders_numbered_frames_from_one_solution() {
-    let d = dir();
+    // Its own subfolder: tests run in parallel, and removing the shared
+    // folder would pull it from under the others.
+    let d = dir().join("frames");
+    std::fs::create_dir_all(&d).unwrap();
     let (scene, path, solution) = (
         d.join("box.ron"),
         d.join("path.ron"),

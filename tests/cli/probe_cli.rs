@@ -24,7 +24,10 @@ fn dir() -> PathBuf {
 
 #[test]
 fn probe_writes_values_statuses_and_errors() {
-    let d = dir();
+    // Its own subfolder: tests run in parallel, and removing the shared
+    // folder would pull it from under the other.
+    let d = dir().join("values");
+    std::fs::create_dir_all(&d).unwrap();
     let scene = d.join("lamp.ron");
     std::fs::write(&scene, SCENE).unwrap();
     let points = d.join("points.csv");
@@ -120,7 +123,8 @@ fn probe_writes_values_statuses_and_errors() {
 /// nothing is written.
 #[test]
 fn probe_errors_name_the_scene_file_as_render_does() {
-    let d = dir();
+    let d = dir().join("errors");
+    std::fs::create_dir_all(&d).unwrap();
     let scene = d.join("dark.ron");
     std::fs::write(
         &scene,

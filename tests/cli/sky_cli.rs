@@ -18,7 +18,10 @@ const DARK_FLOOR: &str = r#"(materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
 
 #[test]
 fn a_scene_file_with_nothing_lit_and_no_sky_is_refused_suggesting_sky() {
-    let d = dir();
+    // Its own subfolder: the tests run in parallel, and removing the shared
+    // folder would pull it from under the others.
+    let d = dir().join("refused");
+    std::fs::create_dir_all(&d).unwrap();
     let bin = env!("CARGO_BIN_EXE_diffusor");
     let dark = d.join("dark.ron");
     std::fs::write(&dark, format!("{DARK_FLOOR})")).unwrap();
