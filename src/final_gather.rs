@@ -33,6 +33,7 @@ use crate::solve::Solution;
 use glam::{Vec2, Vec3};
 use serde::Serialize;
 use std::f32::consts::PI;
+use std::sync::OnceLock;
 
 /// A gathered irradiance with its parts and its standard error (W·m⁻², RGB).
 #[derive(Clone, Copy, Debug, Default, Serialize)]
@@ -56,7 +57,9 @@ pub struct FinalGather<'a> {
     /// ([`projection`]: linear, so a mix of light groups gathers as the sum
     /// of its parts), so that a hemisphere of reads averages to the power
     /// the surfaces carry rather than to the chords between point values.
-    indirect_irradiance: Vec<Vec3>,
+    /// Made at the first indirect read: a gather that reads none (the
+    /// metering's free-space gatherer, often) costs no pass over the mesh.
+    indirect_irradiance: OnceLock<Vec<Vec3>>,
     settings: GatherSettings,
     seed: u64,
     emitters: Vec<u32>,
@@ -82,7 +85,7 @@ impl<'a> FinalGather<'a> {
             mesh,
             caster,
             solution,
-            indirect_irradiance: projection::projected_all(mesh, &solution.irradiance, &[]),
+            indirect_irradiance: OnceLock::new(),
             settings,
             seed,
             emitters,
@@ -240,9 +243,12 @@ impl<'a> FinalGather<'a> {
                 }
                 Some(h) if h.front => {
                     let rho = self.mesh.patches[h.patch as usize].reflectance;
+                    let indirect = self.indirect_irradiance.get_or_init(|| {
+                        projection::projected_all(self.mesh, &self.solution.irradiance, &[])
+                    });
                     let e = self
                         .mesh
-                        .value_at(h.piece, h.point, |v| self.indirect_irradiance[v as usize])
+                        .value_at(h.piece, h.point, |v| indirect[v as usize])
                         + self.solution.ambient;
                     return (rho * e / PI, Vec3::ZERO);
                 }

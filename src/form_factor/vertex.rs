@@ -531,27 +531,12 @@ impl FormFactorEstimator for SourceToVertex {
         // sharpest shadows, and most of the light.
         let emitter = mesh.patches[shot.patch as usize].emission.max_element() > 0.0;
         if self.visibility_stride > 1 && !emitter {
-            self.distribute_coarse(shot, mesh, caster, &reachable, out);
-        } else {
-            self.distribute_every_vertex(shot, mesh, caster, &reachable, out);
+            return self.distribute_coarse(shot, mesh, caster, &reachable, out);
         }
-    }
-}
-
-impl SourceToVertex {
-    /// Every vertex casts its own shadow rays.
-    fn distribute_every_vertex(
-        &self,
-        shot: &Shot,
-        mesh: &Mesh,
-        caster: &RayCaster,
-        reachable: &[bool],
-        out: &mut [Vec3],
-    ) {
         out.par_iter_mut()
             .enumerate()
             .for_each_init(EdgeCache::default, |cache, (vi, o)| {
-                let (e, rays) = self.vertex_irradiance(shot, mesh, caster, reachable, vi, cache);
+                let (e, rays) = self.vertex_irradiance(shot, mesh, caster, &reachable, vi, cache);
                 *o = e;
                 // Rays are counted per vertex, not per ray: one shared atomic
                 // counter per shadow ray is a contended cache line once several

@@ -349,7 +349,8 @@ pub struct SolverDesc {
     #[serde(default = "default_visibility_stride")]
     pub visibility_stride: u32,
     /// Receivers a surface covers from every side take their visible
-    /// neighbours' values, in the shots and the solution (`solve::hidden`).
+    /// neighbours' values in the solution shown, and with `Projected`
+    /// source radiosity in what the shots read (`solve::hidden`).
     #[serde(default)]
     pub fill_hidden: bool,
     /// Rays per receiver for the sky's direct light (stratified, rounded up

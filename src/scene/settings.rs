@@ -372,7 +372,8 @@ pub struct SolverSettings {
     /// `form_factor::vertex`).
     pub visibility_stride: u32,
     /// Hidden receivers (covered by a surface from every side) take their
-    /// visible neighbours' values in the shots and the solution
+    /// visible neighbours' values in the solution shown, and with
+    /// [`SourceRadiosity::Projected`] in what the shots read
     /// ([`crate::solve::hidden`]); off by default (docs/performance.md).
     pub fill_hidden: bool,
     /// Rays per receiver for the sky's direct light, 1 … 65 536 (a square

@@ -38,6 +38,7 @@ use crate::ray_caster::RayCaster;
 use crate::scene::{EstimatorKind, SolverSettings, SourceRadiosity};
 use glam::{DVec3, Vec3};
 use serde::Serialize;
+use std::borrow::Cow;
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -173,7 +174,7 @@ pub struct ProgressiveSolver<'a> {
     /// unshot can cancel within a patch, so selection and stopping use this.
     patch_magnitude: Vec<DVec3>,
     /// Per vertex: covered by a surface from every side ([`hidden`]); empty
-    /// unless the source radiosity is `Projected`.
+    /// unless `fill_hidden` is on.
     hidden: Vec<bool>,
 }
 
@@ -472,18 +473,9 @@ impl<'a> ProgressiveSolver<'a> {
         received
     }
 
-    /// Per-vertex values as the books read them: the projection a shooter
-    /// reads its radiosity through ([`SourceRadiosity::Projected`]), linear,
-    /// so that what a patch is booked to hold is what it will shoot and the
-    /// books of many shots are the sum of theirs; else the values themselves.
-    /// (With `fill_hidden` the shots also fill hidden vertices; the books do
-    /// not, and `lost` takes the difference.)
-    fn booked<'v>(&self, values: &'v [Vec3]) -> std::borrow::Cow<'v, [Vec3]> {
-        if self.settings.source_radiosity_used() == SourceRadiosity::Projected {
-            std::borrow::Cow::Owned(projection::projected_all(self.mesh, values, &[]))
-        } else {
-            std::borrow::Cow::Borrowed(values)
-        }
+    /// [`booked_values`] with this solver's mesh and settings.
+    fn booked<'v>(&self, values: &'v [Vec3]) -> Cow<'v, [Vec3]> {
+        booked_values(self.mesh, &self.settings, values)
     }
 
     /// Shoots until the residual, the shot limit, or until `observer` returns
@@ -564,6 +556,24 @@ impl<'a> ProgressiveSolver<'a> {
     }
 }
 
+/// Per-vertex values as the books read them: the projection a shooter
+/// reads its radiosity through ([`SourceRadiosity::Projected`]), linear, so
+/// that what a patch is booked to hold is what it will shoot and the books
+/// of many shots are the sum of theirs; else the values themselves. (With
+/// `fill_hidden` the shots also fill hidden vertices; the books do not, and
+/// `lost` takes the difference.)
+fn booked_values<'v>(
+    mesh: &Mesh,
+    settings: &SolverSettings,
+    values: &'v [Vec3],
+) -> Cow<'v, [Vec3]> {
+    if settings.source_radiosity_used() == SourceRadiosity::Projected {
+        Cow::Owned(projection::projected_all(mesh, values, &[]))
+    } else {
+        Cow::Borrowed(values)
+    }
+}
+
 /// What the books hold on the surfaces of `mesh` in `state`, W per channel:
 /// absorbed plus reflected-unshot power, Σ w·[(1 − ρ)·E + ρ·ΔE], read as the
 /// solver books them (through the projection with
@@ -571,15 +581,8 @@ impl<'a> ProgressiveSolver<'a> {
 /// changes what the same light is booked as; the refiner moves the
 /// difference to `lost` so that emitted = absorbed + unshot + lost holds.
 pub fn booked_power(mesh: &Mesh, settings: &SolverSettings, state: &SolverState) -> DVec3 {
-    let project = settings.source_radiosity_used() == SourceRadiosity::Projected;
-    let read = |values: &[Vec3]| {
-        if project {
-            projection::projected_all(mesh, values, &[])
-        } else {
-            values.to_vec()
-        }
-    };
-    let (e, de) = (read(&state.irradiance), read(&state.unshot));
+    let e = booked_values(mesh, settings, &state.irradiance);
+    let de = booked_values(mesh, settings, &state.unshot);
     let mut total = DVec3::ZERO;
     for (v, vertex) in mesh.vertices.iter().enumerate() {
         let rho = mesh.patches[mesh.pieces[vertex.piece as usize].patch as usize].reflectance;
