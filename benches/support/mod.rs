@@ -12,6 +12,7 @@ use diffusor::random;
 use diffusor::scene::{Face, Material, Scene, SceneObject};
 use diffusor::scene::{MeteringSettings, SolverSettings};
 use glam::Vec3;
+use std::fmt::Write;
 use std::path::PathBuf;
 
 /// The Cornell box scene file.
@@ -292,4 +293,84 @@ pub fn shadow_rays(mesh: &Mesh, cells: usize, limit: usize) -> Vec<RaySpec> {
         }
     }
     rays
+}
+
+/// Room size (x, y, z) and the wall between rooms, metres.
+const OFFICE: [f32; 3] = [4.0, 2.8, 5.0];
+const OFFICE_WALL: f32 = 0.2;
+
+/// The RON scene of a generated office building: `rooms` sealed rooms
+/// (4 × 2.8 × 5 m, 0.2 m walls between them, on a square grid), each with two
+/// luminaires, a desk and a two-sided partition, meshed uniformly at `size`
+/// (m), solved to `residual` or `max_shots` (`examples/building.rs`).
+pub fn building(rooms: usize, size: f32, residual: f64, max_shots: usize) -> String {
+    let columns = (rooms as f64).sqrt().ceil() as usize;
+    let [w, h, d] = OFFICE;
+    let mut objects = String::new();
+    for r in 0..rooms {
+        let (x, z) = (
+            (r % columns) as f32 * (w + OFFICE_WALL),
+            (r / columns) as f32 * (d + OFFICE_WALL),
+        );
+        let quad = |name: &str, c: [[f32; 3]; 4], material: &str| {
+            let c = c.map(|p| format!("({}, {}, {})", p[0] + x, p[1], p[2] + z));
+            format!(
+                "(name: \"{name} {r}\", shape: Quad([{}]), material: \"{material}\"),\n",
+                c.join(", ")
+            )
+        };
+        let _ = writeln!(
+            objects,
+            "(name: \"room {r}\", shape: Box(min: ({x}, 0, {z}), max: ({}, {h}, {}), inward: true), material: \"wall\"),",
+            x + w,
+            z + d
+        );
+        // Two 1.2 × 0.6 m luminaires facing down, 5 cm under the ceiling.
+        for lz in [1.5, 3.5] {
+            let y = h - 0.05;
+            objects += &quad(
+                "luminaire",
+                [
+                    [1.4, y, lz - 0.3],
+                    [2.6, y, lz - 0.3],
+                    [2.6, y, lz + 0.3],
+                    [1.4, y, lz + 0.3],
+                ],
+                "lamp",
+            );
+        }
+        let _ = writeln!(
+            objects,
+            "(name: \"desk {r}\", shape: Box(min: ({}, 0, {}), max: ({}, 0.75, {})), material: \"desk\"),",
+            x + 0.6,
+            z + 1.0,
+            x + 2.2,
+            z + 1.8
+        );
+        objects += &quad(
+            "partition",
+            [
+                [2.8, 0.0, 2.2],
+                [2.8, 0.0, 3.7],
+                [2.8, 1.4, 3.7],
+                [2.8, 1.4, 2.2],
+            ],
+            "screen",
+        );
+    }
+    format!(
+        r#"(
+    materials: {{
+        "wall": (reflectance: (0.6, 0.58, 0.55)),
+        "desk": (reflectance: (0.45, 0.35, 0.25)),
+        "screen": (reflectance: (0.3, 0.4, 0.5), two_sided: true),
+        "lamp": (reflectance: (0.8, 0.8, 0.8), emission: (30, 30, 30)),
+    }},
+    objects: [
+{objects}    ],
+    mesh: (element_size: {size}, meshing: Uniform),
+    solver: (residual: {residual}, max_shots: {max_shots}),
+)
+"#
+    )
 }

@@ -306,16 +306,21 @@ pub fn receiver_point(mesh: &Mesh, v: usize) -> (Vec3, Vec3) {
 }
 
 impl SourceToVertex {
-    /// Per receiver piece: whether `shot` can reach it at all — some of it lies in
-    /// front of some source piece and some source piece lies above its plane.
+    /// Per receiver piece: whether `shot` can reach it at all — no enclosure
+    /// ([`crate::mesh::enclosure`]) has the two on opposite sides, some of it
+    /// lies in front of some source piece and some source piece lies above its
+    /// plane.
     pub fn reachable(shot: &Shot, mesh: &Mesh) -> Vec<bool> {
         let shooter = &mesh.patches[shot.patch as usize];
         let source_pieces =
             &mesh.pieces[shooter.pieces.start as usize..shooter.pieces.end as usize];
+        let regions = mesh.enclosures.shooter(mesh, shot.patch);
         mesh.pieces
             .iter()
-            .map(|rp| {
+            .enumerate()
+            .map(|(ri, rp)| {
                 rp.patch != shot.patch
+                    && mesh.enclosures.reaches(&regions, ri)
                     && source_pieces.iter().any(|sp| {
                         rp.corners
                             .iter()

@@ -23,6 +23,7 @@
 //!   ([`Vertex::area_weight`] is the exact integral of that interpolant's basis
 //!   function).
 
+pub mod enclosure;
 pub mod polygon;
 pub mod projection;
 pub mod quadtree;
@@ -352,6 +353,9 @@ pub struct Mesh {
     /// [`LightGroups::face`] of its object and material, a point light's
     /// [`LightGroups::point_light`] of its index.
     pub light_groups: LightGroups,
+    /// Closed shells no light crosses, and each piece's side of them
+    /// ([`enclosure`]): a shot skips the receivers it cannot reach.
+    pub enclosures: enclosure::Enclosures,
 }
 
 impl Mesh {
@@ -373,6 +377,7 @@ impl Mesh {
             point_lights: scene.point_lights.clone(),
             sky: scene.sky,
             light_groups: scene.light_groups.clone(),
+            enclosures: enclosure::Enclosures::none(),
         };
         // Exact duplicates (same vertex set) are kept once: two coincident patches
         // would each shoot and receive, doubling that surface's power.
@@ -455,6 +460,7 @@ impl Mesh {
             ));
         }
         mesh.warn_about_emitters_facing_nothing(scene, tolerance);
+        mesh.enclosures = enclosure::Enclosures::find(&mesh);
         Ok(mesh)
     }
 

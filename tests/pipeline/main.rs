@@ -7,6 +7,7 @@
 mod support;
 
 mod determinism;
+mod enclosure_culling;
 mod export;
 mod false_color;
 mod layering;
