@@ -313,9 +313,16 @@ impl Solved {
         let mut times = self.times.clone();
         let settings = options.metering(scene);
         let t = Instant::now();
-        let radiance = self.vertex_radiance(scene, &settings);
+        let radiance = self.raster_radiance(scene, &settings, options);
         times.raster = t.elapsed().as_secs_f64();
-        let view = self.view(scene, &settings, &scene.camera, &radiance, options.samples)?;
+        let view = self.view(
+            scene,
+            &settings,
+            &scene.camera,
+            &radiance,
+            options.samples,
+            options.pixel_gather,
+        )?;
         times.meter = view.meter_seconds;
         times.raster += view.raster_seconds;
 
@@ -350,9 +357,31 @@ impl Solved {
         }
     }
 
+    /// The vertex radiance the rasterizer gets for a view with `options`:
+    /// [`Solved::vertex_radiance`], or the solution's own when the view is
+    /// gathered per pixel (the raster then only places the surfaces: coverage,
+    /// back faces, the z-buffer the wireframe is tested against).
+    pub fn raster_radiance(
+        &self,
+        scene: &Scene,
+        settings: &MeteringSettings,
+        options: &RenderOptions,
+    ) -> Vec<Vec3> {
+        if options.pixel_gather.is_some() {
+            let own = MeteringSettings {
+                gather: None,
+                ..settings.clone()
+            };
+            self.vertex_radiance(scene, &own)
+        } else {
+            self.vertex_radiance(scene, settings)
+        }
+    }
+
     /// Meters (with `settings`) and rasterizes one view of this solution
     /// through `camera` (the scene's, or a camera path's frame), showing
-    /// `radiance` per vertex.
+    /// `radiance` per vertex, or with `pixel_gather` a final gather at every
+    /// pixel sample ([`crate::view::pixel_gather`]; rays per pixel).
     pub fn view(
         &self,
         scene: &Scene,
@@ -360,12 +389,24 @@ impl Solved {
         camera: &Camera,
         radiance: &[Vec3],
         samples: Samples,
+        pixel_gather: Option<GatherSettings>,
     ) -> Result<View> {
         let t = Instant::now();
         let mut metering = self.meter_through(settings, scene, camera)?;
         let meter_seconds = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let image = rasterize(camera, &self.mesh, radiance, samples);
+        let mut image = rasterize(camera, &self.mesh, radiance, samples);
+        if let Some(per_pixel) = pixel_gather {
+            image.pixels = crate::view::pixel_gather::gather_pixels(
+                camera,
+                &self.mesh,
+                &self.caster,
+                &self.solution,
+                per_pixel,
+                samples,
+                scene.solver.seed,
+            );
+        }
         // Printed and reported with the view's other warnings.
         metering
             .warnings
@@ -413,6 +454,10 @@ pub struct RenderOptions {
     pub view_gather: Option<GatherSettings>,
     /// Samples per pixel along each axis (default 4 × 4, box-filtered).
     pub samples: Samples,
+    /// Shade the view by a final gather at every pixel sample with these
+    /// rays per pixel, and meter the diffusors by the same gather (in place
+    /// of `view_gather` and `metering.gather`).
+    pub pixel_gather: Option<GatherSettings>,
 }
 
 impl RenderOptions {
@@ -420,7 +465,10 @@ impl RenderOptions {
     /// `metering.gather`: what the view and its diffusors both use.
     pub fn metering(&self, scene: &Scene) -> MeteringSettings {
         MeteringSettings {
-            gather: self.view_gather.or(scene.metering.gather),
+            gather: self
+                .pixel_gather
+                .or(self.view_gather)
+                .or(scene.metering.gather),
             ..scene.metering.clone()
         }
     }

@@ -37,6 +37,14 @@ pub struct RenderArgs {
     /// measure the diffusors by the same gather (overrides metering.gather).
     #[arg(long, value_name = "SAMPLES")]
     pub gather: Option<u32>,
+    /// Shade every pixel by a final gather with this many indirect rays per
+    /// pixel (spread over its --samples; direct light exact with shadow rays)
+    /// instead of interpolating the solution: sharp shadows from a coarse
+    /// mesh, at a cost per pixel. The diffusors are measured by the same
+    /// gather.
+    #[arg(long, value_name = "RAYS", conflicts_with = "gather",
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub pixel_gather: Option<u32>,
     #[command(flatten)]
     pub meter: MeterArgs,
     #[command(flatten)]
@@ -98,10 +106,18 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
                     "false colour renders one view; it does not take --camera-path",
                 ));
             }
-            if args.gather.is_some() {
+            if let Some(flag) = [
+                (args.gather.is_some(), "--gather"),
+                (args.pixel_gather.is_some(), "--pixel-gather"),
+            ]
+            .iter()
+            .find_map(|&(given, flag)| given.then_some(flag))
+            {
                 return Err(Error::invalid(
                     "--false-color",
-                    "false colour shows the solution's own values; it does not take --gather",
+                    format!(
+                        "false colour shows the solution's own values; it does not take {flag}"
+                    ),
                 ));
             }
             args.false_color.mapping(quantity, scene.units, 1.0)?;
@@ -134,6 +150,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     let options = pipeline::RenderOptions {
         view_gather: None,
         samples: view::Samples::new(args.samples)?,
+        pixel_gather: args.pixel_gather.map(GatherSettings::with_indirect),
     };
     if let Some(path) = &camera_path {
         if let Some(line) = &mix_line
@@ -148,6 +165,15 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
 
     let t = Instant::now();
     let mut notes = Vec::new();
+    if let Some(per_pixel) = options.pixel_gather {
+        notes.push(format!(
+            "view: a final gather at every pixel sample ({} indirect and {} shadow rays per emitter per pixel, over {} × {} samples)",
+            per_pixel.indirect_samples,
+            per_pixel.direct_samples,
+            args.samples,
+            args.samples
+        ));
+    }
     let (pixels, width) = match args.false_color.false_color {
         None => {
             let mut pixels = view::display_pixels(&rendered.image, &rendered.mapping);

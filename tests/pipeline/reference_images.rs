@@ -68,7 +68,14 @@ fn display(scene: &Scene, solved: &Solved, wireframe: bool) -> Vec<u8> {
     let settings = pipeline::RenderOptions::default().metering(scene);
     let radiance = solved.vertex_radiance(scene, &settings);
     let v = solved
-        .view(scene, &settings, &scene.camera, &radiance, Samples::DEFAULT)
+        .view(
+            scene,
+            &settings,
+            &scene.camera,
+            &radiance,
+            Samples::DEFAULT,
+            None,
+        )
         .expect("renders");
     let mut pixels = view::display_pixels(&v.image, &v.mapping);
     if wireframe {

@@ -95,11 +95,18 @@ pub fn run(
         .collect::<Result<_, _>>()?;
     let m: Vec<f32> = meterings.iter().map(|x| x.scale).collect();
     let shown = camera_path::smooth_scale(&m, sigma);
-    let radiance = solved.vertex_radiance(scene, &settings);
+    let radiance = solved.raster_radiance(scene, &settings, options);
     let digits = cameras.len().saturating_sub(1).to_string().len().max(4);
     let mut records = Vec::with_capacity(cameras.len());
     for (f, camera) in cameras.iter().enumerate() {
-        let v = solved.view(scene, &settings, camera, &radiance, options.samples)?;
+        let v = solved.view(
+            scene,
+            &settings,
+            camera,
+            &radiance,
+            options.samples,
+            options.pixel_gather,
+        )?;
         let mapping = if v.metering_mode == MeteringMode::Incident {
             Mapping::incident(&Metering {
                 scale: shown[f],

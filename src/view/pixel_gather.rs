@@ -1,0 +1,127 @@
+//! A view shaded by a final gather at every pixel sample (two-pass radiosity's
+//! "final gather" image; `render --pixel-gather N`).
+//!
+//! The rasterized view shows the solution's vertex values, interpolated: its
+//! error is the mesh's wherever the light changes faster than the elements
+//! (penumbrae, contact shadows, the corners of a room). Here every pixel
+//! sample's surface point is found by a camera ray, and its radiance is
+//! L = Le + ρ·E/π with E gathered there ([`FinalGather`]): direct light exact
+//! with shadow rays, indirect light from the solution's reflected radiance
+//! along cosine rays. The solution then only has to carry the indirect light,
+//! which is smooth, so a coarse mesh serves; the image costs a gather per
+//! sample and is view-dependent, where the rasterized view is free once
+//! solved.
+//!
+//! A pixel of N × N samples spreads its gather over them: each sample
+//! gathers with 1/N² of the pixel's indirect and direct rays (at least one
+//! each), so a pixel costs about the same whatever N, and its samples stratify
+//! the pixel's area as well as its hemisphere.
+//!
+//! Invariants: a sample that meets the back of a one-sided face is black, and
+//! one that meets nothing is 0, as in the rasterized view (a two-sided face
+//! shows the side facing the camera); samples are keyed by pixel and sample
+//! index, so the image does not depend on the thread count.
+
+use super::raster::Samples;
+use crate::camera::Camera;
+use crate::final_gather::FinalGather;
+use crate::mesh::Mesh;
+use crate::ray_caster::RayCaster;
+use crate::scene::GatherSettings;
+use crate::solve::Solution;
+use glam::Vec3;
+use rayon::prelude::*;
+use std::f32::consts::PI;
+
+/// Keys of pixel samples start here, clear of the vertex keys (vertex index)
+/// that a gather at every vertex uses, so the two never share samples.
+const PIXEL_KEY_BASE: u64 = 1 << 48;
+
+/// The gather settings of one of a pixel's N × N samples, for `per_pixel`
+/// rays per pixel.
+pub fn per_sample(per_pixel: GatherSettings, samples: Samples) -> GatherSettings {
+    let n2 = samples.per_axis() * samples.per_axis();
+    GatherSettings {
+        direct_samples: per_pixel.direct_samples.div_ceil(n2).max(1),
+        indirect_samples: per_pixel.indirect_samples.div_ceil(n2).max(1),
+    }
+}
+
+/// Radiance (W·sr⁻¹·m⁻², RGB) of every pixel of `camera`'s view, row-major
+/// from the top row, each the mean of its N × N samples, with E gathered from
+/// `solution` with `per_pixel` rays per pixel and `seed`.
+pub fn gather_pixels(
+    camera: &Camera,
+    mesh: &Mesh,
+    caster: &RayCaster,
+    solution: &Solution,
+    per_pixel: GatherSettings,
+    samples: Samples,
+    seed: u64,
+) -> Vec<Vec3> {
+    let gather = FinalGather::new(mesh, caster, solution, per_sample(per_pixel, samples), seed);
+    let n = samples.per_axis();
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    (0..w * h)
+        .into_par_iter()
+        .map(|p| {
+            let (x, y) = ((p % w) as f64, (p / w) as f64);
+            let mut sum = Vec3::ZERO;
+            for j in 0..n {
+                for i in 0..n {
+                    let offset = samples.offset(i, j);
+                    let dir = camera.ray_direction((x + offset.x) as f32, (y + offset.y) as f32);
+                    let key = PIXEL_KEY_BASE + (p as u64) * u64::from(n * n) + u64::from(j * n + i);
+                    sum += sample_radiance(mesh, caster, &gather, camera.eye, dir, key);
+                }
+            }
+            sum / (n * n) as f32
+        })
+        .collect()
+}
+
+/// L = Le + ρ·E/π at the first surface along the ray, if its front faces the
+/// ray; else 0.
+fn sample_radiance(
+    mesh: &Mesh,
+    caster: &RayCaster,
+    gather: &FinalGather,
+    eye: Vec3,
+    dir: Vec3,
+    key: u64,
+) -> Vec3 {
+    let Some(hit) = caster.closest_hit(eye, dir, 0.0, f32::INFINITY) else {
+        return Vec3::ZERO;
+    };
+    if !hit.front {
+        return Vec3::ZERO;
+    }
+    let piece = &mesh.pieces[hit.piece as usize];
+    let patch = &mesh.patches[hit.patch as usize];
+    let e = gather
+        .gather(hit.point, piece.normal, hit.patch, key)
+        .irradiance;
+    patch.emission + patch.reflectance * e / PI
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pixel_spreads_its_rays_over_its_samples() {
+        let pixel = GatherSettings {
+            direct_samples: 16,
+            indirect_samples: 256,
+        };
+        let one = per_sample(pixel, Samples::ONE);
+        assert_eq!(one, pixel);
+        let four = per_sample(pixel, Samples::new(4).unwrap());
+        assert_eq!((four.direct_samples, four.indirect_samples), (1, 16));
+        // Never below one ray of each.
+        let eight = per_sample(pixel, Samples::new(8).unwrap());
+        assert_eq!((eight.direct_samples, eight.indirect_samples), (1, 4));
+        let sixteen = per_sample(pixel, Samples::new(16).unwrap());
+        assert_eq!((sixteen.direct_samples, sixteen.indirect_samples), (1, 1));
+    }
+}

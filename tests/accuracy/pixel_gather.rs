@@ -1,0 +1,142 @@
+//! The view gathered at every pixel (`render --pixel-gather`,
+//! `view::pixel_gather`) against closed forms: the furnace seen from inside,
+//! and a point light's pool of light on a plane, pixel by pixel against the
+//! rasterized view of a fine mesh (whose projection is written independently
+//! of the camera rays the gather casts).
+
+use crate::support::scene;
+use diffusor::pipeline::{self, RenderOptions};
+use diffusor::scene::GatherSettings;
+use diffusor::view::{RadianceImage, Samples};
+use glam::Vec3;
+
+fn render(text: &str, options: &RenderOptions) -> RadianceImage {
+    let scene = scene(text);
+    pipeline::solve(&scene, |_| true)
+        .unwrap()
+        .render_with(&scene, options)
+        .unwrap()
+        .image
+}
+
+fn gathered(rays: u32, samples: Samples) -> RenderOptions {
+    RenderOptions {
+        samples,
+        pixel_gather: Some(GatherSettings::with_indirect(rays)),
+        ..RenderOptions::default()
+    }
+}
+
+/// Inside a closed box whose faces all emit Le and reflect ρ, every pixel
+/// shows L = Le/(1 − ρ).
+///
+/// Tolerance 0.5 %: the direct part is exact here (Lambert's factor of each
+/// emitting piece, nothing occludes, so the visible fraction is 1 without
+/// noise), and the indirect part reads ρ × the solution's reflected radiance,
+/// which `furnace::furnace_holds` bounds by 0.5 % at every vertex (the
+/// solution is uniform to that, so the cosine rays add no noise beyond it).
+#[test]
+fn the_furnace_seen_from_inside_is_le_over_one_minus_rho_at_every_pixel() {
+    let rho = 0.5f32;
+    let text = format!(
+        r#"(
+        materials: {{ "wall": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
+        objects: [ (name: "box", shape: Box(min: (0, 0, 0), max: (1, 1, 1), inward: true), material: "wall") ],
+        camera: (eye: (0.5, 0.5, 0.05), target: (0.5, 0.5, 1.0), fov_y_degrees: 90, width: 24, height: 24),
+        mesh: (element_size: 0.125, meshing: Uniform),
+        solver: (residual: 1e-6, max_shots: 100000),
+    )"#
+    );
+    let image = render(&text, &gathered(64, Samples::new(2).unwrap()));
+    let expected = 1.0 / (1.0 - rho);
+    assert_eq!(image.pixels.len(), 24 * 24);
+    let worst = image
+        .pixels
+        .iter()
+        .flat_map(|p| p.to_array())
+        .map(|c| (c - expected).abs() / expected)
+        .fold(0.0f32, f32::max);
+    assert!(worst < 0.005, "worst pixel off by {:.4} %", 100.0 * worst);
+}
+
+/// A point light of intensity I at height h over a grey plane (ρ = 0.5, alone:
+/// no indirect light): the gathered view and the rasterized view of a fine
+/// mesh agree pixel by pixel (one sample at each pixel's centre in both).
+///
+/// Tolerance per pixel: the raster's linear interpolation of L = ρE/π over a
+/// right triangle with legs d, at most ½·M·R² with R = d/√2 its circumradius
+/// and M the largest second derivative of L on the plane, 3ρI/(πh⁴) (under the
+/// light, where E = I·h/(h² + r²)^{3/2} curves most); plus 1e-5 of the peak
+/// for f32 and the receivers' lift and inset. The light stands off the view's
+/// centre, so a view flipped, mirrored or shifted by a pixel is off by far
+/// more than that.
+#[test]
+fn a_point_lights_pool_matches_the_rasterized_closed_form_pixel_by_pixel() {
+    let (i, h, d, rho) = (2.0f32, 1.0f32, 0.02f32, 0.5f32);
+    let text = format!(
+        r#"(
+        materials: {{ "grey": (reflectance: ({rho}, {rho}, {rho})) }},
+        objects: [
+            (name: "floor", material: "grey",
+             shape: Quad([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)])),
+        ],
+        lights: [Point(position: (0.25, {h}, -0.15), intensity: ({i}, {i}, {i}))],
+        camera: (eye: (0.05, 1.5, 0.02), target: (0, 0, 0), fov_y_degrees: 40, width: 40, height: 30),
+        mesh: (element_size: {d}, meshing: Uniform),
+        solver: (residual: 1e-6),
+    )"#
+    );
+    let raster = render(
+        &text,
+        &RenderOptions {
+            samples: Samples::ONE,
+            ..RenderOptions::default()
+        },
+    );
+    let gathered = render(&text, &gathered(16, Samples::ONE));
+    let peak = rho * i / (std::f32::consts::PI * h * h);
+    let m = 3.0 * rho * i / (std::f32::consts::PI * h.powi(4));
+    let tolerance = 0.5 * m * (d * d / 2.0) + 1e-5 * peak;
+    let mut worst = 0.0f32;
+    let mut brightest = 0.0f32;
+    for (r, g) in raster.pixels.iter().zip(&gathered.pixels) {
+        assert!(r.x > 0.0, "the plane fills the view");
+        worst = worst.max((*r - *g).abs().max_element());
+        brightest = brightest.max(g.x);
+    }
+    assert_eq!(gathered.pixels.len(), 40 * 30);
+    // The pool's centre is in view: the check covers the curved part.
+    assert!(brightest > 0.95 * peak, "{brightest} of {peak}");
+    assert!(
+        worst <= tolerance,
+        "worst pixel {worst:e} against {tolerance:e} (peak {peak})"
+    );
+}
+
+/// The gathered view is the same bit for bit on one thread and on two.
+#[test]
+fn the_gathered_view_does_not_depend_on_the_thread_count() {
+    let mut scene = crate::support::scene_file("scenes/cornell-box.ron");
+    scene.element_size = 0.1;
+    scene.meshing.mode = diffusor::scene::MeshingMode::Uniform;
+    scene.camera.width = 24;
+    scene.camera.height = 24;
+    let options = gathered(32, Samples::new(2).unwrap());
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                pipeline::solve(&scene, |_| true)
+                    .unwrap()
+                    .render_with(&scene, &options)
+                    .unwrap()
+                    .image
+                    .pixels
+            })
+    };
+    let (one, two) = (on(1), on(2));
+    assert!(one.iter().any(|p| *p != Vec3::ZERO));
+    assert!(crate::support::bits(&one) == crate::support::bits(&two));
+}
