@@ -357,9 +357,14 @@ fn the_overcast_sky_gives_seven_ninths_pi_lz_on_a_horizontal_plane_and_its_close
 /// (Issue 15, test 4.) The reference tracer (own ray casting, paths that escape read the sky)
 /// agrees with the solver on an open box under a uniform sky, at the floor's
 /// centre and a wall's centre. Per channel |E_solver − E_ref| ≤
-/// 4·√(σ_ref² + σ_sky²) + 4.4 % of the solver's indirect part, the solver's
-/// indirect deficit measured in docs/accuracy.md (Cornell box, 2.2–4.4 %);
-/// the indirect part is E minus the same solve with black walls and floor.
+/// 4·√(σ_ref² + σ_sky²) + 4.4 % of the solver's indirect part; the indirect
+/// part is E minus the same solve with black walls and floor. The 4.4 % is a
+/// measured allowance, not a derived one: the solver's indirect deficit on
+/// the Cornell box at 25 mm was 2.2–4.4 % of the indirect part when this was
+/// written, and is 0.2–4.1 % (± 1.3–3.2 %) at 20 points regenerated in
+/// docs/accuracy-tables.md ("The solver's indirect deficit"). Its cause is
+/// the vertex estimator's quadrature (docs/performance.md, "The low bias
+/// found"), which grows with h; this box is meshed at 50 mm.
 #[test]
 fn the_reference_tracer_agrees_with_the_solver_under_a_sky() {
     let extra = "sky: Uniform((1, 1, 1)), solver: (residual: 1e-5, sky_rays: 4096), mesh: (element_size: 0.05, meshing: Uniform),";

@@ -422,9 +422,10 @@ fn both_sides_of_a_sheet_in_a_furnace_read_the_furnace_value() {
 /// both sides of a two-sided sheet between two lamps in a grey room, at
 /// points on each side. Bound 4σ of the reference's noise plus 5 % of its
 /// value for the solver's own error: the bottom side's light is all
-/// indirect, and the solver's indirect deficit was measured at 2.2–4.4 % of
-/// the indirect part on the Cornell box (docs/accuracy.md, the probe
-/// comparison's 2.5 % budget); the lit side's direct part is exact per cell
+/// indirect, and the solver's indirect deficit on the Cornell box at 25 mm
+/// is 0.2–4.1 % (± 1.3–3.2 %) of the indirect part (docs/accuracy-tables.md,
+/// "The solver's indirect deficit"; 2.2–4.4 % when this was written): a
+/// measured allowance, not a derived one; the lit side's direct part is exact per cell
 /// (under 1e-4, `each_side_of_a_sheet_…` above).
 #[test]
 fn the_reference_agrees_with_the_solver_on_both_sides_of_a_sheet() {
