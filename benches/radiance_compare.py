@@ -82,6 +82,15 @@ SCENES = {
             ("uniform h=0.05 + gather 256", ["--meshing", "uniform", "--element-size", "0.05", "--gather", "256"]),
             ("uniform h=0.05 + gather 1024", ["--meshing", "uniform", "--element-size", "0.05", "--gather", "1024"]),
             ("uniform h=0.025 + gather 1024", ["--meshing", "uniform", "--element-size", "0.025", "--gather", "1024"]),
+            # The same with the solution's indirect light made consistent
+            # (projected source radiosity, hidden receivers filled) and a
+            # coarser source: the gather makes the direct light exact.
+            ("uniform h=0.05 + proj/fill, 32 cells + gather 1024",
+             ["--meshing", "uniform", "--element-size", "0.05", "--source-radiosity", "projected",
+              "--fill-hidden", "--shooter-cells", "32", "--gather", "1024"]),
+            ("uniform h=0.025 + proj/fill, 32 cells + gather 4096",
+             ["--meshing", "uniform", "--element-size", "0.025", "--source-radiosity", "projected",
+              "--fill-hidden", "--shooter-cells", "32", "--gather", "4096"]),
         ],
         "diffusor_quick": [
             ("uniform h=0.1", ["--meshing", "uniform", "--element-size", "0.1"]),
@@ -104,6 +113,12 @@ SCENES = {
             ("uniform h=0.2 + gather 256", ["--meshing", "uniform", "--element-size", "0.2", "--gather", "256"]),
             ("uniform h=0.2 + gather 1024", ["--meshing", "uniform", "--element-size", "0.2", "--gather", "1024"]),
             ("uniform h=0.1 + gather 1024", ["--meshing", "uniform", "--element-size", "0.1", "--gather", "1024"]),
+            ("uniform h=0.2 + proj/fill, 32 cells + gather 1024",
+             ["--meshing", "uniform", "--element-size", "0.2", "--source-radiosity", "projected",
+              "--fill-hidden", "--shooter-cells", "32", "--gather", "1024"]),
+            ("uniform h=0.1 + proj/fill, 32 cells + gather 4096",
+             ["--meshing", "uniform", "--element-size", "0.1", "--source-radiosity", "projected",
+              "--fill-hidden", "--shooter-cells", "32", "--gather", "4096"]),
         ],
         "diffusor_quick": [
             ("uniform h=0.4", ["--meshing", "uniform", "--element-size", "0.4"]),

@@ -15,7 +15,7 @@ use diffusor::{
     mesh::Mesh,
     meter::Metering,
     refine::RefinementStats,
-    scene::{EstimatorKind, MeshingMode, Overrides, Scene},
+    scene::{EstimatorKind, MeshingMode, Overrides, Scene, SourceRadiosity},
     solve::SolveStats,
 };
 use std::path::PathBuf;
@@ -94,6 +94,17 @@ pub struct SolveArgs {
     /// solver.sky_rays).
     #[arg(long, value_name = "N")]
     pub sky_rays: Option<usize>,
+    /// Source cells per shooter piece (overrides solver.shooter_cells).
+    #[arg(long, value_name = "N")]
+    pub shooter_cells: Option<usize>,
+    /// The unshot radiosity a shot's source samples carry: interpolated,
+    /// projected or patch-average (overrides solver.source_radiosity).
+    #[arg(long, value_enum, value_name = "RULE")]
+    pub source_radiosity: Option<SourceRadiosity>,
+    /// Receivers a surface covers from every side take their visible
+    /// neighbours' mean (sets solver.fill_hidden).
+    #[arg(long)]
+    pub fill_hidden: bool,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -128,6 +139,9 @@ impl SolveArgs {
             shooting_rays: self.shooting_rays,
             visibility_stride: self.visibility_stride,
             sky_rays: self.sky_rays,
+            shooter_cells: self.shooter_cells,
+            source_radiosity: self.source_radiosity,
+            fill_hidden: self.fill_hidden.then_some(true),
             ..self.mesh.overrides()
         }
     }

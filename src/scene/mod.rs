@@ -895,6 +895,13 @@ mod tests {
             ),
             (
                 Overrides {
+                    shooter_cells: Some(0),
+                    ..o()
+                },
+                "solver.shooter_cells (--shooter-cells)",
+            ),
+            (
+                Overrides {
                     metering: Some(MeteringMode::Fixed(-1.0)),
                     ..o()
                 },
@@ -933,6 +940,35 @@ mod tests {
         let text = QUAD.replace("objects:", "solver: (residual: 2), objects:");
         let err = parse(&text).unwrap_err().to_string();
         assert!(err.starts_with("t.ron: solver.residual: 2"), "{err}");
+    }
+
+    #[test]
+    fn solver_overrides_replace_the_files_source_rule_cells_and_fill() {
+        let s = with(Overrides {
+            shooter_cells: Some(32),
+            source_radiosity: Some(SourceRadiosity::Projected),
+            fill_hidden: Some(true),
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(
+            (
+                s.solver.shooter_cells,
+                s.solver.source_radiosity,
+                s.solver.fill_hidden
+            ),
+            (32, SourceRadiosity::Projected, true)
+        );
+        // None keeps the file's (here the defaults).
+        let s = with(Overrides::default()).unwrap();
+        assert_eq!(
+            (
+                s.solver.shooter_cells,
+                s.solver.source_radiosity,
+                s.solver.fill_hidden
+            ),
+            (64, SourceRadiosity::Interpolated, false)
+        );
     }
 
     #[test]

@@ -7,6 +7,7 @@
 use super::desc::{CameraDesc, SceneDesc};
 use super::settings::{
     Clip, EstimatorKind, GatherSettings, MeshingMode, MeterScalar, MeterStatistic, MeteringMode,
+    SourceRadiosity,
 };
 use crate::error::Error;
 
@@ -38,6 +39,12 @@ pub struct Overrides {
     pub visibility_stride: Option<u32>,
     /// `--sky-rays`: `solver.sky_rays`.
     pub sky_rays: Option<usize>,
+    /// `--shooter-cells`: `solver.shooter_cells`.
+    pub shooter_cells: Option<usize>,
+    /// `--source-radiosity`: `solver.source_radiosity`.
+    pub source_radiosity: Option<SourceRadiosity>,
+    /// `--fill-hidden`: `solver.fill_hidden` (the flag can only turn it on).
+    pub fill_hidden: Option<bool>,
     /// `--metering`: `metering.mode`.
     pub metering: Option<MeteringMode>,
     /// `--exposure EV`: `metering.exposure_bias` = 2^EV.
@@ -83,6 +90,9 @@ impl Overrides {
         set(&mut solver.shooting_rays, self.shooting_rays);
         set(&mut solver.visibility_stride, self.visibility_stride);
         set(&mut solver.sky_rays, self.sky_rays);
+        set(&mut solver.shooter_cells, self.shooter_cells);
+        set(&mut solver.source_radiosity, self.source_radiosity);
+        set(&mut solver.fill_hidden, self.fill_hidden);
         let metering = &mut desc.metering;
         set(&mut metering.mode, self.metering);
         set(&mut metering.exposure_bias, self.exposure_bias);
@@ -147,6 +157,21 @@ impl Overrides {
                 "--visibility-stride",
             ),
             (self.sky_rays.is_some(), "solver.sky_rays", "--sky-rays"),
+            (
+                self.shooter_cells.is_some(),
+                "solver.shooter_cells",
+                "--shooter-cells",
+            ),
+            (
+                self.source_radiosity.is_some(),
+                "solver.source_radiosity",
+                "--source-radiosity",
+            ),
+            (
+                self.fill_hidden.is_some(),
+                "solver.fill_hidden",
+                "--fill-hidden",
+            ),
             (self.metering.is_some(), "metering.mode", "--metering"),
             (
                 self.exposure_bias.is_some(),

@@ -22,3 +22,4 @@ mod pixel_gather_cli;
 mod probe_cli;
 mod scene_format_doc;
 mod sky_cli;
+mod solver_flags;
