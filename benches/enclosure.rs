@@ -5,6 +5,8 @@
 //! of the two shot times is what culling buys per shot at 9 rooms; it grows
 //! with the room count (`examples/building.rs` charts it).
 //!
+//! Also `Enclosures::find` on the 1 M-triangle room of 67 000 boxes.
+//!
 //! `cargo bench --bench enclosure`; uses the global rayon pool.
 
 mod support;
@@ -37,10 +39,35 @@ fn find(c: &mut Criterion) {
     g.finish();
 }
 
+/// The worst case for finding shells: `support::big_room`, 67 000 closed
+/// boxes (each an enclosure) in a room whose walls are cut into 1 M
+/// triangles.
+fn find_many(c: &mut Criterion) {
+    let scene = support::big_room(128, 67_000);
+    let mesh = Mesh::build(&scene, scene.element_size).unwrap();
+    eprintln!(
+        "big room: {} pieces, {} enclosures",
+        mesh.pieces.len(),
+        mesh.enclosures.count()
+    );
+    let mut g = c.benchmark_group("enclosure");
+    g.throughput(Throughput::Elements(mesh.pieces.len() as u64))
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10));
+    g.bench_function("find_big_room", |b| {
+        b.iter(|| Enclosures::find(&mesh).count())
+    });
+    g.finish();
+}
+
 fn luminaire_shot(c: &mut Criterion) {
     let scene = building();
     let culled = Mesh::build(&scene, scene.element_size).unwrap();
-    assert_eq!(culled.enclosures.count(), 18, "9 rooms and 9 desks");
+    assert_eq!(
+        culled.enclosures.count(),
+        9,
+        "9 rooms (the desks are solids)"
+    );
     let mut full = culled.clone();
     full.enclosures = Enclosures::none();
     let caster = RayCaster::new(&culled);
@@ -80,5 +107,5 @@ fn luminaire_shot(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, find, luminaire_shot);
+criterion_group!(benches, find, find_many, luminaire_shot);
 criterion_main!(benches);

@@ -8,8 +8,12 @@
 //! a shadow ray ([`Enclosures::reaches`]): a shot costs the receivers it can
 //! reach, not the whole building.
 //!
+//! Enclosures are the inward shells: rooms, whose faces look in. An outward
+//! shell (a solid's surface) would hide only the inside of the solid.
+//!
 //! Every test leans towards "can reach": a shell that is not edge-manifold,
-//! not consistently wound or without volume is not an enclosure; a piece that
+//! not consistently wound or not enclosing volume behind its faces is not an
+//! enclosure; a piece that
 //! pierces a shell, or whose inside/outside test is ambiguous, lies on both
 //! sides of it. A wrong "both" costs rays that all end occluded; only a wrong
 //! "inside" or "outside" could remove light, and the tests are written so that
@@ -79,9 +83,9 @@ impl Enclosures {
     /// A shell is a connected set of pieces (one-sided faces and the fronts of
     /// two-sided ones; a back shares its front's geometry) joined along welded
     /// edges, in which every edge is shared by exactly two pieces wound in
-    /// opposite directions, with a non-zero signed volume: then its normals all
-    /// point inwards (volume < 0, a room seen from inside) or outwards (> 0, a
-    /// box seen from outside), and each member faces that side.
+    /// opposite directions, with a negative signed volume: then its normals all
+    /// point inwards (a room seen from inside) and each member faces inside.
+    /// (An outward shell, a solid's surface, is not kept.)
     /// A piece off the shell is on both sides if one of its edges crosses a
     /// shell triangle's interior, or a shell edge crosses its interior, or its
     /// sample points (its centre, and its corners drawn 1 % towards it) are not
@@ -104,52 +108,80 @@ impl Enclosures {
                 corner_ids[p][k] = *ids.entry(key).or_insert(next);
             }
         }
-        // Per undirected edge: the pieces on it and whether each runs it a → b.
-        let mut edges: HashMap<(u32, u32), Vec<(u32, bool)>> = HashMap::new();
-        for &p in &geometric {
+        // Per undirected edge: how many pieces run along it, and the first two
+        // with whether each runs it a → b (no list per edge: a million-piece
+        // model has millions of edges).
+        let piece_edges = |p: usize| {
             let c = corner_ids[p];
-            for k in 0..4 {
+            (0..4).filter_map(move |k| {
                 let (a, b) = (c[k], c[(k + 1) % 4]);
-                if a == b {
-                    continue;
-                }
+                (a != b).then_some(((a.min(b), a.max(b)), a < b))
+            })
+        };
+        let mut edges: HashMap<(u32, u32), EdgeUse> = HashMap::new();
+        for &p in &geometric {
+            for (key, forward) in piece_edges(p) {
+                let side = (p as u32, forward);
                 edges
-                    .entry((a.min(b), a.max(b)))
-                    .or_default()
-                    .push((p as u32, a < b));
+                    .entry(key)
+                    .and_modify(|e| {
+                        if e.count == 1 {
+                            e.second = side;
+                        }
+                        e.count += 1;
+                    })
+                    .or_insert(EdgeUse {
+                        first: side,
+                        second: side,
+                        count: 1,
+                    });
             }
         }
         let mut parent: Vec<u32> = (0..n as u32).collect();
         let mut open = vec![false; n];
-        for on_edge in edges.values() {
-            match on_edge.as_slice() {
-                [(p, forward_p), (q, forward_q)] if forward_p != forward_q && p != q => {
-                    union(&mut parent, *p, *q)
-                }
-                _ => on_edge.iter().for_each(|(p, _)| open[*p as usize] = true),
+        let mut bad = std::collections::HashSet::new();
+        for (key, e) in &edges {
+            let ((p, forward_p), (q, forward_q)) = (e.first, e.second);
+            if e.count == 2 && forward_p != forward_q && p != q {
+                union(&mut parent, p, q);
+            } else {
+                bad.insert(*key);
             }
         }
-        let mut members: HashMap<u32, Vec<usize>> = HashMap::new();
-        for &p in &geometric {
-            members
-                .entry(find_root(&mut parent, p as u32))
-                .or_default()
-                .push(p);
+        // Every piece on an edge that is not shared by exactly two oppositely
+        // wound pieces is on no shell.
+        if !bad.is_empty() {
+            for &p in &geometric {
+                if piece_edges(p).any(|(key, _)| bad.contains(&key)) {
+                    open[p] = true;
+                }
+            }
         }
-        let mut shells: Vec<Vec<usize>> = members
-            .into_values()
-            .filter(|m| m.len() >= 4 && m.iter().all(|&p| !open[p]))
+        // Components as runs of (root, piece) sorted by root: no map of a
+        // list per component (most pieces of a large model are components of
+        // one, open). A root is its component's smallest piece, so the shells
+        // come out ordered by their first piece, whatever the hashing did.
+        let mut by_root: Vec<(u32, u32)> = geometric
+            .iter()
+            .map(|&p| (find_root(&mut parent, p as u32), p as u32))
             .collect();
-        // Hash-map order is not deterministic; the enclosures' numbering is.
-        shells.iter_mut().for_each(|m| m.sort_unstable());
-        shells.sort_unstable();
+        by_root.sort_unstable();
+        let shells: Vec<Vec<usize>> = by_root
+            .chunk_by(|a, b| a.0 == b.0)
+            .filter(|run| run.len() >= 4 && run.iter().all(|&(_, p)| !open[p as usize]))
+            .map(|run| run.iter().map(|&(_, p)| p as usize).collect())
+            .collect();
 
         let boxes: Vec<(DVec3, DVec3)> = mesh.pieces.iter().map(piece_box).collect();
+        let grid = BoxGrid::new(&geometric, &boxes);
+        let mut stamp = vec![u32::MAX; n];
+        // The current shell's members (cleared after each shell).
+        let mut on_shell = vec![false; n];
         // (enclosure, side, whether the piece is on that shell).
         let mut per_piece: Vec<Vec<(u32, u8, bool)>> = vec![Vec::new(); n];
         let mut budget = CLASSIFY_BUDGET;
         let mut count = 0u32;
-        for shell in &shells {
+        for (query, shell) in shells.iter().enumerate() {
             let triangles: Vec<[DVec3; 3]> = shell
                 .iter()
                 .flat_map(|&p| piece_triangles(&mesh.pieces[p]))
@@ -165,17 +197,25 @@ impl Enclosures {
                     (l.min(a), h.max(b))
                 });
             let extent = hi - lo;
-            if volume.abs() <= 1e-9 * extent.x * extent.y * extent.z || !volume.is_finite() {
+            // Only inward shells (rooms: normals in, volume < 0) are kept. An
+            // outward shell is a solid's surface: it hides only what lies
+            // inside the solid, where a scene puts nothing, and siding every
+            // piece near it costs (`benches/enclosure.rs`: 67 000 closed
+            // boxes, 2.2 s) for no ray saved.
+            // (false for a NaN volume too)
+            let encloses = volume < -1e-9 * extent.x * extent.y * extent.z;
+            if !encloses {
                 continue;
             }
             let pad = DVec3::splat(1e-6 * diagonal);
-            let on_shell: std::collections::HashSet<usize> = shell.iter().copied().collect();
-            let candidates: Vec<usize> = geometric
-                .iter()
-                .copied()
-                .filter(|p| !on_shell.contains(p))
+            shell.iter().for_each(|&p| on_shell[p] = true);
+            let candidates: Vec<usize> = grid
+                .near(lo - pad, hi + pad, &mut stamp, query as u32)
+                .into_iter()
+                .filter(|&p| !on_shell[p])
                 .filter(|&p| boxes[p].0.cmple(hi + pad).all() && boxes[p].1.cmpge(lo - pad).all())
                 .collect();
+            shell.iter().for_each(|&p| on_shell[p] = false);
             let cost = (candidates.len() as u64 + 1) * triangles.len() as u64 * 12;
             if cost > budget {
                 continue;
@@ -183,13 +223,14 @@ impl Enclosures {
             budget -= cost;
             let k = count;
             count += 1;
-            let facing = if volume < 0.0 { INSIDE } else { OUTSIDE };
+            let facing = INSIDE;
             for &p in shell {
                 per_piece[p].push((k, facing, true));
             }
             let tolerance = 1e-7 * diagonal;
+            let shell_facets = facets(triangles.iter().copied());
             for p in candidates {
-                let side = side_of(&mesh.pieces[p], &triangles, tolerance);
+                let side = side_of(&mesh.pieces[p], &shell_facets, tolerance);
                 if side != OUTSIDE {
                     per_piece[p].push((k, side, false));
                 }
@@ -269,6 +310,109 @@ impl Enclosures {
     }
 }
 
+/// The pieces along one welded edge: the first two, each with whether it runs
+/// the edge from its lower corner id to its higher, and how many in all.
+#[derive(Clone, Copy)]
+struct EdgeUse {
+    first: (u32, bool),
+    second: (u32, bool),
+    count: u32,
+}
+
+/// Pieces binned by bounding box on a uniform grid over the scene, so that
+/// the pieces near a shell are found without testing every piece against
+/// every shell (a model of many closed objects: 67 000 boxes in
+/// `benches/support::big_room`). A piece whose box covers more than
+/// [`BoxGrid::MAX_CELLS`] cells is kept aside and offered to every query.
+struct BoxGrid {
+    lo: DVec3,
+    cell: DVec3,
+    n: [usize; 3],
+    cells: Vec<Vec<u32>>,
+    large: Vec<u32>,
+}
+
+impl BoxGrid {
+    const MAX_CELLS: usize = 64;
+
+    fn new(pieces: &[usize], boxes: &[(DVec3, DVec3)]) -> Self {
+        let (lo, hi) = pieces
+            .iter()
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), &p| {
+                (l.min(boxes[p].0), h.max(boxes[p].1))
+            });
+        let side = ((pieces.len() as f64).cbrt().ceil() as usize).clamp(1, 64);
+        let extent = (hi - lo).max(DVec3::splat(f64::MIN_POSITIVE));
+        let mut grid = BoxGrid {
+            lo,
+            cell: extent / side as f64,
+            n: [side; 3],
+            cells: vec![Vec::new(); side * side * side],
+            large: Vec::new(),
+        };
+        if pieces.is_empty() {
+            return grid;
+        }
+        for &p in pieces {
+            let (a, b) = grid.range(boxes[p].0, boxes[p].1);
+            let covered = (0..3).map(|k| b[k] - a[k] + 1).product::<usize>();
+            if covered > Self::MAX_CELLS {
+                grid.large.push(p as u32);
+                continue;
+            }
+            for z in a[2]..=b[2] {
+                for y in a[1]..=b[1] {
+                    for x in a[0]..=b[0] {
+                        let i = grid.index(x, y, z);
+                        grid.cells[i].push(p as u32);
+                    }
+                }
+            }
+        }
+        grid
+    }
+
+    fn index(&self, x: usize, y: usize, z: usize) -> usize {
+        (z * self.n[1] + y) * self.n[0] + x
+    }
+
+    /// The cell index range (inclusive) a box covers, clamped to the grid.
+    fn range(&self, lo: DVec3, hi: DVec3) -> ([usize; 3], [usize; 3]) {
+        let at = |v: DVec3, k: usize| {
+            let c = ((v[k] - self.lo[k]) / self.cell[k]).floor();
+            (c.max(0.0) as usize).min(self.n[k] - 1)
+        };
+        (
+            [at(lo, 0), at(lo, 1), at(lo, 2)],
+            [at(hi, 0), at(hi, 1), at(hi, 2)],
+        )
+    }
+
+    /// Every piece binned in a cell that box (`lo`, `hi`) covers, and the
+    /// large ones, each once (`stamp`, one slot per piece, marks query `query`).
+    fn near(&self, lo: DVec3, hi: DVec3, stamp: &mut [u32], query: u32) -> Vec<usize> {
+        let mut out = Vec::new();
+        let (a, b) = self.range(lo, hi);
+        for z in a[2]..=b[2] {
+            for y in a[1]..=b[1] {
+                for x in a[0]..=b[0] {
+                    for &p in &self.cells[self.index(x, y, z)] {
+                        if stamp[p as usize] != query {
+                            stamp[p as usize] = query;
+                            out.push(p as usize);
+                        }
+                    }
+                }
+            }
+        }
+        out.extend(self.large.iter().map(|&p| p as usize));
+        // Bins are visited in a fixed order, but a piece's first bin varies:
+        // sorted, the classification's order (and so its budget) is fixed.
+        out.sort_unstable();
+        out
+    }
+}
+
 /// The front piece whose geometry piece `p` shares: itself unless `p` is on
 /// the back of a two-sided face (the patch right after its front, pieces in
 /// the same order).
@@ -323,18 +467,18 @@ fn piece_triangles(piece: &Piece) -> Vec<[DVec3; 3]> {
 /// The side mask of piece `piece` (not on the shell) against the shell's
 /// `triangles`; `tolerance` (m) is how far from a plane or an edge a crossing
 /// must be to count as one.
-fn side_of(piece: &Piece, triangles: &[[DVec3; 3]], tolerance: f64) -> u8 {
-    let own = piece_triangles(piece);
+fn side_of(piece: &Piece, shell: &[Facet], tolerance: f64) -> u8 {
+    let own = facets(piece_triangles(piece));
     let corners = piece.corners.map(Vec3::as_dvec3);
     let outline: Vec<(DVec3, DVec3)> = (0..4)
         .map(|k| (corners[k], corners[(k + 1) % 4]))
         .filter(|(a, b)| a.distance(*b) > tolerance)
         .collect();
-    let pierced = triangles.iter().any(|t| {
+    let pierced = shell.iter().any(|t| {
         outline.iter().any(|&(a, b)| crosses(a, b, t, tolerance))
             || (0..3).any(|k| {
                 own.iter()
-                    .any(|o| crosses(t[k], t[(k + 1) % 3], o, tolerance))
+                    .any(|o| crosses(t.corners[k], t.corners[(k + 1) % 3], o, tolerance))
             })
     });
     if pierced {
@@ -343,7 +487,7 @@ fn side_of(piece: &Piece, triangles: &[[DVec3; 3]], tolerance: f64) -> u8 {
     let centre = corners.iter().sum::<DVec3>() / 4.0;
     let mut side = 0u8;
     for point in std::iter::once(centre).chain(corners.iter().map(|c| *c + (centre - *c) * 0.01)) {
-        match inside(point, triangles, tolerance) {
+        match inside(point, shell, tolerance) {
             Some(true) => side |= INSIDE,
             Some(false) => side |= OUTSIDE,
             None => return BOTH,
@@ -352,27 +496,57 @@ fn side_of(piece: &Piece, triangles: &[[DVec3; 3]], tolerance: f64) -> u8 {
     side
 }
 
-/// Whether segment a–b crosses triangle `t` properly: its ends on strictly
+/// A shell or piece triangle with what the crossing tests need made once:
+/// its unit normal and the unit inward normals of its edges.
+struct Facet {
+    corners: [DVec3; 3],
+    normal: DVec3,
+    inward: [DVec3; 3],
+}
+
+impl Facet {
+    /// `None` for a degenerate triangle (it can be crossed by nothing).
+    fn new(t: [DVec3; 3]) -> Option<Self> {
+        let n = (t[1] - t[0]).cross(t[2] - t[0]);
+        let len = n.length();
+        if len <= 0.0 || !len.is_finite() {
+            return None;
+        }
+        let normal = n / len;
+        let inward = [0, 1, 2].map(|k| normal.cross(t[(k + 1) % 3] - t[k]).normalize_or_zero());
+        Some(Facet {
+            corners: t,
+            normal,
+            inward,
+        })
+    }
+
+    /// The smallest signed distance of plane point `x` from the edges,
+    /// positive inside.
+    fn edge_margin(&self, x: DVec3) -> f64 {
+        (0..3)
+            .map(|k| self.inward[k].dot(x - self.corners[k]))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+fn facets(triangles: impl IntoIterator<Item = [DVec3; 3]>) -> Vec<Facet> {
+    triangles.into_iter().filter_map(Facet::new).collect()
+}
+
+/// Whether segment a–b crosses facet `t` properly: its ends on strictly
 /// opposite sides of the plane (beyond `tolerance`) and the crossing point
 /// strictly inside the triangle (beyond `tolerance` from each edge).
-fn crosses(a: DVec3, b: DVec3, t: &[DVec3; 3], tolerance: f64) -> bool {
-    let n = (t[1] - t[0]).cross(t[2] - t[0]);
-    let len = n.length();
-    if len <= 0.0 {
-        return false;
-    }
-    let n = n / len;
-    let (da, db) = (n.dot(a - t[0]), n.dot(b - t[0]));
+fn crosses(a: DVec3, b: DVec3, t: &Facet, tolerance: f64) -> bool {
+    let (da, db) = (
+        t.normal.dot(a - t.corners[0]),
+        t.normal.dot(b - t.corners[0]),
+    );
     if !((da > tolerance && db < -tolerance) || (da < -tolerance && db > tolerance)) {
         return false;
     }
     let x = a + (b - a) * (da / (da - db));
-    (0..3).all(|k| {
-        let (p, q) = (t[k], t[(k + 1) % 3]);
-        let edge = q - p;
-        // Signed distance of x from edge p–q, positive inside.
-        n.cross(edge).normalize_or_zero().dot(x - p) > tolerance
-    })
+    t.edge_margin(x) > tolerance
 }
 
 /// Directions for the parity count: fixed, unit, and along no axis or
@@ -405,48 +579,35 @@ const PARITY_DIRECTIONS: [DVec3; 5] = [
 /// the crossings along a ray; a ray that passes within `tolerance` of an edge
 /// or starts on the shell is not trusted, and two trusted rays must agree.
 /// `None` when they cannot be had.
-fn inside(point: DVec3, triangles: &[[DVec3; 3]], tolerance: f64) -> Option<bool> {
+fn inside(point: DVec3, facets: &[Facet], tolerance: f64) -> Option<bool> {
     let mut verdicts = PARITY_DIRECTIONS
         .iter()
-        .filter_map(|d| crossings(point, d.normalize(), triangles, tolerance).map(|c| c % 2 == 1));
+        .filter_map(|d| crossings(point, d.normalize(), facets, tolerance).map(|c| c % 2 == 1));
     let first = verdicts.next()?;
     let second = verdicts.next()?;
     (first == second).then_some(first)
 }
 
-/// The number of shell triangles the ray from `o` along unit `d` crosses, or
-/// `None` if it grazes an edge or starts on a triangle.
-fn crossings(o: DVec3, d: DVec3, triangles: &[[DVec3; 3]], tolerance: f64) -> Option<u32> {
+/// The number of shell facets the ray from `o` along unit `d` crosses, or
+/// `None` if it grazes an edge or starts on a facet.
+fn crossings(o: DVec3, d: DVec3, facets: &[Facet], tolerance: f64) -> Option<u32> {
     let mut count = 0;
-    for t in triangles {
-        let (e1, e2) = (t[1] - t[0], t[2] - t[0]);
-        let n = e1.cross(e2);
-        let area2 = n.length();
-        if area2 <= 0.0 {
-            continue;
-        }
-        let denom = n.dot(d);
-        let dist = n.dot(o - t[0]) / area2;
-        if denom.abs() <= 1e-12 * area2 {
+    for t in facets {
+        let denom = t.normal.dot(d);
+        let dist = t.normal.dot(o - t.corners[0]);
+        if denom.abs() <= 1e-12 {
             // Parallel: only a ray in the triangle's plane could graze it.
             if dist.abs() <= tolerance {
                 return None;
             }
             continue;
         }
-        let s = -n.dot(o - t[0]) / denom;
-        let x = o + d * s;
-        let inside_edges: Vec<f64> = (0..3)
-            .map(|k| {
-                let (p, q) = (t[k], t[(k + 1) % 3]);
-                (n / area2).cross(q - p).normalize_or_zero().dot(x - p)
-            })
-            .collect();
-        let min_edge = inside_edges.iter().copied().fold(f64::INFINITY, f64::min);
-        if min_edge < -tolerance {
+        let s = -dist / denom;
+        let margin = t.edge_margin(o + d * s);
+        if margin < -tolerance {
             continue;
         }
-        if min_edge <= tolerance || s.abs() <= tolerance {
+        if margin <= tolerance || s.abs() <= tolerance {
             if s >= -tolerance {
                 return None;
             }
@@ -504,9 +665,13 @@ mod tests {
     }
 
     #[test]
-    fn sealed_rooms_and_a_block_are_enclosures() {
+    fn sealed_rooms_are_enclosures_and_a_solid_block_is_not() {
         let mesh = rooms("");
-        assert_eq!(mesh.enclosures.count(), 3, "two rooms and the block");
+        assert_eq!(
+            mesh.enclosures.count(),
+            2,
+            "two rooms; the block is a solid, not a room"
+        );
         // The lamp lights its own room and the block in it, not the other room.
         assert!(reaches_object(&mesh, 2, 0).iter().all(|&r| r));
         assert!(reaches_object(&mesh, 2, 3).iter().all(|&r| r));
@@ -544,7 +709,7 @@ mod tests {
             (name: \"right\", shape: Quad([(4,0,0), (4,0,1), (4,1,1), (4,1,0)]), material: \"m\"),
             (name: \"back\", shape: Quad([(3,0,1), (3,1,1), (4,1,1), (4,0,1)]), material: \"m\"),";
         let mesh = Mesh::build(&scene(&open(five)), 0.5).unwrap();
-        assert_eq!(mesh.enclosures.count(), 1, "only box a is closed");
+        assert_eq!(mesh.enclosures.count(), 1, "only room a is closed");
         // The sixth face, wound like the others (inward): closed.
         let six = format!(
             "{five}\n(name: \"front\", shape: Quad([(3,0,0), (4,0,0), (4,1,0), (3,1,0)]), material: \"m\"),"
@@ -565,7 +730,7 @@ mod tests {
         let mesh = rooms(
             r#"(name: "beam", shape: Quad([(3, 1.5, 1), (5, 1.5, 1), (5, 1.5, 2), (3, 1.5, 2)]), material: "wall"),"#,
         );
-        assert_eq!(mesh.enclosures.count(), 3);
+        assert_eq!(mesh.enclosures.count(), 2);
         assert!(
             reaches_object(&mesh, 2, 4).iter().all(|&r| r),
             "lamp a to the beam"
@@ -581,51 +746,50 @@ mod tests {
 
     #[test]
     fn two_sided_faces_and_backs_follow_their_front() {
-        // A two-sided partition in room a, and a two-sided closed box in room b
-        // (its backs face into the box, its fronts into the room).
+        // A two-sided partition in room a, and a two-sided room (its fronts
+        // face in, its backs out) with a lamp of its own.
         let mesh = rooms(
             r#"(name: "partition", shape: Quad([(3, 0, 0.5), (3, 0, 2.5), (3, 2, 2.5), (3, 2, 0.5)]), material: "two"),
-            (name: "crate", shape: Box(min: (5, 0, 1), max: (6, 1, 2)), material: "two"),"#,
+            (name: "hall", shape: Box(min: (8.4, 0, 0), max: (12.4, 3, 3), inward: true), material: "two"),
+            (name: "hall lamp", shape: Quad([(10, 2.9, 1), (11, 2.9, 1), (11, 2.9, 2), (10, 2.9, 2)]), material: "lamp"),"#,
         );
-        assert_eq!(mesh.enclosures.count(), 4, "rooms, block and crate");
+        assert_eq!(mesh.enclosures.count(), 3, "rooms a, b and the hall");
         let partition = patches_of(&mesh, 4);
         assert_eq!(partition.len(), 2, "front and back");
+        let lamp_piece = mesh.patches[patches_of(&mesh, 2)[0] as usize].pieces.start;
         for &p in &partition {
             let regions = mesh.enclosures.shooter(&mesh, p);
-            let lamp_piece = mesh.patches[patches_of(&mesh, 2)[0] as usize].pieces.start;
             assert!(mesh.enclosures.reaches(&regions, lamp_piece as usize));
         }
-        // The crate's fronts are lit by room b's walls; its backs are inside it.
-        let crate_patches = patches_of(&mesh, 5);
-        assert_eq!(crate_patches.len(), 12);
-        let wall_b = patches_of(&mesh, 1)[0];
-        let regions = mesh.enclosures.shooter(&mesh, wall_b);
-        let lit: Vec<(Side, bool)> = crate_patches
-            .iter()
-            .map(|&p| {
-                let patch = &mesh.patches[p as usize];
-                (
-                    patch.side,
-                    mesh.enclosures
-                        .reaches(&regions, patch.pieces.start as usize),
-                )
-            })
-            .collect();
+        let hall = patches_of(&mesh, 5);
+        assert_eq!(hall.len(), 12, "six fronts and six backs");
+        let reached_from = |shooter: u32| -> Vec<(Side, bool)> {
+            let regions = mesh.enclosures.shooter(&mesh, shooter);
+            hall.iter()
+                .map(|&p| {
+                    let patch = &mesh.patches[p as usize];
+                    let piece = patch.pieces.start as usize;
+                    (patch.side, mesh.enclosures.reaches(&regions, piece))
+                })
+                .collect()
+        };
+        // The hall's lamp lights its fronts, not its backs (outside it).
+        let lit = reached_from(patches_of(&mesh, 6)[0]);
         assert!(
             lit.iter().all(|&(side, r)| r == (side == Side::Front)),
             "{lit:?}"
         );
-        // A back shoots inside the crate: onto the other backs only.
-        let back = crate_patches[1];
+        // A back shoots outside: onto the other backs, not into the hall, and
+        // not into room a either.
+        let back = hall[1];
         assert_eq!(mesh.patches[back as usize].side, Side::Back);
+        let lit = reached_from(back);
+        assert!(
+            lit.iter().all(|&(side, r)| r == (side == Side::Back)),
+            "{lit:?}"
+        );
         let regions = mesh.enclosures.shooter(&mesh, back);
-        for &p in &crate_patches {
-            let patch = &mesh.patches[p as usize];
-            let r = mesh
-                .enclosures
-                .reaches(&regions, patch.pieces.start as usize);
-            assert_eq!(r, patch.side == Side::Back);
-        }
+        assert!(!mesh.enclosures.reaches(&regions, lamp_piece as usize));
     }
 
     #[test]
@@ -647,7 +811,7 @@ mod tests {
                 .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
                 .collect::<Vec<_>>()
         };
-        let cube = unit(0.0, 1.0);
+        let cube = facets(unit(0.0, 1.0));
         let t = 1e-9;
         assert_eq!(inside(DVec3::splat(0.5), &cube, t), Some(true));
         assert_eq!(inside(DVec3::new(0.999, 0.001, 0.5), &cube, t), Some(true));
@@ -656,7 +820,7 @@ mod tests {
         // A point on a face is neither.
         assert_eq!(inside(DVec3::new(1.0, 0.5, 0.5), &cube, t), None);
         // Nested cubes: inside the outer's shell, outside the inner's.
-        let inner = unit(0.25, 0.75);
+        let inner = facets(unit(0.25, 0.75));
         assert_eq!(inside(DVec3::new(0.1, 0.1, 0.1), &inner, t), Some(false));
         assert_eq!(inside(DVec3::splat(0.5), &inner, t), Some(true));
     }

@@ -32,7 +32,11 @@ const ROOMS: &str = r#"(
 fn culling_by_enclosure_changes_no_value_and_saves_rays() {
     let scene = scene(ROOMS);
     let (mut mesh, caster) = prepare(&scene);
-    assert_eq!(mesh.enclosures.count(), 4, "three rooms and the block");
+    assert_eq!(
+        mesh.enclosures.count(),
+        3,
+        "three rooms (the block is a solid)"
+    );
     let culled = solve::solve(&mesh, &caster, &scene.solver).unwrap();
     mesh.enclosures = Enclosures::none();
     let caster_all = RayCaster::new(&mesh);
