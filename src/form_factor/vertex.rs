@@ -774,4 +774,502 @@ mod tests {
             "{rays} rays with the block, {rays_empty} without"
         );
     }
+
+    /// Lambert's point-to-polygon factor in f64, the polygon clipped to the
+    /// receiver's hemisphere first: an independent reference for the f32
+    /// estimator (F = |Σ θ_i n·(r_i × r_i+1)/|r_i × r_i+1|| / 2π).
+    fn reference_factor(x: Vec3, n: Vec3, polygon: &[Vec3]) -> f64 {
+        let (x, n) = (x.as_dvec3(), n.as_dvec3());
+        let height = |p: glam::DVec3| n.dot(p - x);
+        let mut clipped = Vec::new();
+        for (k, &a) in polygon.iter().enumerate() {
+            let (a, b) = (a.as_dvec3(), polygon[(k + 1) % polygon.len()].as_dvec3());
+            let (ha, hb) = (height(a), height(b));
+            if ha >= 0.0 {
+                clipped.push(a);
+            }
+            if (ha >= 0.0) != (hb >= 0.0) {
+                clipped.push(a + (b - a) * (ha / (ha - hb)));
+            }
+        }
+        let mut sum = 0.0;
+        for (k, &a) in clipped.iter().enumerate() {
+            let b = clipped[(k + 1) % clipped.len()];
+            let (ra, rb) = ((a - x).normalize(), (b - x).normalize());
+            let c = ra.cross(rb);
+            if c.length() > 0.0 {
+                sum += ra.dot(rb).clamp(-1.0, 1.0).acos() * n.dot(c.normalize());
+            }
+        }
+        sum.abs() / (2.0 * std::f64::consts::PI)
+    }
+
+    /// A unit floor square (element 0.25: 25 vertices) and a lamp quad of
+    /// radiance 1 given by its corners (wound to face the floor), with
+    /// optional extra objects: the mesh, its caster and the lamp's patch.
+    fn lamp_and_floor(lamp: &str, extra: &str) -> (Mesh, RayCaster, u32) {
+        let mesh = Mesh::build(
+            &crate::mesh::tests_support::scene(&format!(
+                r#"(
+            materials: {{ "m": (reflectance: (0.5, 0.5, 0.5)), "lamp": (reflectance: (0, 0, 0), emission: (1, 1, 1)) }},
+            objects: [
+                (name: "floor", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]), material: "m"),
+                (name: "lamp", shape: Quad({lamp}), material: "lamp"),
+                {extra}
+            ],
+        )"#
+            )),
+            0.25,
+        )
+        .unwrap();
+        let caster = RayCaster::new(&mesh);
+        let lamp = mesh
+            .patches
+            .iter()
+            .position(|p| p.emission.x > 0.0)
+            .unwrap() as u32;
+        (mesh, caster, lamp)
+    }
+
+    /// The lamp's emission shot (πLe = π on every cell), cut into 16 cells.
+    fn emission_shot(mesh: &Mesh, lamp: u32) -> Shot {
+        let unshot = vec![Vec3::ZERO; mesh.vertices.len()];
+        Shot::new(mesh, lamp, &unshot, &[], true, 16, Default::default(), 7)
+    }
+
+    fn floor_vertices(mesh: &Mesh) -> Vec<usize> {
+        (0..mesh.vertices.len())
+            .filter(|&v| {
+                mesh.patches[mesh.pieces[mesh.vertices[v].piece as usize].patch as usize]
+                    .emission
+                    .x
+                    == 0.0
+            })
+            .collect()
+    }
+
+    const EXACT: SourceToVertex = SourceToVertex {
+        far_field: FarFieldRule::Exact,
+        visibility_stride: 1,
+    };
+
+    /// With the exact rule and nothing in the way, every vertex receives
+    /// πLe·F(x → lamp) whatever the cells and their near-field split, since
+    /// the cells' factors add up to the lamp's. Checked against the f64
+    /// reference for a parallel lamp close enough (0.3 m, cells 0.25 m) that
+    /// cells are split, and a perpendicular lamp that crosses the floor's
+    /// plane (cells below the horizon, cells straddling it, and floor
+    /// vertices 0.1 m from it). Tolerance: f32 rounding of the edge terms,
+    /// each good to a few ulp of its angle (≤ π): with ≤ 16·64 cells of 4
+    /// edges, ≤ 4096·4·6e-8·π/2π ≈ 5e-4 in F at full subdivision, far less
+    /// where cells are not split; 5e-4·π absolute in E.
+    #[test]
+    fn unoccluded_vertices_receive_pi_le_times_the_exact_factor() {
+        let lamps = [
+            "[(0, 0, 0.3), (0, 1, 0.3), (1, 1, 0.3), (1, 0, 0.3)]",
+            "[(1.1, 0, -0.4), (1.1, 0, 0.6), (1.1, 1, 0.6), (1.1, 1, -0.4)]",
+        ];
+        let mut checked = 0;
+        for lamp_text in lamps {
+            let (mesh, caster, lamp) = lamp_and_floor(lamp_text, "");
+            let shot = emission_shot(&mesh, lamp);
+            let corners = mesh.pieces[mesh.patches[lamp as usize].pieces.start as usize].corners;
+            let mut out = vec![Vec3::splat(-1.0); mesh.vertices.len()];
+            EXACT.distribute(&shot, &mesh, &caster, &mut out);
+            let floor = floor_vertices(&mesh);
+            assert_eq!(floor.len(), 25);
+            let mut split = 0;
+            for &v in &floor {
+                let (x, n) = receiver_point(&mesh, v);
+                let expected = PI as f64 * reference_factor(x, n, &corners);
+                for c in out[v].to_array() {
+                    assert!(
+                        (c as f64 - expected).abs() < 5e-4 * PI as f64,
+                        "{lamp_text}: vertex {v} at {x} received {c}, expected {expected}"
+                    );
+                }
+                // The near-field split casts a ray per sub-cell; a vertex
+                // within 2√ΔA = 0.5 m of a cell's sample must have split it.
+                let reachable = SourceToVertex::reachable(&shot, &mesh);
+                let mut cache = EdgeCache::default();
+                let (e, rays) =
+                    EXACT.vertex_irradiance(&shot, &mesh, &caster, &reachable, v, &mut cache);
+                assert_eq!(e.to_array(), out[v].to_array(), "vertex {v}: distribute");
+                assert!(
+                    rays <= 16 * 64,
+                    "vertex {v}: {rays} rays, at most 4³ per cell"
+                );
+                if rays > 16 {
+                    split += 1;
+                }
+                checked += 1;
+            }
+            // Some floor vertex lies within 0.5 m of a cell's sample here.
+            assert!(split > 0, "{lamp_text}: no cell was split");
+            // The lamp's own vertices receive nothing.
+            for (v, e) in out.iter().enumerate() {
+                if !floor.contains(&v) {
+                    assert_eq!(*e, Vec3::ZERO, "lamp vertex {v}");
+                }
+            }
+        }
+        assert_eq!(checked, 50);
+    }
+
+    /// Far from the lamp (1.5 m, cells 0.25 m: no split, one shadow ray per
+    /// cell), a vertex casts exactly one ray per cell, and the disk rule is
+    /// Wallace's estimate Σ πLe·cosθr·cosθs·ΔA/(πr² + ΔA) over the cells'
+    /// samples, every cell beyond DISK_RATIO·√ΔA = 1 m. Nearer (0.6 m) the
+    /// cells within 1 m of the receiver take the exact factor instead.
+    /// Tolerance: f32 rounding of a 16-term sum of positive terms, 16·4 ε
+    /// relative (4 roundings per term); the exact cells' terms as above.
+    #[test]
+    fn the_disk_rule_is_wallaces_estimate_beyond_disk_ratio_and_exact_within() {
+        let disk = SourceToVertex {
+            far_field: FarFieldRule::Disk,
+            visibility_stride: 1,
+        };
+        let mut checked = 0;
+        let mut exact_cells = 0;
+        for h in [1.5f32, 0.6] {
+            let lamp_text = format!("[(0, 0, {h}), (0, 1, {h}), (1, 1, {h}), (1, 0, {h})]");
+            let (mesh, caster, lamp) = lamp_and_floor(&lamp_text, "");
+            let shot = emission_shot(&mesh, lamp);
+            assert_eq!(shot.cells.len(), 16);
+            let reachable = SourceToVertex::reachable(&shot, &mesh);
+            let mut cache = EdgeCache::default();
+            for v in floor_vertices(&mesh) {
+                let (x, n) = receiver_point(&mesh, v);
+                let mut expected = 0.0f64;
+                for cell in &shot.cells {
+                    let d = (cell.sample - x).as_dvec3();
+                    let r2 = d.length_squared();
+                    let area = cell.area as f64;
+                    expected += if r2 < (DISK_RATIO * DISK_RATIO) as f64 * area {
+                        exact_cells += 1;
+                        PI as f64 * reference_factor(x, n, &cell.corners)
+                    } else {
+                        let r = r2.sqrt();
+                        let cos_r = n.as_dvec3().dot(d) / r;
+                        let cos_s = d.z / r;
+                        PI as f64 * cos_r * cos_s * area / (std::f64::consts::PI * r2 + area)
+                    };
+                }
+                let (e, rays) =
+                    disk.vertex_irradiance(&shot, &mesh, &caster, &reachable, v, &mut cache);
+                assert_eq!(rays, 16, "h = {h}, vertex {v}: one ray per cell");
+                assert!(
+                    (e.x as f64 - expected).abs() < 64.0 * f32::EPSILON as f64 * expected + 1e-5,
+                    "h = {h}, vertex {v}: {} against {expected}",
+                    e.x
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 50);
+        assert!(
+            exact_cells > 0,
+            "no cell was near enough for the exact rule"
+        );
+    }
+
+    /// A blocker halfway between the lamp and the floor: the tally's
+    /// unoccluded irradiance is what the vertex gets without the blocker,
+    /// the delivered irradiance is less by at least the cells the blocker
+    /// certainly hides, and a vertex the blocker cannot hide some cells from
+    /// still gets them. Tolerances: f32 rounding as in the exact test.
+    #[test]
+    fn a_blocker_removes_the_cells_it_hides_and_the_tally_keeps_the_unoccluded_light() {
+        let lamp_text = "[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]";
+        let blocker = r#"(name: "blocker", shape: Quad([(0.3, 0.3, 0.5), (0.7, 0.3, 0.5), (0.7, 0.7, 0.5), (0.3, 0.7, 0.5)]), material: "m"),"#;
+        let (open, open_caster, lamp) = lamp_and_floor(lamp_text, "");
+        let (mesh, caster, blocked_lamp) = lamp_and_floor(lamp_text, blocker);
+        let (open_shot, shot) = (
+            emission_shot(&open, lamp),
+            emission_shot(&mesh, blocked_lamp),
+        );
+        let (open_reach, reach) = (
+            SourceToVertex::reachable(&open_shot, &open),
+            SourceToVertex::reachable(&shot, &mesh),
+        );
+        let mut cache = EdgeCache::default();
+        let at = |m: &Mesh, p: Vec3| {
+            (0..m.vertices.len())
+                .find(|&v| m.vertices[v].position.distance(p) < 1e-6)
+                .unwrap()
+        };
+        let lamp_corners =
+            mesh.pieces[mesh.patches[blocked_lamp as usize].pieces.start as usize].corners;
+        let rect = |a: f32, b: f32| {
+            [
+                Vec3::new(a, a, 1.0),
+                Vec3::new(b, a, 1.0),
+                Vec3::new(b, b, 1.0),
+                Vec3::new(a, b, 1.0),
+            ]
+        };
+        let tolerance = 5e-4 * PI;
+        // Under the blocker's centre, its shadow on the lamp is [0.1, 0.9]²,
+        // which holds the samples of the four central cells ([0.25, 0.75]²).
+        let centre = Vec3::new(0.5, 0.5, 0.0);
+        // From the corner (0, 0) the shadow is [0.6, 1.4]²: the cells of
+        // [0, 0.5]² are seen whatever their samples.
+        let corner = Vec3::ZERO;
+        let mut checked = 0;
+        for (p, hidden, seen) in [
+            (centre, Some(rect(0.25, 0.75)), None),
+            (corner, None, Some(rect(0.0, 0.5))),
+        ] {
+            let (open_e, _) = EXACT.vertex_irradiance(
+                &open_shot,
+                &open,
+                &open_caster,
+                &open_reach,
+                at(&open, p),
+                &mut cache,
+            );
+            let v = at(&mesh, p);
+            let (x, n) = receiver_point(&mesh, v);
+            let (e, tally) = EXACT.point_tally(
+                &shot,
+                &mesh,
+                &caster,
+                &reach,
+                mesh.vertices[v].piece,
+                mesh.vertices[v].position,
+                &mut cache,
+            );
+            assert_eq!(tally.rays, 16, "{p}: one ray per cell");
+            assert!(
+                (tally.unoccluded.x - open_e.x).abs() < tolerance,
+                "{p}: unoccluded {} against {}",
+                tally.unoccluded.x,
+                open_e.x
+            );
+            let full = PI as f64 * reference_factor(x, n, &lamp_corners);
+            if let Some(hidden) = hidden {
+                let removed = PI as f64 * reference_factor(x, n, &hidden);
+                assert!(
+                    (e.x as f64) < full - removed + tolerance as f64,
+                    "{p}: {} not below {}",
+                    e.x,
+                    full - removed
+                );
+                assert!(e.x < tally.unoccluded.x);
+            }
+            if let Some(seen) = seen {
+                let kept = PI as f64 * reference_factor(x, n, &seen);
+                assert!(
+                    (e.x as f64) > kept - tolerance as f64,
+                    "{p}: {} below {kept}",
+                    e.x
+                );
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, 2);
+    }
+
+    /// A lamp facing away from the floor, or the floor in the lamp's plane,
+    /// cannot be reached; neither can the shooter itself.
+    #[test]
+    fn pieces_behind_beside_and_on_the_shooter_are_unreachable() {
+        let mut checked = 0;
+        for (lamp_text, floor_reached) in [
+            ("[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]", true),
+            ("[(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]", false),
+            ("[(1, 0, 0), (2, 0, 0), (2, 1, 0), (1, 1, 0)]", false),
+            // Above the floor's plane only at one edge: it faces the floor,
+            // but the floor faces away from it.
+            ("[(2, 0, 0), (2, 1, 0), (2, 1, -1), (2, 0, -1)]", false),
+            // Standing on the floor's edge, facing away: the floor touches
+            // its plane but is nowhere in front of it.
+            ("[(0, 0, 0), (0, 0, 1), (0, 1, 1), (0, 1, 0)]", false),
+        ] {
+            let (mesh, caster, lamp) = lamp_and_floor(lamp_text, "");
+            let shot = emission_shot(&mesh, lamp);
+            let reachable = SourceToVertex::reachable(&shot, &mesh);
+            assert_eq!(reachable.len(), mesh.pieces.len());
+            for (k, piece) in mesh.pieces.iter().enumerate() {
+                let expected = piece.patch != lamp && floor_reached;
+                assert_eq!(reachable[k], expected, "{lamp_text}: piece {k}");
+                checked += 1;
+            }
+            let mut out = vec![Vec3::ONE; mesh.vertices.len()];
+            EXACT.distribute(&shot, &mesh, &caster, &mut out);
+            if !floor_reached {
+                assert!(out.iter().all(|e| *e == Vec3::ZERO), "{lamp_text}");
+            }
+        }
+        assert_eq!(checked, 10);
+    }
+
+    #[test]
+    fn four_corners_agree_only_when_each_cast_a_ray_and_found_the_same() {
+        use Outcome::*;
+        assert_eq!(Outcome::agreed([Visible; 4]), Some(true));
+        assert_eq!(Outcome::agreed([Blocked; 4]), Some(false));
+        let mut checked = 0;
+        for other in [NoContribution, Subdivided, Blocked, Visible] {
+            for k in 0..4 {
+                for base in [Visible, Blocked] {
+                    if other == base {
+                        continue;
+                    }
+                    let mut corners = [base; 4];
+                    corners[k] = other;
+                    assert_eq!(Outcome::agreed(corners), None, "{corners:?}");
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 24);
+    }
+
+    #[test]
+    fn coarse_nodes_are_every_stride_th_and_the_last() {
+        assert_eq!(coarse_nodes(10, 4), [0, 4, 8, 10]);
+        assert_eq!(coarse_nodes(8, 4), [0, 4, 8]);
+        assert_eq!(coarse_nodes(3, 1), [0, 1, 2, 3]);
+        assert_eq!(coarse_nodes(2, 4), [0, 2]);
+    }
+
+    /// A vertex takes a cell's visibility from the four coarse nodes of the
+    /// block it lies in: along each side the last block [u_a, u_a+1] with
+    /// u_a ≤ g. Checked against outcomes drawn at
+    /// random per node and cell, on the second of two pieces so that its
+    /// nodes start past the first's.
+    #[test]
+    fn known_visibility_comes_from_the_four_nodes_of_the_vertexs_block() {
+        let mesh = two_quads();
+        let piece = &mesh.pieces[1];
+        let (nu, nv) = (piece.nu, piece.nv);
+        assert_eq!((nu, nv), (4, 4));
+        let stride = 3;
+        let (us, vs) = (coarse_nodes(nu, stride), coarse_nodes(nv, stride));
+        assert_eq!(us, [0, 3, 4]);
+        let cells = 32;
+        let first = 5;
+        let outcome = |node: usize, k: usize| {
+            if random::hash(11, &[node as u64, k as u64]).is_multiple_of(3) {
+                Outcome::Blocked
+            } else {
+                Outcome::Visible
+            }
+        };
+        let outcomes: Vec<Vec<Outcome>> = (0..first + us.len() * vs.len())
+            .map(|node| (0..cells).map(|k| outcome(node, k)).collect())
+            .collect();
+        let grid = CoarseVisibility {
+            stride,
+            pieces: vec![
+                None,
+                Some(CoarseNodes {
+                    u: us.clone(),
+                    v: vs.clone(),
+                    first,
+                }),
+            ],
+            outcomes,
+        };
+        // The last block starting at or before g (a node between two
+        // blocks belongs to the later one, the last node to the last block).
+        let block =
+            |g: u32, nodes: &[u32]| (0..nodes.len() - 1).rev().find(|&a| nodes[a] <= g).unwrap();
+        let mut known = Vec::new();
+        let mut checked = 0;
+        for j in 0..=nv {
+            for i in 0..=nu {
+                let uv = Vec2::new(i as f32 / nu as f32, j as f32 / nv as f32);
+                grid.known_at(piece, 1, uv, &mut known);
+                assert_eq!(known.len(), cells);
+                let (a, b) = (block(i, &us), block(j, &vs));
+                let node = |a: usize, b: usize| first + b * us.len() + a;
+                for (k, got) in known.iter().enumerate() {
+                    let corners = [
+                        node(a, b),
+                        node(a + 1, b),
+                        node(a + 1, b + 1),
+                        node(a, b + 1),
+                    ]
+                    .map(|c| outcome(c, k));
+                    assert_eq!(*got, Outcome::agreed(corners), "node ({i}, {j}) cell {k}");
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 25 * cells);
+        // An unreachable piece knows nothing.
+        grid.known_at(&mesh.pieces[0], 0, Vec2::ZERO, &mut known);
+        assert!(known.is_empty());
+    }
+
+    /// With a block in the room and stride 4: the coarse nodes are evaluated
+    /// with every ray, so they read bit for bit what stride 1 gives and
+    /// the rays counted are at least theirs, plus the rays the other
+    /// vertices cast where a shadow edge crosses their block.
+    #[test]
+    fn coarse_nodes_cast_every_ray_and_the_rest_cast_near_shadow_edges() {
+        let (every, _) = floor_shot(true, 1);
+        let (coarse, rays) = floor_shot(true, 4);
+        let mesh = Mesh::build(&crate::mesh::tests_support::scene(r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [ (name: "room", shape: Box(min: (0, 0, 0), max: (2, 2, 2), inward: true), material: "m") ],
+        )"#), 0.1).unwrap();
+        // The room's own pieces come first in the block scene too (same
+        // object order), so its base nodes have the same indices.
+        let mut nodes = 0;
+        for piece in &mesh.pieces {
+            for j in coarse_nodes(piece.nv, 4) {
+                for i in coarse_nodes(piece.nu, 4) {
+                    let v = piece.vertex(i, j) as usize;
+                    assert_eq!(
+                        every[v].to_array().map(f32::to_bits),
+                        coarse[v].to_array().map(f32::to_bits),
+                        "coarse node {v}"
+                    );
+                    nodes += 1;
+                }
+            }
+        }
+        assert!(nodes > 100, "{nodes} coarse nodes");
+        let (_, rays_empty) = floor_shot(false, 4);
+        assert!(
+            rays > rays_empty,
+            "{rays} with the block, {rays_empty} without"
+        );
+    }
+
+    /// An emitter's shot keeps a ray per vertex and cell whatever the
+    /// stride: bit for bit the stride-1 result, with a block casting shadows.
+    #[test]
+    fn an_emitters_shot_ignores_the_visibility_stride() {
+        let blocker = r#"(name: "blocker", shape: Quad([(0.3, 0.3, 0.5), (0.7, 0.3, 0.5), (0.7, 0.7, 0.5), (0.3, 0.7, 0.5)]), material: "m"),"#;
+        let (mesh, caster, lamp) =
+            lamp_and_floor("[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]", blocker);
+        let shot = emission_shot(&mesh, lamp);
+        let run = |stride| {
+            let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
+            caster.take_ray_count();
+            SourceToVertex {
+                far_field: FarFieldRule::Exact,
+                visibility_stride: stride,
+            }
+            .distribute(&shot, &mesh, &caster, &mut out);
+            (out, caster.take_ray_count())
+        };
+        let (one, rays_one) = run(1);
+        let (four, rays_four) = run(4);
+        assert_eq!(rays_one, rays_four);
+        // At least the floor's 25 vertices cast a ray to each of the 16
+        // cells (1 m away: none split).
+        assert!(rays_one >= 25 * 16, "{rays_one} rays");
+        for (v, (a, b)) in one.iter().zip(&four).enumerate() {
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits),
+                "vertex {v}"
+            );
+        }
+    }
 }
