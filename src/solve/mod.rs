@@ -609,3 +609,413 @@ pub fn ambient_irradiance(mesh: &Mesh, unshot: DVec3) -> Vec3 {
 pub fn solve(mesh: &Mesh, caster: &RayCaster, settings: &SolverSettings) -> Result<Solution> {
     Ok(ProgressiveSolver::new(mesh, caster, settings)?.run(|_| true))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tests_support::scene;
+    use crate::scene::Scene;
+
+    /// A closed unit box whose six inward faces (1 m² each) all emit Le = 1
+    /// and reflect ρ, meshed at 0.5 m, with 16 cells a shot and the exact
+    /// rule; `solver` is spliced into the solver settings.
+    fn furnace(rho: f32, solver: &str) -> Scene {
+        scene(&format!(
+            r#"(
+            materials: {{ "wall": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
+            objects: [ (name: "box", shape: Box(min: (0, 0, 0), max: (1, 1, 1), inward: true), material: "wall") ],
+            mesh: (element_size: 0.5, meshing: Uniform),
+            solver: (shooter_cells: 16, residual: 1e-4, max_shots: 10000, {solver}),
+        )"#
+        ))
+    }
+
+    fn prepared(s: &Scene) -> (Mesh, RayCaster) {
+        let mesh = Mesh::build(s, s.element_size).unwrap();
+        let caster = RayCaster::new(&mesh);
+        (mesh, caster)
+    }
+
+    /// The furnace with patch-average source radiosity: every patch shoots
+    /// a uniform radiosity, and since Σ_k F(x → k) = 1 at every receiver the
+    /// discrete solution is the continuous one, B = πLe/(1 − ρ) at every
+    /// vertex. Bound: the unshot power U ≤ residual·Φ left at the stop
+    /// (Φ = 6π) gives a patch (1 m²) an unshot radiosity ≤ U, whose light
+    /// the ambient term only approximates: ≤ U/(1 − ρ) at a point, 6·residual
+    /// of B; plus f32 rounding of the factors, ≤ 1e-4 relative (≤ 1 024
+    /// edge terms per cell and receiver at ε ≈ 1.2e-7). With overshooting
+    /// the same fixed point is reached.
+    #[test]
+    fn the_furnace_reaches_pi_le_over_one_minus_rho_at_every_vertex() {
+        let mut checked = 0;
+        for (rho, overshoot) in [(0.5f32, false), (0.5, true), (0.8, false)] {
+            let s = furnace(
+                rho,
+                &format!("source_radiosity: PatchAverage, overshoot: {overshoot}"),
+            );
+            let (mesh, caster) = prepared(&s);
+            let solution = solve(&mesh, &caster, &s.solver).unwrap();
+            let stats = &solution.stats;
+            assert_eq!(stats.stop_reason, StopReason::Converged);
+            assert!(stats.unshot_fraction < 1e-4);
+            let b = PI / (1.0 - rho as f64);
+            let bound = (6.0 * 1e-4 + 1e-4) * b;
+            for v in 0..mesh.vertices.len() {
+                let e = solution.shown_irradiance(v);
+                let radiosity = std::f32::consts::PI * solution.radiance(&mesh, v);
+                for (c, r) in e.to_array().into_iter().zip(radiosity.to_array()) {
+                    assert!(
+                        (c as f64 - b).abs() < bound,
+                        "ρ {rho}: vertex {v} E {c}, B {b}"
+                    );
+                    assert!(
+                        (r as f64 - b).abs() < bound,
+                        "ρ {rho}: vertex {v} radiosity {r}"
+                    );
+                }
+                checked += 1;
+            }
+            // Φ = Σ πLe·A, six faces of 1 m² (f32 areas: 1e-6).
+            for c in 0..3 {
+                assert!((stats.emitted_power[c] - 6.0 * PI).abs() < 1e-6 * 6.0 * PI);
+                // Bookkeeping (true by construction): emitted = absorbed +
+                // unshot + lost, f32 per-vertex terms summed in f64 (1e-6).
+                let books = stats.absorbed_power[c] + stats.unshot_power[c] + stats.lost_power[c];
+                assert!(
+                    (books - stats.emitted_power[c]).abs() < 1e-6 * stats.emitted_power[c],
+                    "{books} against {}",
+                    stats.emitted_power[c]
+                );
+                // The physics it stands for: a closed box loses only the
+                // factors' rounding, 1e-4 of what was shot (≤ Φ/(1 − ρ)).
+                assert!(stats.lost_power[c].abs() < 1e-4 * 6.0 * PI / (1.0 - rho as f64));
+                // What is left unshot is shown as the ambient:
+                // U/ΣA/(1 − ρ̄), ΣA = 6 m².
+                let ambient = stats.unshot_power[c] / 6.0 / (1.0 - rho as f64);
+                assert!((solution.ambient[c] as f64 - ambient).abs() < 1e-6 * b);
+            }
+            assert!(
+                stats.unshot_power[0] > 0.0,
+                "the solve stops before every last watt is shot"
+            );
+        }
+        assert_eq!(checked, 3 * 54);
+    }
+
+    /// The ambient term's formula on two patches of different areas and
+    /// reflectances: ΣP/ΣA/(1 − ρ̄) with ρ̄ area-weighted.
+    #[test]
+    fn the_ambient_is_the_unshot_power_over_the_area_and_one_minus_the_mean_reflectance() {
+        let s = scene(
+            r#"(
+            materials: { "a": (reflectance: (0.2, 0.2, 0.2)), "b": (reflectance: (0.8, 0.8, 0.8)) },
+            objects: [
+                (name: "small", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]), material: "a"),
+                (name: "large", shape: Quad([(0, 0, 1), (0, 3, 1), (1, 3, 1), (1, 0, 1)]), material: "b"),
+            ],
+        )"#,
+        );
+        let mesh = Mesh::build(&s, 0.5).unwrap();
+        // ρ̄ = (0.2·1 + 0.8·3)/4 = 0.65: 4 W over 4 m² shows as 1/0.35.
+        let e = ambient_irradiance(&mesh, DVec3::new(4.0, 8.0, 0.0));
+        let expected = [1.0 / 0.35, 2.0 / 0.35, 0.0];
+        for (c, x) in e.to_array().into_iter().zip(expected) {
+            assert!(
+                (c - x as f32).abs() < 1e-6 * x as f32 + 1e-9,
+                "{c} against {x}"
+            );
+        }
+    }
+
+    /// A floor of ρ = 0 under a point light of intensity I at height h:
+    /// E = I cos³θ/h² at every vertex after the light's one shot, and what
+    /// no vertex took is lost: Φ = 4πI = absorbed + lost. The light shoots
+    /// first; tolerance: f32 rounding of a handful of operations, 1e-5.
+    #[test]
+    fn a_point_light_delivers_i_cos_cubed_over_h_squared_and_loses_what_misses_the_floor() {
+        let s = scene(
+            r#"(
+            materials: { "black": (reflectance: (0, 0, 0)) },
+            objects: [ (name: "floor", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]), material: "black") ],
+            lights: [ Point(position: (0.3, 0.6, 0.8), intensity: (2, 1, 0.5)) ],
+            mesh: (element_size: 0.25, meshing: Uniform),
+        )"#,
+        );
+        let (mesh, caster) = prepared(&s);
+        let solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
+        assert!(
+            (solver.unshot_fraction() - 1.0).abs() < 1e-12,
+            "nothing shot yet"
+        );
+        let solution = solver.run(|_| true);
+        let stats = &solution.stats;
+        assert_eq!((stats.shots, stats.stop_reason), (1, StopReason::Converged));
+        assert_eq!(solution.ambient, Vec3::ZERO);
+        let light = Vec3::new(0.3, 0.6, 0.8);
+        for v in 0..mesh.vertices.len() {
+            let (x, _) = crate::form_factor::receiver_point(&mesh, v);
+            let d = light - x;
+            let cos = d.z / d.length();
+            let expected = Vec3::new(2.0, 1.0, 0.5) * cos.powi(3) / (0.8 * 0.8);
+            let e = solution.irradiance[v];
+            assert!(
+                (e - expected).abs().max_element() < 1e-5 * expected.max_element(),
+                "vertex {v}: {e} against {expected}"
+            );
+        }
+        for (c, i) in [2.0, 1.0, 0.5].into_iter().enumerate() {
+            let phi = 4.0 * PI * i;
+            assert!((stats.emitted_power[c] - phi).abs() < 1e-6 * phi);
+            assert_eq!(stats.unshot_power[c], 0.0);
+            // The floor takes less than half the light (it is one side of
+            // the light), and what it took is absorbed (ρ = 0).
+            assert!(stats.absorbed_power[c] > 0.0 && stats.absorbed_power[c] < 0.5 * phi);
+            let books = stats.absorbed_power[c] + stats.lost_power[c];
+            assert!((books - phi).abs() < 1e-6 * phi);
+        }
+    }
+
+    /// Under a uniform sky of radiance L an open floor receives πL at every
+    /// vertex (it sees the whole sky); the sky's power is what it delivered,
+    /// πL·A, booked as emitted. Until it shoots it stands at the same bound
+    /// π·L·ΣA, as emitted and unshot, so the fraction starts at 1.
+    #[test]
+    fn a_uniform_sky_gives_an_open_floor_pi_l_and_books_what_it_delivered() {
+        let s = scene(
+            r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [ (name: "floor", shape: Quad([(0, 0, 0), (2, 0, 0), (2, 1, 0), (0, 1, 0)]), material: "m") ],
+            sky: Uniform((1, 2, 3)),
+            mesh: (element_size: 0.5, meshing: Uniform),
+            solver: (max_shots: 1),
+        )"#,
+        );
+        let (mesh, caster) = prepared(&s);
+        let solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
+        assert!((solver.unshot_fraction() - 1.0).abs() < 1e-12);
+        let solution = solver.run(|_| true);
+        let stats = &solution.stats;
+        assert_eq!((stats.shots, stats.stop_reason), (1, StopReason::ShotLimit));
+        let l = Vec3::new(1.0, 2.0, 3.0);
+        for v in 0..mesh.vertices.len() {
+            let e = solution.irradiance[v];
+            assert!(
+                (e - PI as f32 * l).abs().max_element() < 1e-5 * 3.0 * PI as f32,
+                "vertex {v}: {e}"
+            );
+        }
+        for c in 0..3 {
+            let delivered = PI * l[c] as f64 * 2.0;
+            assert!((stats.sky_power[c] - delivered).abs() < 1e-5 * delivered);
+            assert_eq!(stats.emitted_power[c], stats.sky_power[c]);
+            // The floor now holds ρ·E·A unshot; nothing was lost.
+            assert!((stats.unshot_power[c] - 0.5 * delivered).abs() < 1e-5 * delivered);
+            assert!((stats.absorbed_power[c] - 0.5 * delivered).abs() < 1e-5 * delivered);
+            assert!(stats.lost_power[c].abs() < 1e-5 * delivered);
+        }
+        assert!((stats.unshot_fraction - 0.5).abs() < 1e-5);
+    }
+
+    /// Two lamps, 3 : 1 in power, over a floor and a wall meeting at an
+    /// open corner.
+    fn room(solver: &str) -> Scene {
+        scene(&format!(
+            r#"(
+            materials: {{
+                "m": (reflectance: (0.6, 0.5, 0.4)),
+                "dim": (reflectance: (0, 0, 0), emission: (1, 1, 1)),
+                "bright": (reflectance: (0, 0, 0), emission: (3, 3, 3)),
+            }},
+            objects: [
+                (name: "floor", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]), material: "m"),
+                (name: "wall", shape: Quad([(0, 0, 0), (0, 1, 0), (0, 1, 1), (0, 0, 1)]), material: "m"),
+                (name: "dim", shape: Quad([(0.6, 0.1, 1), (0.6, 0.4, 1), (0.9, 0.4, 1), (0.9, 0.1, 1)]), material: "dim"),
+                (name: "bright", shape: Quad([(0.2, 0.6, 1), (0.2, 0.9, 1), (0.5, 0.9, 1), (0.5, 0.6, 1)]), material: "bright"),
+            ],
+            mesh: (element_size: 0.25, meshing: Uniform),
+            solver: (shooter_cells: 16, residual: 1e-3, max_shots: 200, {solver}),
+        )"#
+        ))
+    }
+
+    fn patch_of(s: &Scene, mesh: &Mesh, name: &str) -> usize {
+        let object = s.objects.iter().position(|o| o.name == name).unwrap() as u32;
+        mesh.patches
+            .iter()
+            .position(|p| p.object == object)
+            .unwrap()
+    }
+
+    #[test]
+    fn the_patch_with_the_most_unshot_power_shoots_first() {
+        let s = room("");
+        let (mesh, caster) = prepared(&s);
+        let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
+        let (bright, dim) = (patch_of(&s, &mesh, "bright"), patch_of(&s, &mesh, "dim"));
+        let mut delta = vec![Vec3::ZERO; mesh.vertices.len()];
+        solver.shoot_once(&mut delta);
+        let seeds = &solver.state().first_shot_seeds;
+        assert!(seeds[bright].is_some() && seeds.iter().flatten().count() == 1);
+        assert!(solver.state().emission_pending[dim] && !solver.state().emission_pending[bright]);
+        solver.shoot_once(&mut delta);
+        assert!(
+            solver.state().first_shot_seeds[dim].is_some(),
+            "then the dim lamp (3× less power than the bright one, more than any reflection)"
+        );
+        assert_eq!(solver.state().shots, 2);
+    }
+
+    #[test]
+    fn the_solve_stops_at_the_residual_the_shot_limit_or_when_the_observer_says() {
+        let s = room("");
+        let (mesh, caster) = prepared(&s);
+        let converged = solve(&mesh, &caster, &s.solver).unwrap();
+        assert_eq!(converged.stats.stop_reason, StopReason::Converged);
+        assert!(converged.stats.unshot_fraction < 1e-3);
+        assert!(converged.stats.shots > 2 && converged.stats.rays > 0);
+        let mut limited = s.solver.clone();
+        limited.max_shots = 3;
+        let stats = solve(&mesh, &caster, &limited).unwrap().stats;
+        assert_eq!((stats.shots, stats.stop_reason), (3, StopReason::ShotLimit));
+        assert!(stats.unshot_fraction > 1e-3);
+        let mut seen = Vec::new();
+        let stopped = ProgressiveSolver::new(&mesh, &caster, &s.solver)
+            .unwrap()
+            .run(|p| {
+                seen.push((p.shots, p.unshot_fraction));
+                p.shots < 2
+            });
+        assert_eq!(
+            (stopped.stats.shots, stopped.stats.stop_reason),
+            (2, StopReason::Interrupted)
+        );
+        assert_eq!(seen.len(), 2);
+        assert!(seen[1].1 < seen[0].1 && seen[0].1 < 1.0, "{seen:?}");
+        assert_eq!(seen[1].1, stopped.stats.unshot_fraction);
+    }
+
+    /// A solve taken apart after a few shots and resumed on the same mesh
+    /// recomputes its patches' unshot power from the vertices: the same
+    /// unshot fraction and ambient as the solver it came from, to the f32
+    /// rounding of the per-vertex values summed in f64 (a few ε = 6e-8:
+    /// 1e-6), with and without overshooting
+    /// (which selects by the magnitude). A state that does not fit is
+    /// refused.
+    #[test]
+    fn a_resumed_solve_recomputes_the_same_books() {
+        let mut checked = 0;
+        for overshoot in [false, true] {
+            let s = room(&format!("overshoot: {overshoot}"));
+            let (mesh, caster) = prepared(&s);
+            let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
+            let mut delta = vec![Vec3::ZERO; mesh.vertices.len()];
+            for _ in 0..5 {
+                solver.shoot_once(&mut delta);
+            }
+            let (fraction, ambient) = (solver.unshot_fraction(), solver.ambient());
+            let irradiance = solver.irradiance().to_vec();
+            let resumed =
+                ProgressiveSolver::resume(&mesh, &caster, &s.solver, solver.into_state()).unwrap();
+            assert!(
+                (resumed.unshot_fraction() - fraction).abs() < 1e-6 * fraction,
+                "overshoot {overshoot}: {} against {fraction}",
+                resumed.unshot_fraction()
+            );
+            assert!(
+                (resumed.ambient() - ambient).abs().max_element() < 1e-6 * ambient.max_element()
+            );
+            assert!(ambient.max_element() > 0.0);
+            assert_eq!(resumed.irradiance(), &irradiance[..]);
+            assert_eq!(resumed.state().shots, 5);
+            let mut bad = resumed.state().clone();
+            bad.unshot.pop();
+            assert!(ProgressiveSolver::resume(&mesh, &caster, &s.solver, bad).is_err());
+            let mut bad = resumed.state().clone();
+            bad.irradiance.push(Vec3::ZERO);
+            assert!(ProgressiveSolver::resume(&mesh, &caster, &s.solver, bad).is_err());
+            let mut bad = resumed.state().clone();
+            bad.emission_pending.push(false);
+            assert!(ProgressiveSolver::resume(&mesh, &caster, &s.solver, bad).is_err());
+            let mut bad = resumed.state().clone();
+            bad.point_lights_shot = 1;
+            assert!(ProgressiveSolver::resume(&mesh, &caster, &s.solver, bad).is_err());
+            checked += 1;
+        }
+        assert_eq!(checked, 2);
+    }
+
+    /// The books with every source-radiosity rule: emitted = absorbed +
+    /// unshot + lost (bookkeeping), and `booked_power` of the state at the
+    /// stop is absorbed plus the patches' unshot power, as the solver booked
+    /// them (through the projection with `Projected`), to the f32 rounding
+    /// of the per-vertex terms summed in f64 (1e-6). The physics: a lamp over an open corner loses light,
+    /// so lost is positive and under the lamps' power.
+    #[test]
+    fn booked_power_is_what_the_solver_booked_under_every_source_rule() {
+        let mut checked = 0;
+        for rule in ["Interpolated", "Projected", "PatchAverage"] {
+            let s = room(&format!("source_radiosity: {rule}"));
+            let (mesh, caster) = prepared(&s);
+            let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
+            let stop = solver.run_until(|p| p.shots < 6);
+            assert_eq!(stop, StopReason::Interrupted);
+            let booked = booked_power(&mesh, &s.solver, solver.state());
+            let stats = solver.finish(stop, 0, 0.0).stats;
+            for c in 0..3 {
+                let emitted = stats.emitted_power[c];
+                let books = stats.absorbed_power[c] + stats.unshot_power[c] + stats.lost_power[c];
+                assert!((books - emitted).abs() < 1e-6 * emitted, "{rule}");
+                let held = stats.absorbed_power[c] + stats.unshot_power[c];
+                assert!(
+                    (booked[c] - held).abs() < 1e-6 * emitted,
+                    "{rule}: {} against {held}",
+                    booked[c]
+                );
+                assert!(
+                    stats.lost_power[c] > 0.0 && stats.lost_power[c] < emitted,
+                    "{rule}"
+                );
+                assert!(stats.unshot_power[c] > 0.0, "{rule}");
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, 3);
+    }
+
+    #[test]
+    fn the_same_solution_at_one_and_two_threads() {
+        let s = room("");
+        let (mesh, caster) = prepared(&s);
+        let at = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| solve(&mesh, &caster, &s.solver).unwrap())
+        };
+        let (one, two) = (at(1), at(2));
+        assert_eq!(one.stats.shots, two.stats.shots);
+        for (a, b) in one.irradiance.iter().zip(&two.irradiance) {
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits)
+            );
+        }
+    }
+
+    #[test]
+    fn a_scene_where_nothing_emits_is_refused_with_what_to_add() {
+        let s = scene(
+            r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [ (name: "floor", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]), material: "m") ],
+        )"#,
+        );
+        let (mesh, caster) = prepared(&s);
+        let error = ProgressiveSolver::new(&mesh, &caster, &s.solver)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(error.contains("nothing emits light"), "{error}");
+    }
+}
