@@ -266,3 +266,311 @@ impl<'a> FinalGather<'a> {
         (Vec3::ZERO, Vec3::ZERO)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analytic;
+    use crate::mesh::tests_support::scene;
+    use crate::solve::{SolveStats, StopReason};
+
+    /// A scene from its objects (materials "m": ρ = 0.5, "black", "lamp":
+    /// Le = 1), meshed at 0.25 m, with `extra` top-level fields.
+    fn built(objects: &str, extra: &str) -> (Mesh, RayCaster) {
+        let s = scene(&format!(
+            r#"(
+            materials: {{
+                "m": (reflectance: (0.5, 0.5, 0.5)),
+                "black": (reflectance: (0, 0, 0)),
+                "lamp": (reflectance: (0, 0, 0), emission: (1, 1, 1)),
+            }},
+            objects: [ {objects} ],
+            {extra}
+        )"#
+        ));
+        let mesh = Mesh::build(&s, 0.25).unwrap();
+        let caster = RayCaster::new(&mesh);
+        (mesh, caster)
+    }
+
+    /// A solution that shows `e` at every vertex, plus `ambient`.
+    fn uniform(mesh: &Mesh, e: Vec3, ambient: Vec3) -> Solution {
+        let n = mesh.vertices.len();
+        Solution {
+            irradiance: vec![e; n],
+            unshot: vec![Vec3::ZERO; n],
+            emission_pending: vec![false; mesh.patches.len()],
+            ambient,
+            stats: SolveStats {
+                shots: 0,
+                rays: 0,
+                unshot_fraction: 0.0,
+                stop_reason: StopReason::Converged,
+                emitted_power: [0.0; 3],
+                absorbed_power: [0.0; 3],
+                unshot_power: [0.0; 3],
+                lost_power: [0.0; 3],
+                sky_power: [0.0; 3],
+                seconds: 0.0,
+            },
+        }
+    }
+
+    const FLOOR: &str = r#"(name: "floor", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]), material: "black"),"#;
+    const LAMP: &str = r#"(name: "lamp", shape: Quad([(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]), material: "lamp"),"#;
+    const BLOCKER: [Vec3; 4] = [
+        Vec3::new(0.4, 0.4, 0.5),
+        Vec3::new(0.6, 0.4, 0.5),
+        Vec3::new(0.6, 0.6, 0.5),
+        Vec3::new(0.4, 0.6, 0.5),
+    ];
+
+    fn lamp_corners() -> [Vec3; 4] {
+        [
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.0, 1.0, 1.0),
+            Vec3::new(1.0, 1.0, 1.0),
+            Vec3::new(1.0, 0.0, 1.0),
+        ]
+    }
+
+    /// Nothing in the way: every shadow sample is visible, v̂ = 1, and the
+    /// direct light is π·Le·F exactly, with no spread; the shadow rays are
+    /// the documented count, ⌈√⌈16·min(1 + Ω/0.1π, 16)⌉⌉² with
+    /// Ω = min(4πF, 2π), and the indirect rays ⌈√256⌉² = 256. Tolerance:
+    /// f32 rounding of one Lambert factor, 1e-5 relative.
+    #[test]
+    fn an_unblocked_lamp_gives_pi_le_f_with_no_spread_and_the_documented_rays() {
+        let (mesh, caster) = built(&format!("{FLOOR} {LAMP}"), "");
+        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+        let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+        let mut checked = 0;
+        for p in [
+            Vec3::new(0.5, 0.5, 0.0),
+            Vec3::new(0.1, 0.2, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+        ] {
+            caster.take_ray_count();
+            let g = gather.gather(p, Vec3::Z, 0, 17);
+            let rays = caster.take_ray_count();
+            let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
+            let f = analytic::form_factor(x, Vec3::Z, &lamp_corners());
+            let expected = PI * f as f32;
+            assert!(
+                (g.direct - Vec3::splat(expected)).abs().max_element() < 1e-5 * expected,
+                "{p}: {} against {expected}",
+                g.direct
+            );
+            assert_eq!(
+                g.indirect,
+                Vec3::ZERO,
+                "{p}: a black floor and lamp reflect nothing"
+            );
+            assert_eq!(g.irradiance, g.direct + g.indirect);
+            assert_eq!(g.standard_error, Vec3::ZERO, "{p}");
+            let solid_angle = (4.0 * PI * f as f32).min(2.0 * PI);
+            let count = (16.0 * (1.0 + solid_angle / (0.1 * PI)).min(16.0)).ceil();
+            let side = count.sqrt().ceil() as u64;
+            assert_eq!(rays, side * side + 256, "{p}");
+            checked += 1;
+        }
+        assert_eq!(checked, 3);
+    }
+
+    /// A blocker halfway: the direct light reads the closed form
+    /// π·Le·[F(lamp) − F(lamp ∩ shadow)] within 4 of its own standard
+    /// errors (stratified, so the stated error is an upper bound), plus the
+    /// f32 rounding of the factors (1e-5·π); under its middle the penumbra
+    /// has a spread, and another key gives other samples.
+    #[test]
+    fn a_blocked_lamp_reads_the_closed_form_within_four_standard_errors() {
+        let blocker = r#"(name: "blocker", shape: Quad([(0.4, 0.4, 0.5), (0.6, 0.4, 0.5), (0.6, 0.6, 0.5), (0.4, 0.6, 0.5)]), material: "black"),"#;
+        let (mesh, caster) = built(&format!("{FLOOR} {LAMP} {blocker}"), "");
+        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+        let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+        let mut checked = 0;
+        for p in [
+            Vec3::new(0.5, 0.5, 0.0),
+            Vec3::new(0.3, 0.45, 0.0),
+            Vec3::new(0.7, 0.6, 0.0),
+        ] {
+            let g = gather.gather(p, Vec3::Z, 0, 5);
+            let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
+            let expected = analytic::direct_irradiance(x, Vec3::Z, 1.0, &lamp_corners(), &BLOCKER)
+                .unwrap() as f32;
+            let full = PI * analytic::form_factor(x, Vec3::Z, &lamp_corners()) as f32;
+            assert!(expected < 0.95 * full, "{p} is in the shadow");
+            let se = g.standard_error.x;
+            assert!(se > 0.0, "{p}: a penumbra has a spread");
+            assert!(
+                (g.direct.x - expected).abs() < 4.0 * se + 1e-5 * PI,
+                "{p}: {} against {expected} ± {se}",
+                g.direct.x
+            );
+            let again = gather.gather(p, Vec3::Z, 0, 5);
+            assert_eq!(
+                again.direct.to_array(),
+                g.direct.to_array(),
+                "{p}: deterministic"
+            );
+            assert_ne!(
+                gather.gather(p, Vec3::Z, 0, 6).direct.x,
+                g.direct.x,
+                "{p}: another key"
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 3);
+    }
+
+    /// Inside a closed box of ρ = 0.5 whose solution shows E everywhere
+    /// (and an ambient A), every indirect ray reads ρ(E + A)/π, so the
+    /// indirect irradiance is ρ(E + A), on the floor and at a free point,
+    /// with a spread of rounding only: π·L·√(4ε/(m − 1)) for m = 256 rays.
+    /// A box seen from outside its faces (outward) reflects nothing back.
+    #[test]
+    fn a_uniform_enclosure_gathers_rho_e_plus_ambient_and_back_faces_nothing() {
+        let (e, ambient) = (Vec3::new(2.0, 1.0, 0.5), Vec3::splat(0.1));
+        let mut checked = 0;
+        for inward in [true, false] {
+            let (mesh, caster) = built(
+                &format!(
+                    r#"(name: "box", shape: Box(min: (0, 0, 0), max: (1, 1, 1), inward: {inward}), material: "m"),"#
+                ),
+                "",
+            );
+            let solution = uniform(&mesh, e, ambient);
+            let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+            let floor = mesh
+                .patches
+                .iter()
+                .position(|p| {
+                    mesh.pieces[p.pieces.start as usize].normal.z.abs() > 0.9
+                        && mesh.pieces[p.pieces.start as usize].corners[0].z < 0.5
+                })
+                .unwrap() as u32;
+            let expected = if inward {
+                0.5 * (e + ambient)
+            } else {
+                Vec3::ZERO
+            };
+            let bound = PI * 0.5 * (e + ambient).max_element() / PI
+                * (4.0 * f32::EPSILON / 255.0).sqrt()
+                * PI;
+            let own = if inward { floor } else { u32::MAX };
+            for (p, n, own) in [
+                (Vec3::new(0.3, 0.6, 0.0), Vec3::Z, own),
+                (
+                    Vec3::splat(0.5),
+                    Vec3::new(0.3, -0.4, 0.5).normalize(),
+                    u32::MAX,
+                ),
+            ] {
+                let g = gather.gather(p, n, own, 9);
+                assert!(
+                    (g.indirect - expected).abs().max_element()
+                        < 1e-5 * expected.max_element() + 1e-9,
+                    "inward {inward}, {p}: {} against {expected}",
+                    g.indirect
+                );
+                assert_eq!(g.direct, Vec3::ZERO);
+                assert!(
+                    g.standard_error.max_element() <= bound,
+                    "{p}: {}",
+                    g.standard_error
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 4);
+    }
+
+    /// A floor point before a tall wall (ρ = 0.5, showing E) under a uniform
+    /// sky of radiance L_s: each cosine ray either meets the wall and reads
+    /// L = ρE/π, or escapes and reads L_s. With p̂ the fraction that met the
+    /// wall, indirect = πL·p̂ and the sky's part = πL_s·(1 − p̂) exactly, and
+    /// the spreads are those of a two-valued sample: π·L·√(p̂(1 − p̂)/(m − 1))
+    /// (m = 256). p̂ itself is the wall's form factor within 4 σ of that
+    /// spread. Also the same from a free point on the floor, lifted above it.
+    /// Tolerances: f32 rounding of 256-term sums, 1e-5 relative.
+    #[test]
+    fn rays_that_escape_read_the_sky_and_the_rest_the_wall() {
+        let wall = r#"(name: "wall", shape: Quad([(0.3, -3, 0), (0.3, -3, 3), (0.3, 3, 3), (0.3, 3, 0)]), material: "m"),"#;
+        let (mesh, caster) = built(&format!("{FLOOR} {wall}"), "sky: Uniform((2, 2, 2)),");
+        let e = Vec3::splat(4.0);
+        let solution = uniform(&mesh, e, Vec3::ZERO);
+        let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+        let l = 0.5 * 4.0 / PI;
+        let l_sky = 2.0;
+        let p = Vec3::new(0.0, 0.5, 0.0);
+        let wall_corners = [
+            Vec3::new(0.3, -3.0, 0.0),
+            Vec3::new(0.3, -3.0, 3.0),
+            Vec3::new(0.3, 3.0, 3.0),
+            Vec3::new(0.3, 3.0, 0.0),
+        ];
+        let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
+        let f = analytic::form_factor(x, Vec3::Z, &wall_corners) as f32;
+        assert!(f > 0.3 && f < 0.5, "F = {f}");
+        let mut checked = 0;
+        for own in [0, u32::MAX] {
+            let g = gather.gather(p, Vec3::Z, own, 21);
+            let p_hat = g.indirect.x / (PI * l);
+            assert!(
+                (g.direct.x / (PI * l_sky) + p_hat - 1.0).abs() < 1e-5,
+                "own {own}: every ray read one or the other"
+            );
+            let spread = (p_hat * (1.0 - p_hat) / 255.0).sqrt();
+            let expected_se = PI * (l * l + l_sky * l_sky).sqrt() * spread;
+            assert!(
+                (g.standard_error.x - expected_se).abs() < 1e-4 * expected_se,
+                "own {own}: {} against {expected_se}",
+                g.standard_error.x
+            );
+            assert!(
+                (p_hat - f).abs() < 4.0 * spread,
+                "own {own}: {p_hat} against F = {f}"
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 2);
+        // No indirect rays: no indirect light, and no sky either.
+        let none = FinalGather::new(
+            &mesh,
+            &caster,
+            &solution,
+            GatherSettings {
+                direct_samples: 16,
+                indirect_samples: 0,
+            },
+            3,
+        );
+        let g = none.gather(p, Vec3::Z, 0, 21);
+        assert_eq!(
+            (g.direct, g.indirect, g.standard_error),
+            (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO)
+        );
+    }
+
+    /// A point light adds its exact I·cosθ/r² (one shadow ray), nothing
+    /// else lighting the floor. Tolerance: f32 rounding, 1e-5.
+    #[test]
+    fn a_point_light_adds_i_cos_over_r_squared() {
+        let (mesh, caster) = built(
+            FLOOR,
+            "lights: [ Point(position: (0.2, 0.3, 0.8), intensity: (3, 2, 1)) ],",
+        );
+        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+        let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+        let p = Vec3::new(0.6, 0.5, 0.0);
+        let d = Vec3::new(0.2, 0.3, 0.8) - mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
+        let expected = Vec3::new(3.0, 2.0, 1.0) * (d.z / d.length()) / d.length_squared();
+        let g = gather.gather(p, Vec3::Z, 0, 1);
+        assert!(
+            (g.direct - expected).abs().max_element() < 1e-5 * expected.max_element(),
+            "{} against {expected}",
+            g.direct
+        );
+        assert_eq!(g.irradiance, g.direct);
+    }
+}
