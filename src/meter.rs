@@ -695,4 +695,510 @@ mod tests {
         assert_eq!(median(&mut [5.0]), 5.0);
         assert_eq!(median(&mut [2.0, 1.0]), 1.5);
     }
+
+    mod drivers {
+        //! The drivers (`meter`, the placements, `orientation_mean`) on a
+        //! unit floor (ρ = 0.5, 0.25 m elements) and, where said, a wall and a
+        //! point light, with hand-made solutions whose values are known.
+        use super::super::*;
+        use crate::mesh::tests_support::scene;
+        use crate::solve::{SolveStats, StopReason};
+
+        struct Room {
+            mesh: Mesh,
+            caster: RayCaster,
+            names: Vec<String>,
+        }
+
+        fn room(extra_objects: &str, lights: &str) -> Room {
+            let s = scene(&format!(
+                r#"(
+                materials: {{ "m": (reflectance: (0.5, 0.5, 0.5)) }},
+                objects: [
+                    (name: "floor", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]), material: "m"),
+                    {extra_objects}
+                ],
+                lights: [ {lights} ],
+            )"#
+            ));
+            let mesh = Mesh::build(&s, 0.25).unwrap();
+            let caster = RayCaster::new(&mesh);
+            let names = s.objects.iter().map(|o| o.name.clone()).collect();
+            Room {
+                mesh,
+                caster,
+                names,
+            }
+        }
+
+        /// A solution showing E(p) = (1 + x, 1 + x, 1 + x) at every vertex
+        /// (linear, so any interpolation reads it exactly), plus `ambient`.
+        fn linear_solution(mesh: &Mesh, ambient: f32) -> Solution {
+            let n = mesh.vertices.len();
+            Solution {
+                irradiance: mesh
+                    .vertices
+                    .iter()
+                    .map(|v| Vec3::splat(1.0 + v.position.x))
+                    .collect(),
+                unshot: vec![Vec3::ZERO; n],
+                emission_pending: vec![false; mesh.patches.len()],
+                ambient: Vec3::splat(ambient),
+                stats: SolveStats {
+                    shots: 0,
+                    rays: 0,
+                    unshot_fraction: 0.0,
+                    stop_reason: StopReason::Converged,
+                    emitted_power: [0.0; 3],
+                    absorbed_power: [0.0; 3],
+                    unshot_power: [0.0; 3],
+                    lost_power: [0.0; 3],
+                    sky_power: [0.0; 3],
+                    seconds: 0.0,
+                },
+            }
+        }
+
+        fn looking_down(eye: Vec3, w: u32, h: u32) -> Camera {
+            Camera::look_at(eye, eye - Vec3::Z, Vec3::Y, 60.0, w, h).unwrap()
+        }
+
+        fn run(
+            r: &Room,
+            settings: &MeteringSettings,
+            camera: &Camera,
+            solution: &Solution,
+        ) -> Result<Metering> {
+            let names: Vec<&str> = r.names.iter().map(String::as_str).collect();
+            meter(settings, camera, &r.mesh, &r.caster, solution, &names)
+        }
+
+        /// Where the ray of grid cell (i, j) meets the plane z = 0, if within
+        /// the floor: found by intersecting the documented ray, not by the
+        /// ray caster.
+        fn floor_hit(settings: &MeteringSettings, camera: &Camera, i: u32, j: u32) -> Option<Vec3> {
+            let [fx, fy] = grid_point(settings, i, j);
+            let d = camera.ray_direction(fx * camera.width as f32, fy * camera.height as f32);
+            let p = camera.eye + d * (-camera.eye.z / d.z);
+            // No test ray may graze the floor's edge.
+            assert!(
+                (p.x.abs().min((p.x - 1.0).abs())) > 1e-3
+                    && (p.y.abs().min((p.y - 1.0).abs())) > 1e-3
+            );
+            ((0.0..=1.0).contains(&p.x) && (0.0..=1.0).contains(&p.y)).then_some(p)
+        }
+
+        /// Grid diffusors stand where the camera's grid rays meet the
+        /// floor's front, read the interpolated solution plus the ambient
+        /// (1 + x + A, f32 rounding: 1e-5), and the rays that miss are
+        /// counted; m = π / median. From below, every ray meets the floor's
+        /// back: an error that says so.
+        #[test]
+        fn grid_diffusors_read_the_solution_where_the_grid_rays_meet_the_floor() {
+            let r = room("", "");
+            let solution = linear_solution(&r.mesh, 0.25);
+            let settings = MeteringSettings {
+                grid: [6, 5],
+                ..MeteringSettings::default()
+            };
+            let camera = looking_down(Vec3::new(0.45, 0.55, 0.8), 64, 48);
+            let m = run(&r, &settings, &camera, &solution).unwrap();
+            let mut expected = Vec::new();
+            for j in 0..5 {
+                for i in 0..6 {
+                    expected.extend(floor_hit(&settings, &camera, i, j));
+                }
+            }
+            assert!(
+                expected.len() > 5 && expected.len() < 30,
+                "{} hits",
+                expected.len()
+            );
+            assert_eq!(m.diffusors.len(), expected.len());
+            assert_eq!(m.missed, 30 - expected.len());
+            assert_eq!(m.excluded, 0);
+            for (d, p) in m.diffusors.iter().zip(&expected) {
+                assert!(
+                    Vec3::from(d.position).distance(*p) < 1e-5,
+                    "{:?} against {p}",
+                    d.position
+                );
+                assert_eq!(d.normal, [0.0, 0.0, 1.0]);
+                assert!(!d.gathered);
+                let e = 1.0 + p.x + 0.25;
+                assert!(
+                    (d.irradiance[0] - e).abs() < 1e-5 * e,
+                    "{:?} against {e}",
+                    d.irradiance
+                );
+                assert!((d.scalar - e).abs() < 1e-5 * e);
+            }
+            let mut values: Vec<f32> = m.diffusors.iter().map(|d| d.scalar).collect();
+            let med = median(&mut values);
+            assert_eq!((m.median_irradiance, m.statistic_irradiance), (med, med));
+            assert_eq!(m.scale, PI / med);
+            assert_eq!(m.dark, 0);
+            assert_eq!(
+                m.warnings.len(),
+                usize::from(2 * m.missed > 30),
+                "{:?}",
+                m.warnings
+            );
+            let below = Camera::look_at(
+                Vec3::new(0.5, 0.5, -1.0),
+                Vec3::new(0.5, 0.5, 0.0),
+                Vec3::Y,
+                30.0,
+                8,
+                8,
+            )
+            .unwrap();
+            let error = run(&r, &settings, &below, &solution)
+                .unwrap_err()
+                .to_string();
+            assert!(error.contains("none of the 30 grid rays"), "{error}");
+            assert!(error.contains("two_sided"), "{error}");
+        }
+
+        /// Half the grid rays missing is not "most": the warning comes only
+        /// when dark and missed diffusors are more than half of them. A
+        /// camera over the floor's edge x = 1 with a 4 × 1 grid: two rays
+        /// meet the floor, two miss; moved right, three miss.
+        #[test]
+        fn the_warning_comes_when_most_diffusors_miss_or_read_dark() {
+            let r = room("", "");
+            let solution = linear_solution(&r.mesh, 0.0);
+            let settings = MeteringSettings {
+                grid: [4, 1],
+                ..MeteringSettings::default()
+            };
+            let mut checked = 0;
+            for (x, hits) in [(1.0, 2), (1.3, 1)] {
+                let camera = looking_down(Vec3::new(x, 0.5, 1.0), 10, 10);
+                let expected = (0..4)
+                    .filter_map(|i| floor_hit(&settings, &camera, i, 0))
+                    .count();
+                assert_eq!(expected, hits);
+                let m = run(&r, &settings, &camera, &solution).unwrap();
+                assert_eq!((m.diffusors.len(), m.missed), (hits, 4 - hits));
+                assert_eq!(
+                    m.warnings.len(),
+                    usize::from(2 * (4 - hits) > 4),
+                    "x = {x}: {:?}",
+                    m.warnings
+                );
+                checked += 1;
+            }
+            assert_eq!(checked, 2);
+        }
+
+        /// A diffusor reads dark under 1 % of the brightest: with the
+        /// vertices at x ≤ 0.5 showing 1/1000 of the others', the diffusors
+        /// there are dark; counted exactly.
+        #[test]
+        fn diffusors_under_one_percent_of_the_brightest_are_dark() {
+            let r = room("", "");
+            let mut solution = linear_solution(&r.mesh, 0.0);
+            for (e, v) in solution.irradiance.iter_mut().zip(&r.mesh.vertices) {
+                *e = Vec3::splat(if v.position.x > 0.6 { 1.0 } else { 1e-3 });
+            }
+            let settings = MeteringSettings {
+                grid: [8, 2],
+                ..MeteringSettings::default()
+            };
+            let camera = looking_down(Vec3::new(0.5, 0.5, 0.4), 32, 16);
+            let m = run(&r, &settings, &camera, &solution).unwrap();
+            let brightest = m.diffusors.iter().map(|d| d.scalar).fold(0.0, f32::max);
+            let dark = m
+                .diffusors
+                .iter()
+                .filter(|d| d.scalar < 0.01 * brightest)
+                .count();
+            assert!(dark > 0 && dark < m.diffusors.len(), "{dark} dark");
+            assert_eq!(m.dark, dark);
+            assert_eq!(m.diffusors.len(), 16);
+        }
+
+        /// `metering.objects` keeps the diffusors on the named objects and
+        /// counts the rest as excluded; a name that matches nothing is an
+        /// error naming it and the objects there are; a grid that meets
+        /// only excluded objects says so.
+        #[test]
+        fn named_objects_keep_their_diffusors_and_exclude_the_rest() {
+            let r = room(
+                r#"(name: "shelf", shape: Quad([(0, 0, 0.2), (0.5, 0, 0.2), (0.5, 1, 0.2), (0, 1, 0.2)]), material: "m"),"#,
+                "",
+            );
+            let solution = linear_solution(&r.mesh, 0.0);
+            let camera = looking_down(Vec3::new(0.5, 0.5, 1.5), 32, 32);
+            let mut settings = MeteringSettings {
+                grid: [4, 4],
+                objects: Some(vec!["shelf".to_owned()]),
+                ..MeteringSettings::default()
+            };
+            let m = run(&r, &settings, &camera, &solution).unwrap();
+            assert_eq!(m.diffusors.len() + m.excluded + m.missed, 16);
+            assert!(m.excluded > 0 && !m.diffusors.is_empty());
+            assert!(
+                m.diffusors
+                    .iter()
+                    .all(|d| (d.position[2] - 0.2).abs() < 1e-5 && d.position[0] < 0.5)
+            );
+            assert_eq!(
+                wanted_objects(
+                    Some(&["shelf".to_owned(), "floor".to_owned()]),
+                    &["floor", "shelf"]
+                )
+                .unwrap(),
+                Some(vec![1, 0])
+            );
+            assert_eq!(wanted_objects(None, &["floor"]).unwrap(), None);
+            settings.objects = Some(vec!["lamp".to_owned()]);
+            let error = run(&r, &settings, &camera, &solution)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                error.contains("'lamp'") && error.contains("floor, shelf"),
+                "{error}"
+            );
+            // Over the floor's far half only the floor is met.
+            settings.objects = Some(vec!["shelf".to_owned()]);
+            let right = looking_down(Vec3::new(0.8, 0.5, 0.3), 8, 8);
+            let error = run(&r, &settings, &right, &solution)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                error.contains("met only objects that metering.objects does not name"),
+                "{error}"
+            );
+        }
+
+        /// Hand-placed diffusors: on the floor (normal +z) one reads the
+        /// solution there; one with `metering.gather` is gathered (a point
+        /// light over the floor, nothing else: E = I·cosθ/r² at the gather's
+        /// point); one 0.1 m off the floor is refused with its index and the
+        /// distance; one facing the camera from its eye is refused.
+        /// Tolerance: f32 rounding, 1e-5.
+        #[test]
+        fn placed_diffusors_on_a_surface_and_their_errors() {
+            let r = room("", "Point(position: (0.5, 0.5, 1.0), intensity: (2, 2, 2))");
+            let solution = linear_solution(&r.mesh, 0.5);
+            let camera = looking_down(Vec3::new(0.5, 0.5, 2.0), 16, 16);
+            let at = |p: [f32; 3], mount| PlacedDiffusor { position: p, mount };
+            let mut settings = MeteringSettings {
+                diffusors: Some(vec![at(
+                    [0.3, 0.6, 0.0],
+                    DiffusorMount::Surface([0.0, 0.0, 2.0]),
+                )]),
+                ..MeteringSettings::default()
+            };
+            let m = run(&r, &settings, &camera, &solution).unwrap();
+            assert_eq!((m.diffusors.len(), m.missed, m.excluded), (1, 0, 0));
+            let d = m.diffusors[0];
+            assert!(
+                !d.gathered && (d.irradiance[0] - (1.3 + 0.5)).abs() < 1e-5,
+                "{d:?}"
+            );
+            assert_eq!(d.normal, [0.0, 0.0, 1.0]);
+            settings.gather = Some(GatherSettings::default());
+            let d = run(&r, &settings, &camera, &solution).unwrap().diffusors[0];
+            let p = Vec3::new(0.3, 0.6, 0.0);
+            let x = r.mesh.evaluation_point(r.mesh.piece_of_patch_near(0, p), p);
+            let l = Vec3::new(0.5, 0.5, 1.0) - x;
+            let e = 2.0 * (l.z / l.length()) / l.length_squared();
+            assert!(
+                d.gathered && (d.irradiance[0] - e).abs() < 1e-5 * e,
+                "{d:?} against {e}"
+            );
+            settings.diffusors = Some(vec![
+                at([0.3, 0.6, 0.0], DiffusorMount::Surface([0.0, 0.0, 1.0])),
+                at([0.3, 0.6, 0.1], DiffusorMount::Surface([0.0, 0.0, 1.0])),
+            ]);
+            let error = run(&r, &settings, &camera, &solution)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                error.contains("metering.diffusors[1]")
+                    && error.contains("the nearest surface is 0.100 m away"),
+                "{error}"
+            );
+            settings.diffusors = Some(vec![at(
+                [0.5, 0.5, 2.0],
+                DiffusorMount::Free(Facing::Camera),
+            )]);
+            let error = run(&r, &settings, &camera, &solution)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                error.contains("metering.diffusors[0]") && error.contains("sits at its eye"),
+                "{error}"
+            );
+        }
+
+        /// Free diffusors under a point light of intensity I at distance r
+        /// (the floor shows no light, so nothing reflects towards them): a flat one
+        /// facing the light reads I/r²; one facing the camera reads
+        /// I·cos(angle to the eye)/r²; a dome or sphere reads the mean over
+        /// its normals of I·max(0, n·ω)/r², within ORIENTATION_KERNEL_ERROR
+        /// of the exact kernels, I·(1 + ω·d)/4r² and I/4r². No spread: the
+        /// light is exact.
+        #[test]
+        fn free_diffusors_under_a_point_light_read_their_kernels() {
+            let light = Vec3::new(0.5, 0.5, 1.0);
+            let r = room("", "Point(position: (0.5, 0.5, 1.0), intensity: (2, 2, 2))");
+            // The floor shows nothing, so reflects nothing.
+            let mut solution = linear_solution(&r.mesh, 0.0);
+            solution.irradiance.fill(Vec3::ZERO);
+            let camera = looking_down(Vec3::new(1.5, 0.5, 1.5), 16, 16);
+            let p = Vec3::new(0.5, 0.5, 0.5);
+            let e0 = 2.0 / 0.25;
+            let to_eye = (camera.eye - p).normalize();
+            let axis = Vec3::new(1.0, 0.0, 1.0).normalize();
+            let cases = [
+                (Facing::Direction([0.0, 0.0, 3.0]), e0, 1e-5),
+                (Facing::Camera, e0 * to_eye.z, 1e-5),
+                (
+                    Facing::Dome([1.0, 0.0, 1.0]),
+                    e0 * (1.0 + axis.z) / 4.0,
+                    ORIENTATION_KERNEL_ERROR * 0.5 / ((1.0 + axis.z) / 4.0),
+                ),
+                (
+                    Facing::DomeToCamera,
+                    e0 * (1.0 + to_eye.z) / 4.0,
+                    ORIENTATION_KERNEL_ERROR * 0.5 / ((1.0 + to_eye.z) / 4.0),
+                ),
+                (Facing::Sphere, e0 / 4.0, ORIENTATION_KERNEL_ERROR),
+            ];
+            let mut checked = 0;
+            for (facing, expected, tolerance) in cases {
+                let settings = MeteringSettings {
+                    diffusors: Some(vec![PlacedDiffusor {
+                        position: p.to_array(),
+                        mount: DiffusorMount::Free(facing),
+                    }]),
+                    ..MeteringSettings::default()
+                };
+                let d = run(&r, &settings, &camera, &solution).unwrap().diffusors[0];
+                assert!(d.gathered, "{facing:?}");
+                assert!(
+                    (d.irradiance[0] - expected).abs() <= tolerance * expected,
+                    "{facing:?}: {:?} against {expected}",
+                    d.irradiance
+                );
+                assert_eq!(
+                    (d.standard_error, d.indirect),
+                    ([0.0; 3], [0.0; 3]),
+                    "{facing:?}"
+                );
+                // The set's own mean, exactly: (1/K) Σ E(n_k).
+                let normals = match facing {
+                    Facing::Dome(v) => orientations(Some(Vec3::from(v).normalize())),
+                    Facing::DomeToCamera => orientations(Some(to_eye)),
+                    Facing::Sphere => orientations(None),
+                    _ => vec![Vec3::from(d.normal)],
+                };
+                let w = (light - p).normalize();
+                let mean = normals.iter().map(|n| e0 * n.dot(w).max(0.0)).sum::<f32>()
+                    / normals.len() as f32;
+                assert!(
+                    (d.irradiance[0] - mean).abs() < 1e-5 * e0,
+                    "{facing:?}: {:?} against the set's {mean}",
+                    d.irradiance
+                );
+                checked += 1;
+            }
+            assert_eq!(checked, 5);
+        }
+
+        /// A sphere diffusor between the floor (showing 1 + x) and open
+        /// space: its standard error is that of a mean of independent
+        /// gathers, √(Σ σ_k²)/K, and its parts add up.
+        #[test]
+        fn a_sphere_diffusors_error_is_that_of_a_mean_of_independent_gathers() {
+            let r = room("", "");
+            let solution = linear_solution(&r.mesh, 0.0);
+            let camera = looking_down(Vec3::new(0.5, 0.5, 2.0), 16, 16);
+            let settings = MeteringSettings {
+                diffusors: Some(vec![PlacedDiffusor {
+                    position: [0.5, 0.5, 0.3],
+                    mount: DiffusorMount::Free(Facing::Sphere),
+                }]),
+                ..MeteringSettings::default()
+            };
+            let d = run(&r, &settings, &camera, &solution).unwrap().diffusors[0];
+            let gather = FinalGather::new(
+                &r.mesh,
+                &r.caster,
+                &solution,
+                GatherSettings::default(),
+                DIFFUSOR_SEED,
+            );
+            let key = random::hash(0x706c_6163_6564, &[0]);
+            let p = Vec3::new(0.5, 0.5, 0.3);
+            let normals = orientations(None);
+            let k = normals.len() as f32;
+            let (mut mean, mut var) = (Vec3::ZERO, Vec3::ZERO);
+            for (i, &n) in normals.iter().enumerate() {
+                let g = gather.gather(p, n, u32::MAX, random::hash(key, &[i as u64]));
+                mean += g.irradiance;
+                var += g.standard_error * g.standard_error;
+            }
+            let (mean, se) = (mean / k, var.powf(0.5) / k);
+            assert!(se.x > 0.0);
+            assert!(
+                (d.irradiance[0] - mean.x).abs() < 1e-5 * mean.x,
+                "{:?} against {mean}",
+                d.irradiance
+            );
+            assert!(
+                (d.standard_error[0] - se.x).abs() < 1e-5 * se.x,
+                "{:?} against {se}",
+                d.standard_error
+            );
+            assert!(
+                (d.indirect[0] - d.irradiance[0]).abs() < 1e-5 * mean.x,
+                "no direct light here"
+            );
+        }
+
+        /// With nothing lit the statistic is 0 and m undefined: an error
+        /// that names the statistic in words.
+        #[test]
+        fn an_unlit_scene_is_an_error_naming_the_statistic() {
+            let r = room("", "");
+            let mut solution = linear_solution(&r.mesh, 0.0);
+            solution.irradiance.fill(Vec3::ZERO);
+            let camera = looking_down(Vec3::new(0.5, 0.5, 0.6), 16, 16);
+            let mut checked = 0;
+            for (statistic, name) in [
+                (
+                    MeterStatistic::Median,
+                    "the median diffusor irradiance is 0",
+                ),
+                (
+                    MeterStatistic::TrimmedMean(0.1),
+                    "the 10 % trimmed mean diffusor",
+                ),
+                (
+                    MeterStatistic::Percentile(90.0),
+                    "the 90th percentile diffusor",
+                ),
+            ] {
+                let settings = MeteringSettings {
+                    grid: [3, 3],
+                    statistic,
+                    ..MeteringSettings::default()
+                };
+                let error = run(&r, &settings, &camera, &solution)
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    error.contains(name) && error.contains("9 of 9 diffusors receive no light"),
+                    "{error}"
+                );
+                checked += 1;
+            }
+            assert_eq!(checked, 3);
+        }
+    }
 }
