@@ -808,12 +808,17 @@ mod tests {
     /// radiance 1 given by its corners (wound to face the floor), with
     /// optional extra objects: the mesh, its caster and the lamp's patch.
     fn lamp_and_floor(lamp: &str, extra: &str) -> (Mesh, RayCaster, u32) {
+        lamp_and_floor_at(0.0, lamp, extra)
+    }
+
+    /// [`lamp_and_floor`] with the floor at height `z`.
+    fn lamp_and_floor_at(z: f32, lamp: &str, extra: &str) -> (Mesh, RayCaster, u32) {
         let mesh = Mesh::build(
             &crate::mesh::tests_support::scene(&format!(
                 r#"(
             materials: {{ "m": (reflectance: (0.5, 0.5, 0.5)), "lamp": (reflectance: (0, 0, 0), emission: (1, 1, 1)) }},
             objects: [
-                (name: "floor", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]), material: "m"),
+                (name: "floor", shape: Quad([(0, 0, {z}), (1, 0, {z}), (1, 1, {z}), (0, 1, {z})]), material: "m"),
                 (name: "lamp", shape: Quad({lamp}), material: "lamp"),
                 {extra}
             ],
@@ -865,13 +870,23 @@ mod tests {
     /// where cells are not split; 5e-4·π absolute in E.
     #[test]
     fn unoccluded_vertices_receive_pi_le_times_the_exact_factor() {
+        // The floor's height and the lamp; the third is the second raised by
+        // 2 m, so that the receiver is not at the origin (heights above its
+        // plane are then relative to it, not to the world's).
         let lamps = [
-            "[(0, 0, 0.3), (0, 1, 0.3), (1, 1, 0.3), (1, 0, 0.3)]",
-            "[(1.1, 0, -0.4), (1.1, 0, 0.6), (1.1, 1, 0.6), (1.1, 1, -0.4)]",
+            (0.0, "[(0, 0, 0.3), (0, 1, 0.3), (1, 1, 0.3), (1, 0, 0.3)]"),
+            (
+                0.0,
+                "[(1.1, 0, -0.4), (1.1, 0, 0.6), (1.1, 1, 0.6), (1.1, 1, -0.4)]",
+            ),
+            (
+                2.0,
+                "[(1.1, 0, 1.6), (1.1, 0, 2.6), (1.1, 1, 2.6), (1.1, 1, 1.6)]",
+            ),
         ];
         let mut checked = 0;
-        for lamp_text in lamps {
-            let (mesh, caster, lamp) = lamp_and_floor(lamp_text, "");
+        for (z, lamp_text) in lamps {
+            let (mesh, caster, lamp) = lamp_and_floor_at(z, lamp_text, "");
             let shot = emission_shot(&mesh, lamp);
             let corners = mesh.pieces[mesh.patches[lamp as usize].pieces.start as usize].corners;
             let mut out = vec![Vec3::splat(-1.0); mesh.vertices.len()];
@@ -913,7 +928,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(checked, 50);
+        assert_eq!(checked, 75);
     }
 
     /// Far from the lamp (1.5 m, cells 0.25 m: no split, one shadow ray per
