@@ -1287,4 +1287,33 @@ mod tests {
             );
         }
     }
+
+    /// The near-field split stops at MAX_DEPTH levels: a one-cell shot
+    /// casts at most 4^MAX_DEPTH = 64 rays at any receiver, even at one
+    /// touching the lamp (a floor vertex on the foot of a wall lamp, where
+    /// r → 0 would split without end), and splits there.
+    #[test]
+    fn the_near_field_split_stops_at_max_depth() {
+        let (mesh, caster, lamp) =
+            lamp_and_floor("[(1, 0, 0), (1, 0, 1), (1, 1, 1), (1, 1, 0)]", "");
+        let unshot = vec![Vec3::ZERO; mesh.vertices.len()];
+        let shot = Shot::new(&mesh, lamp, &unshot, &[], true, 1, Default::default(), 7);
+        assert_eq!(shot.cells.len(), 1);
+        let reachable = SourceToVertex::reachable(&shot, &mesh);
+        let mut cache = EdgeCache::default();
+        let mut touching = 0;
+        for v in floor_vertices(&mesh) {
+            let (_, rays) =
+                EXACT.vertex_irradiance(&shot, &mesh, &caster, &reachable, v, &mut cache);
+            assert!(rays <= 4u64.pow(MAX_DEPTH), "vertex {v}: {rays} rays");
+            if mesh.vertices[v].position.x == 1.0 {
+                assert!(
+                    rays > 4,
+                    "vertex {v}: {rays} rays, not split at the foot of the lamp"
+                );
+                touching += 1;
+            }
+        }
+        assert_eq!(touching, 5);
+    }
 }
