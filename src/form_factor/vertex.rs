@@ -842,13 +842,12 @@ mod tests {
         Shot::new(mesh, lamp, &unshot, &[], true, 16, Default::default(), 7)
     }
 
+    /// The vertices of the floor (the scene's first object).
     fn floor_vertices(mesh: &Mesh) -> Vec<usize> {
         (0..mesh.vertices.len())
             .filter(|&v| {
-                mesh.patches[mesh.pieces[mesh.vertices[v].piece as usize].patch as usize]
-                    .emission
-                    .x
-                    == 0.0
+                mesh.patches[mesh.pieces[mesh.vertices[v].piece as usize].patch as usize].object
+                    == 0
             })
             .collect()
     }
@@ -872,21 +871,44 @@ mod tests {
     fn unoccluded_vertices_receive_pi_le_times_the_exact_factor() {
         // The floor's height and the lamp; the third is the second raised by
         // 2 m, so that the receiver is not at the origin (heights above its
-        // plane are then relative to it, not to the world's).
+        // plane are then relative to it, not to the world's); the fourth a
+        // diamond, so that the horizon leaves cells a single corner (a
+        // triangle) above it. Under the floor of the wall lamps, a slab
+        // 2 cm down: a shadow ray aimed at a sample below the horizon would
+        // meet it, and the light above the horizon must not be lost so; and
+        // behind them a backdrop, which a ray aimed past the lamp would meet.
+        let slab = |z: f32| {
+            let (lo, hi) = (z - 1.0, z + 1.5);
+            format!(
+                r#"(name: "slab", shape: Quad([(-1, -1, {z}), (1.09, -1, {z}), (1.09, 2, {z}), (-1, 2, {z})]), material: "m"),
+                (name: "backdrop", shape: Quad([(1.5, -1, {lo}), (1.5, 2.5, {lo}), (1.5, 2.5, {hi}), (1.5, -1, {hi})]), material: "m"),"#
+            )
+        };
         let lamps = [
-            (0.0, "[(0, 0, 0.3), (0, 1, 0.3), (1, 1, 0.3), (1, 0, 0.3)]"),
+            (
+                0.0,
+                "[(0, 0, 0.3), (0, 1, 0.3), (1, 1, 0.3), (1, 0, 0.3)]",
+                String::new(),
+            ),
             (
                 0.0,
                 "[(1.1, 0, -0.4), (1.1, 0, 0.6), (1.1, 1, 0.6), (1.1, 1, -0.4)]",
+                slab(-0.02),
             ),
             (
                 2.0,
                 "[(1.1, 0, 1.6), (1.1, 0, 2.6), (1.1, 1, 2.6), (1.1, 1, 1.6)]",
+                slab(1.98),
+            ),
+            (
+                0.0,
+                "[(1.1, 0.5, -0.45), (1.1, -0.1, 0.15), (1.1, 0.5, 0.75), (1.1, 1.1, 0.15)]",
+                slab(-0.02),
             ),
         ];
         let mut checked = 0;
-        for (z, lamp_text) in lamps {
-            let (mesh, caster, lamp) = lamp_and_floor_at(z, lamp_text, "");
+        for (z, lamp_text, extra) in lamps {
+            let (mesh, caster, lamp) = lamp_and_floor_at(z, lamp_text, &extra);
             let shot = emission_shot(&mesh, lamp);
             let corners = mesh.pieces[mesh.patches[lamp as usize].pieces.start as usize].corners;
             let mut out = vec![Vec3::splat(-1.0); mesh.vertices.len()];
@@ -923,12 +945,12 @@ mod tests {
             assert!(split > 0, "{lamp_text}: no cell was split");
             // The lamp's own vertices receive nothing.
             for (v, e) in out.iter().enumerate() {
-                if !floor.contains(&v) {
+                if mesh.pieces[mesh.vertices[v].piece as usize].patch == lamp {
                     assert_eq!(*e, Vec3::ZERO, "lamp vertex {v}");
                 }
             }
         }
-        assert_eq!(checked, 75);
+        assert_eq!(checked, 100);
     }
 
     /// Far from the lamp (1.5 m, cells 0.25 m: no split, one shadow ray per
@@ -1315,5 +1337,77 @@ mod tests {
             }
         }
         assert_eq!(touching, 5);
+    }
+
+    /// One shadow ray per cell, to the cell's jittered sample: a 1 cm chip
+    /// on the segment from a floor vertex to the sample of the cell whose
+    /// sample lies farthest from its centre hides that cell (its exact
+    /// factor is missing from the vertex's irradiance), though it lies off
+    /// the segment to the cell's centre. The chip comes after the lamp, so
+    /// the lamp's pieces and the shot's samples are the same with it.
+    /// Tolerance: f32 rounding as in the exact test, 5e-4·π.
+    #[test]
+    fn the_shadow_ray_goes_to_the_cells_jittered_sample() {
+        let lamp_text = "[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]";
+        let (open, open_caster, lamp) = lamp_and_floor(lamp_text, "");
+        let shot = emission_shot(&open, lamp);
+        let centre = |c: &SourceCell| c.corners.iter().sum::<Vec3>() / 4.0;
+        let cell = *shot
+            .cells
+            .iter()
+            .max_by(|a, b| {
+                a.sample
+                    .distance(centre(a))
+                    .total_cmp(&b.sample.distance(centre(b)))
+            })
+            .unwrap();
+        // Off by more than the chip's half-diagonal (7 mm) at half height.
+        assert!(cell.sample.distance(centre(&cell)) > 0.04);
+        let v = floor_vertices(&open)
+            .into_iter()
+            .find(|&v| open.vertices[v].position.distance(Vec3::new(0.5, 0.5, 0.0)) < 1e-6)
+            .unwrap();
+        let (x, n) = receiver_point(&open, v);
+        let m = 0.5 * (x + cell.sample);
+        let chip = format!(
+            r#"(name: "chip", shape: Quad([({}, {}, {z}), ({}, {}, {z}), ({}, {}, {z}), ({}, {}, {z})]), material: "m"),"#,
+            m.x - 0.005,
+            m.y - 0.005,
+            m.x + 0.005,
+            m.y - 0.005,
+            m.x + 0.005,
+            m.y + 0.005,
+            m.x - 0.005,
+            m.y + 0.005,
+            z = m.z
+        );
+        let (mesh, caster, chipped_lamp) = lamp_and_floor(lamp_text, &chip);
+        assert_eq!(chipped_lamp, lamp);
+        let chipped_shot = emission_shot(&mesh, lamp);
+        assert_eq!(chipped_shot.cells.len(), shot.cells.len());
+        let mut cache = EdgeCache::default();
+        let (e_open, _) = EXACT.vertex_irradiance(
+            &shot,
+            &open,
+            &open_caster,
+            &SourceToVertex::reachable(&shot, &open),
+            v,
+            &mut cache,
+        );
+        let (e, _) = EXACT.vertex_irradiance(
+            &chipped_shot,
+            &mesh,
+            &caster,
+            &SourceToVertex::reachable(&chipped_shot, &mesh),
+            v,
+            &mut cache,
+        );
+        let hidden = PI * reference_factor(x, n, &cell.corners) as f32;
+        assert!(
+            e.x < e_open.x - hidden + 5e-4 * PI,
+            "{} against {} − {hidden}",
+            e.x,
+            e_open.x
+        );
     }
 }
