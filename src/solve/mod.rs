@@ -904,18 +904,21 @@ mod tests {
     #[test]
     fn a_resumed_solve_recomputes_the_same_books() {
         let mut checked = 0;
-        for overshoot in [false, true] {
+        // After one shot the dim lamp's emission is still pending; after
+        // five every lamp has shot.
+        for (overshoot, shots) in [(false, 1), (true, 1), (false, 5), (true, 5)] {
             let s = room(&format!("overshoot: {overshoot}"));
             let (mesh, caster) = prepared(&s);
             let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
             let mut delta = vec![Vec3::ZERO; mesh.vertices.len()];
-            for _ in 0..5 {
+            for _ in 0..shots {
                 solver.shoot_once(&mut delta);
             }
             let (fraction, ambient) = (solver.unshot_fraction(), solver.ambient());
             let irradiance = solver.irradiance().to_vec();
-            let resumed =
-                ProgressiveSolver::resume(&mesh, &caster, &s.solver, solver.into_state()).unwrap();
+            let mut resumed =
+                ProgressiveSolver::resume(&mesh, &caster, &s.solver, solver.state().clone())
+                    .unwrap();
             assert!(
                 (resumed.unshot_fraction() - fraction).abs() < 1e-6 * fraction,
                 "overshoot {overshoot}: {} against {fraction}",
@@ -926,7 +929,20 @@ mod tests {
             );
             assert!(ambient.max_element() > 0.0);
             assert_eq!(resumed.irradiance(), &irradiance[..]);
-            assert_eq!(resumed.state().shots, 5);
+            assert_eq!(resumed.state().shots, shots);
+            // Both go on alike: the same shooter, the same books after it.
+            let mut other = vec![Vec3::ZERO; mesh.vertices.len()];
+            solver.shoot_once(&mut delta);
+            resumed.shoot_once(&mut other);
+            assert_eq!(
+                delta, other,
+                "overshoot {overshoot}, after {shots}: the same shot"
+            );
+            let (a, b) = (solver.unshot_fraction(), resumed.unshot_fraction());
+            assert!(
+                (a - b).abs() < 1e-6 * a,
+                "overshoot {overshoot}, after {shots} + 1: {b} against {a}"
+            );
             let mut bad = resumed.state().clone();
             bad.unshot.pop();
             assert!(ProgressiveSolver::resume(&mesh, &caster, &s.solver, bad).is_err());
@@ -941,15 +957,16 @@ mod tests {
             assert!(ProgressiveSolver::resume(&mesh, &caster, &s.solver, bad).is_err());
             checked += 1;
         }
-        assert_eq!(checked, 2);
+        assert_eq!(checked, 4);
     }
 
     /// The books with every source-radiosity rule: emitted = absorbed +
     /// unshot + lost (bookkeeping), and `booked_power` of the state at the
     /// stop is absorbed plus the patches' unshot power, as the solver booked
     /// them (through the projection with `Projected`), to the f32 rounding
-    /// of the per-vertex terms summed in f64 (1e-6). The physics: a lamp over an open corner loses light,
-    /// so lost is positive and under the lamps' power.
+    /// of the per-vertex terms summed in f64 (1e-6). The physics: a lamp
+    /// over an open corner loses light, so lost is positive and under the
+    /// lamps' power.
     #[test]
     fn booked_power_is_what_the_solver_booked_under_every_source_rule() {
         let mut checked = 0;
@@ -1017,5 +1034,36 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(error.contains("nothing emits light"), "{error}");
+    }
+
+    /// What is shown and metered is E + ambient, and the outgoing radiance
+    /// Le + ρ(E + ambient)/π; only emitters have emission to shoot. On an
+    /// unconverged solve (3 shots), where the ambient is large. f32: 1e-6.
+    #[test]
+    fn shown_irradiance_and_radiance_add_the_ambient() {
+        let s = room("");
+        let (mesh, caster) = prepared(&s);
+        let mut settings = s.solver.clone();
+        settings.max_shots = 3;
+        let solver = ProgressiveSolver::new(&mesh, &caster, &settings).unwrap();
+        let pending: Vec<bool> = mesh.patches.iter().map(|p| p.emission.x > 0.0).collect();
+        assert_eq!(solver.state().emission_pending, pending);
+        let solution = solver.run(|_| true);
+        assert!(
+            solution.ambient.x > 0.1 * solution.irradiance.iter().map(|e| e.x).fold(0.0, f32::max)
+        );
+        let mut lamps = 0;
+        for v in 0..mesh.vertices.len() {
+            let patch = &mesh.patches[mesh.pieces[mesh.vertices[v].piece as usize].patch as usize];
+            let shown = solution.irradiance[v] + solution.ambient;
+            assert_eq!(solution.shown_irradiance(v), shown);
+            let l = patch.emission + patch.reflectance * shown / std::f32::consts::PI;
+            assert!(
+                (solution.radiance(&mesh, v) - l).abs().max_element() < 1e-6 * l.max_element(),
+                "vertex {v}"
+            );
+            lamps += usize::from(patch.emission.x > 0.0);
+        }
+        assert!(lamps > 0);
     }
 }
