@@ -516,6 +516,8 @@ mod tests {
         for own in [0, u32::MAX] {
             let g = gather.gather(p, Vec3::Z, own, 21);
             let p_hat = g.indirect.x / (PI * l);
+            assert!((g.irradiance.x - (g.direct.x + g.indirect.x)).abs() < 1e-5 * g.irradiance.x);
+            assert!(g.direct.x > 0.0 && g.indirect.x > 0.0);
             assert!(
                 (g.direct.x / (PI * l_sky) + p_hat - 1.0).abs() < 1e-5,
                 "own {own}: every ray read one or the other"

@@ -747,6 +747,15 @@ mod tests {
             (solver.unshot_fraction() - 1.0).abs() < 1e-12,
             "nothing shot yet"
         );
+        // Unshot, the light's power stands as ambient: Φ/ΣA/(1 − 0), 1 m².
+        let ambient = solver.ambient();
+        for (c, i) in [2.0f32, 1.0, 0.5].into_iter().enumerate() {
+            let phi = 4.0 * std::f32::consts::PI * i;
+            assert!(
+                (ambient[c] - phi).abs() < 1e-6 * phi,
+                "{ambient} against {phi}"
+            );
+        }
         let solution = solver.run(|_| true);
         let stats = &solution.stats;
         assert_eq!((stats.shots, stats.stop_reason), (1, StopReason::Converged));
@@ -793,6 +802,12 @@ mod tests {
         let (mesh, caster) = prepared(&s);
         let solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
         assert!((solver.unshot_fraction() - 1.0).abs() < 1e-12);
+        // Standing at π·L·ΣA, the sky shows as the ambient πL/(1 − ρ).
+        let ambient = solver.ambient();
+        for (c, l) in [1.0f32, 2.0, 3.0].into_iter().enumerate() {
+            let expected = std::f32::consts::PI * l / 0.5;
+            assert!((ambient[c] - expected).abs() < 1e-6 * expected, "{ambient}");
+        }
         let solution = solver.run(|_| true);
         let stats = &solution.stats;
         assert_eq!((stats.shots, stats.stop_reason), (1, StopReason::ShotLimit));
@@ -929,6 +944,8 @@ mod tests {
             );
             assert!(ambient.max_element() > 0.0);
             assert_eq!(resumed.irradiance(), &irradiance[..]);
+            assert_eq!(irradiance, resumed.state().irradiance);
+            assert_eq!(irradiance.len(), mesh.vertices.len());
             assert_eq!(resumed.state().shots, shots);
             // Both go on alike: the same shooter, the same books after it.
             let mut other = vec![Vec3::ZERO; mesh.vertices.len()];
