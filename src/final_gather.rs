@@ -575,4 +575,49 @@ mod tests {
         );
         assert_eq!(g.irradiance, g.direct);
     }
+
+    /// In the umbra of a blocker wider than the lamp's shadow every shadow
+    /// sample on the lamp is hidden: no direct light and no spread. Under a
+    /// wall lamp that crosses the floor's plane (a slab under the floor
+    /// hides what lies below it), only the samples above the horizon count,
+    /// all of them visible: π·Le·F of the part above, exactly. f32: 1e-5.
+    #[test]
+    fn the_umbra_reads_nothing_and_a_lamp_below_the_horizon_counts_only_above() {
+        let wide = r#"(name: "blocker", shape: Quad([(0.2, 0.2, 0.5), (0.8, 0.2, 0.5), (0.8, 0.8, 0.5), (0.2, 0.8, 0.5)]), material: "black"),"#;
+        let (mesh, caster) = built(&format!("{FLOOR} {LAMP} {wide}"), "");
+        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+        let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+        // From (0.5, 0.5) the blocker's shadow on the lamp's plane is
+        // [−0.1, 1.1]², the whole lamp.
+        let g = gather.gather(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0, 2);
+        assert_eq!((g.direct, g.standard_error), (Vec3::ZERO, Vec3::ZERO));
+        let wall = r#"(name: "wall lamp", shape: Quad([(1.1, 0, -0.4), (1.1, 0, 0.6), (1.1, 1, 0.6), (1.1, 1, -0.4)]), material: "lamp"),
+            (name: "slab", shape: Quad([(-1, -1, -0.02), (1.09, -1, -0.02), (1.09, 2, -0.02), (-1, 2, -0.02)]), material: "black"),"#;
+        let (mesh, caster) = built(&format!("{FLOOR} {wall}"), "");
+        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+        let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+        let lamp = [
+            Vec3::new(1.1, 0.0, -0.4),
+            Vec3::new(1.1, 0.0, 0.6),
+            Vec3::new(1.1, 1.0, 0.6),
+            Vec3::new(1.1, 1.0, -0.4),
+        ];
+        let mut checked = 0;
+        for p in [
+            Vec3::new(0.9, 0.5, 0.0),
+            Vec3::new(0.5, 0.2, 0.0),
+            Vec3::new(0.2, 0.9, 0.0),
+        ] {
+            let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
+            let expected = PI * analytic::form_factor(x, Vec3::Z, &lamp) as f32;
+            let g = gather.gather(p, Vec3::Z, 0, 4);
+            assert!(
+                (g.direct.x - expected).abs() < 1e-5 * expected,
+                "{p}: {} against {expected}",
+                g.direct.x
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 3);
+    }
 }
