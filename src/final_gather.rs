@@ -620,4 +620,56 @@ mod tests {
         }
         assert_eq!(checked, 3);
     }
+
+    /// Over K = 200 independent keys at a penumbra point of a trapezoid
+    /// lamp: the mean direct light is the closed form within 4 standard
+    /// errors of that mean (sd/√K, sd the keys' scatter), so the visibility
+    /// weights (kernel × the bilinear map's Jacobian) carry no bias; and the
+    /// stated standard error, an upper bound under stratification, is at
+    /// least the scatter, within the scatter's own noise (3/√(2(K − 1)) of
+    /// it, 15 %).
+    #[test]
+    fn a_penumbra_is_unbiased_over_keys_and_its_stated_error_bounds_the_scatter() {
+        let lamp = r#"(name: "lamp", shape: Quad([(0, 0, 1), (0, 1, 1), (1, 0.8, 1), (1, 0.2, 1)]), material: "lamp"),"#;
+        let blocker = r#"(name: "blocker", shape: Quad([(0.4, 0.4, 0.5), (0.6, 0.4, 0.5), (0.6, 0.6, 0.5), (0.4, 0.6, 0.5)]), material: "black"),"#;
+        let (mesh, caster) = built(&format!("{FLOOR} {lamp} {blocker}"), "");
+        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+        let settings = GatherSettings {
+            direct_samples: 16,
+            indirect_samples: 0,
+        };
+        let gather = FinalGather::new(&mesh, &caster, &solution, settings, 3);
+        let corners = [
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.0, 1.0, 1.0),
+            Vec3::new(1.0, 0.8, 1.0),
+            Vec3::new(1.0, 0.2, 1.0),
+        ];
+        let p = Vec3::new(0.35, 0.45, 0.0);
+        let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
+        let expected = analytic::direct_irradiance(x, Vec3::Z, 1.0, &corners, &BLOCKER).unwrap();
+        let full = std::f64::consts::PI * analytic::form_factor(x, Vec3::Z, &corners);
+        assert!(expected > 0.2 * full && expected < 0.9 * full, "a penumbra");
+        let k = 200;
+        let (mut sum, mut sum2, mut stated) = (0.0f64, 0.0f64, 0.0f64);
+        for key in 0..k {
+            let g = gather.gather(p, Vec3::Z, 0, 1000 + key);
+            sum += g.direct.x as f64;
+            sum2 += (g.direct.x as f64).powi(2);
+            stated += g.standard_error.x as f64;
+        }
+        let k = k as f64;
+        let mean = sum / k;
+        let sd = ((sum2 / k - mean * mean).max(0.0) * k / (k - 1.0)).sqrt();
+        assert!(sd > 0.0);
+        assert!(
+            (mean - expected).abs() < 4.0 * sd / k.sqrt() + 1e-5 * full,
+            "mean {mean} against {expected} (sd {sd})"
+        );
+        let stated = stated / k;
+        assert!(
+            stated > sd * (1.0 - 3.0 / (2.0 * (k - 1.0)).sqrt()),
+            "stated {stated} against scatter {sd}"
+        );
+    }
 }
