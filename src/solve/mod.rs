@@ -834,7 +834,11 @@ mod tests {
     /// Two lamps, 3 : 1 in power, over a floor and a wall meeting at an
     /// open corner.
     fn room(solver: &str) -> Scene {
-        scene(&format!(
+        scene(&room_text(solver))
+    }
+
+    fn room_text(solver: &str) -> String {
+        format!(
             r#"(
             materials: {{
                 "m": (reflectance: (0.6, 0.5, 0.4)),
@@ -850,7 +854,7 @@ mod tests {
             mesh: (element_size: 0.25, meshing: Uniform),
             solver: (shooter_cells: 16, residual: 1e-3, max_shots: 200, {solver}),
         )"#
-        ))
+        )
     }
 
     fn patch_of(s: &Scene, mesh: &Mesh, name: &str) -> usize {
@@ -987,8 +991,21 @@ mod tests {
     #[test]
     fn booked_power_is_what_the_solver_booked_under_every_source_rule() {
         let mut checked = 0;
-        for rule in ["Interpolated", "Projected", "PatchAverage"] {
-            let s = room(&format!("source_radiosity: {rule}"));
+        // With overshooting too, on a room whose wall is 1.5 m² (the
+        // overshot power is ρ·ΔB·A: a unit area would hide a wrong A).
+        for (rule, overshoot) in [
+            ("Interpolated", false),
+            ("Projected", false),
+            ("PatchAverage", false),
+            ("Interpolated", true),
+        ] {
+            let mut s = room(&format!("source_radiosity: {rule}, overshoot: {overshoot}"));
+            if overshoot {
+                s = scene(
+                    &room_text("overshoot: true")
+                        .replace("(0, 1, 1), (0, 0, 1)", "(0, 1, 1.5), (0, 0, 1.5)"),
+                );
+            }
             let (mesh, caster) = prepared(&s);
             let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
             let stop = solver.run_until(|p| p.shots < 6);
@@ -1009,11 +1026,12 @@ mod tests {
                     stats.lost_power[c] > 0.0 && stats.lost_power[c] < emitted,
                     "{rule}"
                 );
-                assert!(stats.unshot_power[c] > 0.0, "{rule}");
+                // Overshooting leaves a negative unshot to be corrected.
+                assert!(overshoot || stats.unshot_power[c] > 0.0, "{rule}");
             }
             checked += 1;
         }
-        assert_eq!(checked, 3);
+        assert_eq!(checked, 4);
     }
 
     #[test]
