@@ -1112,18 +1112,31 @@ mod tests {
     #[test]
     fn pieces_behind_beside_and_on_the_shooter_are_unreachable() {
         let mut checked = 0;
-        for (lamp_text, floor_reached) in [
-            ("[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]", true),
-            ("[(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]", false),
-            ("[(1, 0, 0), (2, 0, 0), (2, 1, 0), (1, 1, 0)]", false),
+        // The floor's height, the lamp, and whether the floor is reached;
+        // the last two are the first and fourth with the scene raised by
+        // 0.5 m, so that the heights are taken from the pieces' own planes.
+        for (z, lamp_text, floor_reached) in [
+            (0.0, "[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]", true),
+            (0.0, "[(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]", false),
+            (0.0, "[(1, 0, 0), (2, 0, 0), (2, 1, 0), (1, 1, 0)]", false),
             // Above the floor's plane only at one edge: it faces the floor,
             // but the floor faces away from it.
-            ("[(2, 0, 0), (2, 1, 0), (2, 1, -1), (2, 0, -1)]", false),
+            (0.0, "[(2, 0, 0), (2, 1, 0), (2, 1, -1), (2, 0, -1)]", false),
             // Standing on the floor's edge, facing away: the floor touches
             // its plane but is nowhere in front of it.
-            ("[(0, 0, 0), (0, 0, 1), (0, 1, 1), (0, 1, 0)]", false),
+            (0.0, "[(0, 0, 0), (0, 0, 1), (0, 1, 1), (0, 1, 0)]", false),
+            (
+                0.5,
+                "[(0, 0, 1.5), (0, 1, 1.5), (1, 1, 1.5), (1, 0, 1.5)]",
+                true,
+            ),
+            (
+                0.5,
+                "[(2, 0, 0.5), (2, 1, 0.5), (2, 1, -0.5), (2, 0, -0.5)]",
+                false,
+            ),
         ] {
-            let (mesh, caster, lamp) = lamp_and_floor(lamp_text, "");
+            let (mesh, caster, lamp) = lamp_and_floor_at(z, lamp_text, "");
             let shot = emission_shot(&mesh, lamp);
             let reachable = SourceToVertex::reachable(&shot, &mesh);
             assert_eq!(reachable.len(), mesh.pieces.len());
@@ -1138,7 +1151,7 @@ mod tests {
                 assert!(out.iter().all(|e| *e == Vec3::ZERO), "{lamp_text}");
             }
         }
-        assert_eq!(checked, 10);
+        assert_eq!(checked, 14);
     }
 
     #[test]
