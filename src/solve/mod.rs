@@ -999,13 +999,17 @@ mod tests {
             ("PatchAverage", false),
             ("Interpolated", true),
         ] {
-            let mut s = room(&format!("source_radiosity: {rule}, overshoot: {overshoot}"));
-            if overshoot {
-                s = scene(
-                    &room_text("overshoot: true")
-                        .replace("(0, 1, 1), (0, 0, 1)", "(0, 1, 1.5), (0, 0, 1.5)"),
+            // A block on the floor casts an umbra, where a shot delivers
+            // nothing to a vertex that the projection still books some of.
+            let mut text = room_text(&format!("source_radiosity: {rule}, overshoot: {overshoot}"))
+                .replace(
+                    "objects: [",
+                    r#"objects: [ (name: "block", shape: Box(min: (0.25, 0.55, 0), max: (0.45, 0.8, 0.3)), material: "m"),"#,
                 );
+            if overshoot {
+                text = text.replace("(0, 1, 1), (0, 0, 1)", "(0, 1, 1.5), (0, 0, 1.5)");
             }
+            let s = scene(&text);
             let (mesh, caster) = prepared(&s);
             let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
             let stop = solver.run_until(|p| p.shots < 6);
