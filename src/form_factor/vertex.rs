@@ -1186,72 +1186,76 @@ mod tests {
 
     /// A vertex takes a cell's visibility from the four coarse nodes of the
     /// block it lies in: along each side the last block [u_a, u_a+1] with
-    /// u_a ≤ g. Checked against outcomes drawn at
-    /// random per node and cell, on the second of two pieces so that its
-    /// nodes start past the first's.
+    /// u_a ≤ g. Checked against outcomes drawn at random per node and cell,
+    /// on the second of two pieces so that its nodes start past the
+    /// first's.
     #[test]
     fn known_visibility_comes_from_the_four_nodes_of_the_vertexs_block() {
         let mesh = two_quads();
         let piece = &mesh.pieces[1];
         let (nu, nv) = (piece.nu, piece.nv);
         assert_eq!((nu, nv), (4, 4));
-        let stride = 3;
-        let (us, vs) = (coarse_nodes(nu, stride), coarse_nodes(nv, stride));
-        assert_eq!(us, [0, 3, 4]);
         let cells = 32;
-        let first = 5;
-        let outcome = |node: usize, k: usize| {
-            if random::hash(11, &[node as u64, k as u64]).is_multiple_of(3) {
-                Outcome::Blocked
-            } else {
-                Outcome::Visible
-            }
-        };
-        let outcomes: Vec<Vec<Outcome>> = (0..first + us.len() * vs.len())
-            .map(|node| (0..cells).map(|k| outcome(node, k)).collect())
-            .collect();
-        let grid = CoarseVisibility {
-            stride,
-            pieces: vec![
-                None,
-                Some(CoarseNodes {
-                    u: us.clone(),
-                    v: vs.clone(),
-                    first,
-                }),
-            ],
-            outcomes,
-        };
-        // The last block starting at or before g (a node between two
-        // blocks belongs to the later one, the last node to the last block).
-        let block =
-            |g: u32, nodes: &[u32]| (0..nodes.len() - 1).rev().find(|&a| nodes[a] <= g).unwrap();
-        let mut known = Vec::new();
         let mut checked = 0;
-        for j in 0..=nv {
-            for i in 0..=nu {
-                let uv = Vec2::new(i as f32 / nu as f32, j as f32 / nv as f32);
-                grid.known_at(piece, 1, uv, &mut known);
-                assert_eq!(known.len(), cells);
-                let (a, b) = (block(i, &us), block(j, &vs));
-                let node = |a: usize, b: usize| first + b * us.len() + a;
-                for (k, got) in known.iter().enumerate() {
-                    let corners = [
-                        node(a, b),
-                        node(a + 1, b),
-                        node(a + 1, b + 1),
-                        node(a, b + 1),
-                    ]
-                    .map(|c| outcome(c, k));
-                    assert_eq!(*got, Outcome::agreed(corners), "node ({i}, {j}) cell {k}");
-                    checked += 1;
+        // Strides 3 and 1: three nodes along a side (a short last block),
+        // and five (every node coarse).
+        for (stride, nodes) in [(3, vec![0, 3, 4]), (1, vec![0, 1, 2, 3, 4])] {
+            let (us, vs) = (coarse_nodes(nu, stride), coarse_nodes(nv, stride));
+            assert_eq!(us, nodes);
+            let first = 5;
+            let outcome = |node: usize, k: usize| {
+                if random::hash(11, &[node as u64, k as u64]).is_multiple_of(3) {
+                    Outcome::Blocked
+                } else {
+                    Outcome::Visible
+                }
+            };
+            let outcomes: Vec<Vec<Outcome>> = (0..first + us.len() * vs.len())
+                .map(|node| (0..cells).map(|k| outcome(node, k)).collect())
+                .collect();
+            let grid = CoarseVisibility {
+                stride,
+                pieces: vec![
+                    None,
+                    Some(CoarseNodes {
+                        u: us.clone(),
+                        v: vs.clone(),
+                        first,
+                    }),
+                ],
+                outcomes,
+            };
+            // The last block starting at or before g (a node between two
+            // blocks belongs to the later one, the last node to the last block).
+            let block = |g: u32, nodes: &[u32]| {
+                (0..nodes.len() - 1).rev().find(|&a| nodes[a] <= g).unwrap()
+            };
+            let mut known = Vec::new();
+            for j in 0..=nv {
+                for i in 0..=nu {
+                    let uv = Vec2::new(i as f32 / nu as f32, j as f32 / nv as f32);
+                    grid.known_at(piece, 1, uv, &mut known);
+                    assert_eq!(known.len(), cells);
+                    let (a, b) = (block(i, &us), block(j, &vs));
+                    let node = |a: usize, b: usize| first + b * us.len() + a;
+                    for (k, got) in known.iter().enumerate() {
+                        let corners = [
+                            node(a, b),
+                            node(a + 1, b),
+                            node(a + 1, b + 1),
+                            node(a, b + 1),
+                        ]
+                        .map(|c| outcome(c, k));
+                        assert_eq!(*got, Outcome::agreed(corners), "node ({i}, {j}) cell {k}");
+                        checked += 1;
+                    }
                 }
             }
+            // An unreachable piece knows nothing.
+            grid.known_at(&mesh.pieces[0], 0, Vec2::ZERO, &mut known);
+            assert!(known.is_empty());
         }
-        assert_eq!(checked, 25 * cells);
-        // An unreachable piece knows nothing.
-        grid.known_at(&mesh.pieces[0], 0, Vec2::ZERO, &mut known);
-        assert!(known.is_empty());
+        assert_eq!(checked, 2 * 25 * cells);
     }
 
     /// With a block in the room and stride 4: the coarse nodes are evaluated
