@@ -690,11 +690,8 @@ mod tests {
         }
     }
 
-    /// A reflector shot from the floor of a room (a box seen from inside; its
-    /// lamp hangs outside, above the ceiling, so that it is in no ray's way),
-    /// with and without a block standing on the floor, at visibility stride
-    /// `stride`: per-vertex irradiance and the shadow rays cast.
-    fn floor_shot(block: bool, stride: u32) -> (Vec<Vec3>, u64) {
+    /// The room of [`floor_shot`], its caster and its floor's patch.
+    fn room_and_floor(block: bool) -> (Mesh, RayCaster, u32) {
         let block = if block {
             r#"(name: "block", shape: Box(min: (0.8, 0, 0.8), max: (1.2, 0.6, 1.2)), material: "m"),"#
         } else {
@@ -720,6 +717,15 @@ mod tests {
             .iter()
             .position(|p| p.area > 3.9 && mesh.pieces[p.pieces.start as usize].normal.y > 0.9)
             .unwrap() as u32;
+        (mesh, caster, floor)
+    }
+
+    /// A reflector shot from the floor of a room (a box seen from inside; its
+    /// lamp hangs outside, above the ceiling, so that it is in no ray's way),
+    /// with and without a block standing on the floor, at visibility stride
+    /// `stride`: per-vertex irradiance and the shadow rays cast.
+    fn floor_shot(block: bool, stride: u32) -> (Vec<Vec3>, u64) {
+        let (mesh, caster, floor) = room_and_floor(block);
         let unshot = vec![Vec3::ONE; mesh.vertices.len()];
         let shot = Shot::new(&mesh, floor, &unshot, &[], false, 64, Default::default(), 5);
         let estimator = SourceToVertex {
@@ -1426,5 +1432,69 @@ mod tests {
             e.x,
             e_open.x
         );
+    }
+
+    /// The rays counted are the rays cast. At stride 1 on a mesh with a
+    /// refined wall (vertices off the base grid), every vertex casts its
+    /// own: the count and the irradiance are those of evaluating each vertex
+    /// alone. At stride 4 the count is at least the coarse nodes' own rays,
+    /// and more: the vertices whose block a shadow edge crosses cast too.
+    #[test]
+    fn the_rays_counted_are_the_rays_cast_at_every_stride() {
+        let (base, _, floor) = room_and_floor(true);
+        // Split elements of a wall (the floor shoots; a wall receives).
+        let wall = base
+            .pieces
+            .iter()
+            .find(|p| p.normal.x > 0.9 && p.patch != floor)
+            .unwrap();
+        let split: Vec<u32> = (wall.first_element..wall.first_element + 60).collect();
+        let (mesh, _) = base.refined(&split);
+        assert!(mesh.vertices.len() > base.vertices.len());
+        let caster = RayCaster::new(&mesh);
+        let unshot = vec![Vec3::ONE; mesh.vertices.len()];
+        let shot = Shot::new(&mesh, floor, &unshot, &[], false, 64, Default::default(), 5);
+        let reachable = SourceToVertex::reachable(&shot, &mesh);
+        let mut cache = EdgeCache::default();
+        let alone: Vec<(Vec3, u64)> = (0..mesh.vertices.len())
+            .map(|v| EXACT.vertex_irradiance(&shot, &mesh, &caster, &reachable, v, &mut cache))
+            .collect();
+        let run = |stride| {
+            let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
+            caster.take_ray_count();
+            SourceToVertex {
+                far_field: FarFieldRule::Exact,
+                visibility_stride: stride,
+            }
+            .distribute(&shot, &mesh, &caster, &mut out);
+            (out, caster.take_ray_count())
+        };
+        let (one, rays_one) = run(1);
+        assert_eq!(rays_one, alone.iter().map(|a| a.1).sum::<u64>());
+        for (v, (e, a)) in one.iter().zip(&alone).enumerate() {
+            assert_eq!(
+                e.to_array().map(f32::to_bits),
+                a.0.to_array().map(f32::to_bits),
+                "vertex {v}"
+            );
+        }
+        let (_, rays_four) = run(4);
+        let mut coarse_rays = 0;
+        for (k, piece) in mesh.pieces.iter().enumerate() {
+            if !reachable[k] {
+                continue;
+            }
+            for j in coarse_nodes(piece.nv, 4) {
+                for i in coarse_nodes(piece.nu, 4) {
+                    coarse_rays += alone[piece.vertex(i, j) as usize].1;
+                }
+            }
+        }
+        assert!(coarse_rays > 0);
+        assert!(
+            rays_four > coarse_rays,
+            "{rays_four} rays at stride 4, {coarse_rays} of them the coarse nodes'"
+        );
+        assert!(rays_four < rays_one);
     }
 }
