@@ -1105,4 +1105,43 @@ mod tests {
         }
         assert!(lamps > 0);
     }
+
+    /// Stopped after the first of two point lights has shot, the second's
+    /// power Φ = 4πI is unshot, shown as the ambient Φ/ΣA/(1 − 0) on the
+    /// black floor (1 m²), and the books hold. f32 sums in f64: 1e-6.
+    #[test]
+    fn a_light_that_has_not_shot_is_unshot_power() {
+        let s = scene(
+            r#"(
+            materials: { "black": (reflectance: (0, 0, 0)) },
+            objects: [ (name: "floor", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]), material: "black") ],
+            lights: [
+                Point(position: (0.3, 0.6, 0.8), intensity: (2, 2, 2)),
+                Point(position: (0.7, 0.4, 0.5), intensity: (1, 1, 1)),
+            ],
+            mesh: (element_size: 0.5, meshing: Uniform),
+        )"#,
+        );
+        let (mesh, caster) = prepared(&s);
+        let solution = ProgressiveSolver::new(&mesh, &caster, &s.solver)
+            .unwrap()
+            .run(|p| p.shots < 1);
+        let stats = &solution.stats;
+        assert_eq!(
+            (stats.shots, stats.stop_reason),
+            (1, StopReason::Interrupted)
+        );
+        let phi = 4.0 * PI;
+        for c in 0..3 {
+            assert!(
+                (stats.unshot_power[c] - phi).abs() < 1e-6 * phi,
+                "{:?}",
+                stats.unshot_power
+            );
+            assert!((solution.ambient[c] as f64 - phi).abs() < 1e-6 * phi);
+            let books = stats.absorbed_power[c] + stats.unshot_power[c] + stats.lost_power[c];
+            assert!((books - stats.emitted_power[c]).abs() < 1e-6 * stats.emitted_power[c]);
+        }
+        assert!((stats.unshot_fraction - 1.0 / 3.0).abs() < 1e-6);
+    }
 }
