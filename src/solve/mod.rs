@@ -831,8 +831,9 @@ mod tests {
         assert!((stats.unshot_fraction - 0.5).abs() < 1e-5);
     }
 
-    /// Two lamps, 3 : 1 in power, over a floor and a wall meeting at an
-    /// open corner.
+    /// Two lamps, 3 : 1 in power (Le = 6 and 2: not 1, which would hide a
+    /// factor Le read as 1/Le), over a floor and a wall meeting at an open
+    /// corner.
     fn room(solver: &str) -> Scene {
         scene(&room_text(solver))
     }
@@ -842,8 +843,8 @@ mod tests {
             r#"(
             materials: {{
                 "m": (reflectance: (0.6, 0.5, 0.4)),
-                "dim": (reflectance: (0, 0, 0), emission: (1, 1, 1)),
-                "bright": (reflectance: (0, 0, 0), emission: (3, 3, 3)),
+                "dim": (reflectance: (0, 0, 0), emission: (2, 2, 2)),
+                "bright": (reflectance: (0, 0, 0), emission: (6, 6, 6)),
             }},
             objects: [
                 (name: "floor", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]), material: "m"),
