@@ -275,14 +275,15 @@ mod tests {
     use crate::solve::{SolveStats, StopReason};
 
     /// A scene from its objects (materials "m": ρ = 0.5, "black", "lamp":
-    /// Le = 1), meshed at 0.25 m, with `extra` top-level fields.
+    /// Le = 2, not 1, which would hide Le read as 1/Le), meshed at 0.25 m,
+    /// with `extra` top-level fields.
     fn built(objects: &str, extra: &str) -> (Mesh, RayCaster) {
         let s = scene(&format!(
             r#"(
             materials: {{
                 "m": (reflectance: (0.5, 0.5, 0.5)),
                 "black": (reflectance: (0, 0, 0)),
-                "lamp": (reflectance: (0, 0, 0), emission: (1, 1, 1)),
+                "lamp": (reflectance: (0, 0, 0), emission: (2, 2, 2)),
             }},
             objects: [ {objects} ],
             {extra}
@@ -355,7 +356,7 @@ mod tests {
             let rays = caster.take_ray_count();
             let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
             let f = analytic::form_factor(x, Vec3::Z, &lamp_corners());
-            let expected = PI * f as f32;
+            let expected = 2.0 * PI * f as f32;
             assert!(
                 (g.direct - Vec3::splat(expected)).abs().max_element() < 1e-5 * expected,
                 "{p}: {} against {expected}",
@@ -396,9 +397,9 @@ mod tests {
         ] {
             let g = gather.gather(p, Vec3::Z, 0, 5);
             let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
-            let expected = analytic::direct_irradiance(x, Vec3::Z, 1.0, &lamp_corners(), &BLOCKER)
+            let expected = analytic::direct_irradiance(x, Vec3::Z, 2.0, &lamp_corners(), &BLOCKER)
                 .unwrap() as f32;
-            let full = PI * analytic::form_factor(x, Vec3::Z, &lamp_corners()) as f32;
+            let full = 2.0 * PI * analytic::form_factor(x, Vec3::Z, &lamp_corners()) as f32;
             assert!(expected < 0.95 * full, "{p} is in the shadow");
             let se = g.standard_error.x;
             assert!(se > 0.0, "{p}: a penumbra has a spread");
@@ -485,33 +486,44 @@ mod tests {
         assert_eq!(checked, 4);
     }
 
-    /// A floor point before a tall wall (ρ = 0.5, showing E) under a uniform
+    /// A floor point before a low wall (ρ = 0.5, showing E) under a uniform
     /// sky of radiance L_s: each cosine ray either meets the wall and reads
     /// L = ρE/π, or escapes and reads L_s. With p̂ the fraction that met the
     /// wall, indirect = πL·p̂ and the sky's part = πL_s·(1 − p̂) exactly, and
     /// the spreads are those of a two-valued sample: π·L·√(p̂(1 − p̂)/(m − 1))
-    /// (m = 256). p̂ itself is the wall's form factor within 4 σ of that
+    /// (m = 4096). p̂ itself is the wall's form factor within 4 σ of that
     /// spread. Also the same from a free point on the floor, lifted above it.
     /// Tolerances: f32 rounding of 256-term sums, 1e-5 relative.
     #[test]
     fn rays_that_escape_read_the_sky_and_the_rest_the_wall() {
-        let wall = r#"(name: "wall", shape: Quad([(0.3, -3, 0), (0.3, -3, 3), (0.3, 3, 3), (0.3, 3, 0)]), material: "m"),"#;
+        let wall = r#"(name: "wall", shape: Quad([(0.3, -3, 0), (0.3, -3, 0.6), (0.3, 3, 0.6), (0.3, 3, 0)]), material: "m"),"#;
         let (mesh, caster) = built(&format!("{FLOOR} {wall}"), "sky: Uniform((2, 2, 2)),");
         let e = Vec3::splat(4.0);
         let solution = uniform(&mesh, e, Vec3::ZERO);
-        let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+        let gather = FinalGather::new(
+            &mesh,
+            &caster,
+            &solution,
+            GatherSettings {
+                direct_samples: 16,
+                indirect_samples: 4096,
+            },
+            3,
+        );
         let l = 0.5 * 4.0 / PI;
         let l_sky = 2.0;
         let p = Vec3::new(0.0, 0.5, 0.0);
         let wall_corners = [
             Vec3::new(0.3, -3.0, 0.0),
-            Vec3::new(0.3, -3.0, 3.0),
-            Vec3::new(0.3, 3.0, 3.0),
+            Vec3::new(0.3, -3.0, 0.6),
+            Vec3::new(0.3, 3.0, 0.6),
             Vec3::new(0.3, 3.0, 0.0),
         ];
         let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
         let f = analytic::form_factor(x, Vec3::Z, &wall_corners) as f32;
-        assert!(f > 0.3 && f < 0.5, "F = {f}");
+        // A low wall (0.6 m at 0.3 m): F ≈ (1 − cos atan 2)/2 = 0.28, far
+        // from the half that rays along the horizon would see.
+        assert!(f > 0.2 && f < 0.35, "F = {f}");
         let mut checked = 0;
         for own in [0, u32::MAX] {
             let g = gather.gather(p, Vec3::Z, own, 21);
@@ -522,7 +534,7 @@ mod tests {
                 (g.direct.x / (PI * l_sky) + p_hat - 1.0).abs() < 1e-5,
                 "own {own}: every ray read one or the other"
             );
-            let spread = (p_hat * (1.0 - p_hat) / 255.0).sqrt();
+            let spread = (p_hat * (1.0 - p_hat) / 4095.0).sqrt();
             let expected_se = PI * (l * l + l_sky * l_sky).sqrt() * spread;
             assert!(
                 (g.standard_error.x - expected_se).abs() < 1e-4 * expected_se,
@@ -609,7 +621,7 @@ mod tests {
             Vec3::new(0.2, 0.9, 0.0),
         ] {
             let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
-            let expected = PI * analytic::form_factor(x, Vec3::Z, &lamp) as f32;
+            let expected = 2.0 * PI * analytic::form_factor(x, Vec3::Z, &lamp) as f32;
             let g = gather.gather(p, Vec3::Z, 0, 4);
             assert!(
                 (g.direct.x - expected).abs() < 1e-5 * expected,
@@ -647,8 +659,8 @@ mod tests {
         ];
         let p = Vec3::new(0.35, 0.45, 0.0);
         let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
-        let expected = analytic::direct_irradiance(x, Vec3::Z, 1.0, &corners, &BLOCKER).unwrap();
-        let full = std::f64::consts::PI * analytic::form_factor(x, Vec3::Z, &corners);
+        let expected = analytic::direct_irradiance(x, Vec3::Z, 2.0, &corners, &BLOCKER).unwrap();
+        let full = 2.0 * std::f64::consts::PI * analytic::form_factor(x, Vec3::Z, &corners);
         assert!(expected > 0.2 * full && expected < 0.9 * full, "a penumbra");
         let k = 200;
         let (mut sum, mut sum2, mut stated) = (0.0f64, 0.0f64, 0.0f64);
