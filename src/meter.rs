@@ -863,44 +863,48 @@ mod tests {
         /// Half the grid rays missing is not "most": the warning comes only
         /// when dark and missed diffusors are more than half of them. A
         /// camera over the floor's edge x = 1 with a 4 × 1 grid: two rays
-        /// meet the floor, two miss; moved right, three miss.
+        /// meet the floor, two miss; moved right, three miss; with an 8 × 1
+        /// grid over x = 1.1, three meet it and five miss (so that 2·5 > 8
+        /// tells the rule from 2 + 5 > 8, and from a total of 3·5).
         #[test]
         fn the_warning_comes_when_most_diffusors_miss_or_read_dark() {
             let r = room("", "");
             let solution = linear_solution(&r.mesh, 0.0);
-            let settings = MeteringSettings {
-                grid: [4, 1],
-                ..MeteringSettings::default()
-            };
             let mut checked = 0;
-            for (x, hits) in [(1.0, 2), (1.3, 1)] {
+            for (cols, x, hits) in [(4, 1.0, 2), (4, 1.3, 1), (8, 1.1, 3)] {
+                let settings = MeteringSettings {
+                    grid: [cols, 1],
+                    ..MeteringSettings::default()
+                };
                 let camera = looking_down(Vec3::new(x, 0.5, 1.0), 10, 10);
-                let expected = (0..4)
+                let expected = (0..cols)
                     .filter_map(|i| floor_hit(&settings, &camera, i, 0))
                     .count();
                 assert_eq!(expected, hits);
                 let m = run(&r, &settings, &camera, &solution).unwrap();
-                assert_eq!((m.diffusors.len(), m.missed), (hits, 4 - hits));
+                let n = cols as usize;
+                assert_eq!((m.diffusors.len(), m.missed), (hits, n - hits));
                 assert_eq!(
                     m.warnings.len(),
-                    usize::from(2 * (4 - hits) > 4),
+                    usize::from(2 * (n - hits) > n),
                     "x = {x}: {:?}",
                     m.warnings
                 );
                 checked += 1;
             }
-            assert_eq!(checked, 2);
+            assert_eq!(checked, 3);
         }
 
         /// A diffusor reads dark under 1 % of the brightest: with the
-        /// vertices at x ≤ 0.5 showing 1/1000 of the others', the diffusors
+        /// vertices at x ≤ 0.5 showing 1/300 of the others', the diffusors
         /// there are dark; counted exactly.
         #[test]
         fn diffusors_under_one_percent_of_the_brightest_are_dark() {
             let r = room("", "");
             let mut solution = linear_solution(&r.mesh, 0.0);
+            // The brightest at 3, not 1, which would hide 1 % read as 1/100.
             for (e, v) in solution.irradiance.iter_mut().zip(&r.mesh.vertices) {
-                *e = Vec3::splat(if v.position.x > 0.6 { 1.0 } else { 1e-3 });
+                *e = Vec3::splat(if v.position.x > 0.6 { 3.0 } else { 1e-2 });
             }
             let settings = MeteringSettings {
                 grid: [8, 2],
