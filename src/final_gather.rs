@@ -497,7 +497,7 @@ mod tests {
     #[test]
     fn rays_that_escape_read_the_sky_and_the_rest_the_wall() {
         let wall = r#"(name: "wall", shape: Quad([(0.3, -3, 0), (0.3, -3, 0.6), (0.3, 3, 0.6), (0.3, 3, 0)]), material: "m"),"#;
-        let (mesh, caster) = built(&format!("{FLOOR} {wall}"), "sky: Uniform((2, 2, 2)),");
+        let (mesh, caster) = built(&format!("{FLOOR} {wall}"), "sky: Uniform((3, 3, 3)),");
         let e = Vec3::splat(4.0);
         let solution = uniform(&mesh, e, Vec3::ZERO);
         let gather = FinalGather::new(
@@ -511,7 +511,7 @@ mod tests {
             3,
         );
         let l = 0.5 * 4.0 / PI;
-        let l_sky = 2.0;
+        let l_sky = 3.0; // not 2, where L·L = L + L would hide a sum of squares
         let p = Vec3::new(0.0, 0.5, 0.0);
         let wall_corners = [
             Vec3::new(0.3, -3.0, 0.0),
