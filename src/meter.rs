@@ -1026,6 +1026,9 @@ mod tests {
                     && error.contains("the nearest surface is 0.100 m away"),
                 "{error}"
             );
+            // The reach is DIFFUSOR_REACH of the scene's diagonal, the unit
+            // floor's √2 m: 0.0141 m, and the error says so.
+            assert!(error.contains("within 0.014 m"), "{error}");
             settings.diffusors = Some(vec![at(
                 [0.5, 0.5, 2.0],
                 DiffusorMount::Free(Facing::Camera),
