@@ -695,11 +695,8 @@ mod tests {
         }
     }
 
-    /// A reflector shot from the floor of a room (a box seen from inside; its
-    /// lamp hangs outside, above the ceiling, so that it is in no ray's way),
-    /// with and without a block standing on the floor, at visibility stride
-    /// `stride`: per-vertex irradiance and the shadow rays cast.
-    fn floor_shot(block: bool, stride: u32) -> (Vec<Vec3>, u64) {
+    /// The room of [`floor_shot`], its caster and its floor's patch.
+    fn room_and_floor(block: bool) -> (Mesh, RayCaster, u32) {
         let block = if block {
             r#"(name: "block", shape: Box(min: (0.8, 0, 0.8), max: (1.2, 0.6, 1.2)), material: "m"),"#
         } else {
@@ -725,6 +722,15 @@ mod tests {
             .iter()
             .position(|p| p.area > 3.9 && mesh.pieces[p.pieces.start as usize].normal.y > 0.9)
             .unwrap() as u32;
+        (mesh, caster, floor)
+    }
+
+    /// A reflector shot from the floor of a room (a box seen from inside; its
+    /// lamp hangs outside, above the ceiling, so that it is in no ray's way),
+    /// with and without a block standing on the floor, at visibility stride
+    /// `stride`: per-vertex irradiance and the shadow rays cast.
+    fn floor_shot(block: bool, stride: u32) -> (Vec<Vec3>, u64) {
+        let (mesh, caster, floor) = room_and_floor(block);
         let unshot = vec![Vec3::ONE; mesh.vertices.len()];
         let shot = Shot::new(&mesh, floor, &unshot, &[], false, 64, Default::default(), 5);
         let estimator = SourceToVertex {
@@ -778,5 +784,722 @@ mod tests {
             rays > rays_empty,
             "{rays} rays with the block, {rays_empty} without"
         );
+    }
+
+    /// Lambert's point-to-polygon factor in f64, the polygon clipped to the
+    /// receiver's hemisphere first: an independent reference for the f32
+    /// estimator (F = |Σ θ_i n·(r_i × r_i+1)/|r_i × r_i+1|| / 2π).
+    fn reference_factor(x: Vec3, n: Vec3, polygon: &[Vec3]) -> f64 {
+        let (x, n) = (x.as_dvec3(), n.as_dvec3());
+        let height = |p: glam::DVec3| n.dot(p - x);
+        let mut clipped = Vec::new();
+        for (k, &a) in polygon.iter().enumerate() {
+            let (a, b) = (a.as_dvec3(), polygon[(k + 1) % polygon.len()].as_dvec3());
+            let (ha, hb) = (height(a), height(b));
+            if ha >= 0.0 {
+                clipped.push(a);
+            }
+            if (ha >= 0.0) != (hb >= 0.0) {
+                clipped.push(a + (b - a) * (ha / (ha - hb)));
+            }
+        }
+        let mut sum = 0.0;
+        for (k, &a) in clipped.iter().enumerate() {
+            let b = clipped[(k + 1) % clipped.len()];
+            let (ra, rb) = ((a - x).normalize(), (b - x).normalize());
+            let c = ra.cross(rb);
+            if c.length() > 0.0 {
+                sum += ra.dot(rb).clamp(-1.0, 1.0).acos() * n.dot(c.normalize());
+            }
+        }
+        sum.abs() / (2.0 * std::f64::consts::PI)
+    }
+
+    /// A unit floor square (element 0.25: 25 vertices) and a lamp quad of
+    /// radiance 1 given by its corners (wound to face the floor), with
+    /// optional extra objects: the mesh, its caster and the lamp's patch.
+    fn lamp_and_floor(lamp: &str, extra: &str) -> (Mesh, RayCaster, u32) {
+        lamp_and_floor_at(0.0, lamp, extra)
+    }
+
+    /// [`lamp_and_floor`] with the floor at height `z`.
+    fn lamp_and_floor_at(z: f32, lamp: &str, extra: &str) -> (Mesh, RayCaster, u32) {
+        let mesh = Mesh::build(
+            &crate::mesh::tests_support::scene(&format!(
+                r#"(
+            materials: {{ "m": (reflectance: (0.5, 0.5, 0.5)), "lamp": (reflectance: (0, 0, 0), emission: (1, 1, 1)) }},
+            objects: [
+                (name: "floor", shape: Quad([(0, 0, {z}), (1, 0, {z}), (1, 1, {z}), (0, 1, {z})]), material: "m"),
+                (name: "lamp", shape: Quad({lamp}), material: "lamp"),
+                {extra}
+            ],
+        )"#
+            )),
+            0.25,
+        )
+        .unwrap();
+        let caster = RayCaster::new(&mesh);
+        let lamp = mesh
+            .patches
+            .iter()
+            .position(|p| p.emission.x > 0.0)
+            .unwrap() as u32;
+        (mesh, caster, lamp)
+    }
+
+    /// The lamp's emission shot (πLe = π on every cell), cut into 16 cells.
+    fn emission_shot(mesh: &Mesh, lamp: u32) -> Shot {
+        let unshot = vec![Vec3::ZERO; mesh.vertices.len()];
+        Shot::new(mesh, lamp, &unshot, &[], true, 16, Default::default(), 7)
+    }
+
+    /// The vertices of the floor (the scene's first object).
+    fn floor_vertices(mesh: &Mesh) -> Vec<usize> {
+        (0..mesh.vertices.len())
+            .filter(|&v| {
+                mesh.patches[mesh.pieces[mesh.vertices[v].piece as usize].patch as usize].object
+                    == 0
+            })
+            .collect()
+    }
+
+    const EXACT: SourceToVertex = SourceToVertex {
+        far_field: FarFieldRule::Exact,
+        visibility_stride: 1,
+    };
+
+    /// With the exact rule and nothing in the way, every vertex receives
+    /// πLe·F(x → lamp) whatever the cells and their near-field split, since
+    /// the cells' factors add up to the lamp's. Checked against the f64
+    /// reference for a parallel lamp close enough (0.3 m, cells 0.25 m) that
+    /// cells are split, and a perpendicular lamp that crosses the floor's
+    /// plane (cells below the horizon, cells straddling it, and floor
+    /// vertices 0.1 m from it). Tolerance: f32 rounding of the edge terms,
+    /// each good to a few ulp of its angle (≤ π): with ≤ 16·64 cells of 4
+    /// edges, ≤ 4096·4·6e-8·π/2π ≈ 5e-4 in F at full subdivision, far less
+    /// where cells are not split; 5e-4·π absolute in E.
+    #[test]
+    fn unoccluded_vertices_receive_pi_le_times_the_exact_factor() {
+        // The floor's height and the lamp; the third is the second raised by
+        // 2 m, so that the receiver is not at the origin (heights above its
+        // plane are then relative to it, not to the world's); the fourth a
+        // diamond, so that the horizon leaves cells a single corner (a
+        // triangle) above it. Under the floor of the wall lamps, a slab
+        // 2 cm down: a shadow ray aimed at a sample below the horizon would
+        // meet it, and the light above the horizon must not be lost so; and
+        // behind them a backdrop, which a ray aimed past the lamp would meet.
+        let slab = |z: f32| {
+            let (lo, hi) = (z - 1.0, z + 1.5);
+            format!(
+                r#"(name: "slab", shape: Quad([(-1, -1, {z}), (1.09, -1, {z}), (1.09, 2, {z}), (-1, 2, {z})]), material: "m"),
+                (name: "backdrop", shape: Quad([(1.5, -1, {lo}), (1.5, 2.5, {lo}), (1.5, 2.5, {hi}), (1.5, -1, {hi})]), material: "m"),"#
+            )
+        };
+        let lamps = [
+            (
+                0.0,
+                "[(0, 0, 0.3), (0, 1, 0.3), (1, 1, 0.3), (1, 0, 0.3)]",
+                String::new(),
+            ),
+            (
+                0.0,
+                "[(1.1, 0, -0.4), (1.1, 0, 0.6), (1.1, 1, 0.6), (1.1, 1, -0.4)]",
+                slab(-0.02),
+            ),
+            (
+                2.0,
+                "[(1.1, 0, 1.6), (1.1, 0, 2.6), (1.1, 1, 2.6), (1.1, 1, 1.6)]",
+                slab(1.98),
+            ),
+            (
+                0.0,
+                "[(1.1, 0.5, -0.45), (1.1, -0.1, 0.15), (1.1, 0.5, 0.75), (1.1, 1.1, 0.15)]",
+                slab(-0.02),
+            ),
+        ];
+        let mut checked = 0;
+        for (z, lamp_text, extra) in lamps {
+            let (mesh, caster, lamp) = lamp_and_floor_at(z, lamp_text, &extra);
+            let shot = emission_shot(&mesh, lamp);
+            let corners = mesh.pieces[mesh.patches[lamp as usize].pieces.start as usize].corners;
+            let mut out = vec![Vec3::splat(-1.0); mesh.vertices.len()];
+            EXACT.distribute(&shot, &mesh, &caster, &mut out);
+            let floor = floor_vertices(&mesh);
+            assert_eq!(floor.len(), 25);
+            let mut split = 0;
+            for &v in &floor {
+                let (x, n) = receiver_point(&mesh, v);
+                let expected = PI as f64 * reference_factor(x, n, &corners);
+                for c in out[v].to_array() {
+                    assert!(
+                        (c as f64 - expected).abs() < 5e-4 * PI as f64,
+                        "{lamp_text}: vertex {v} at {x} received {c}, expected {expected}"
+                    );
+                }
+                // The near-field split casts a ray per sub-cell; a vertex
+                // within 2√ΔA = 0.5 m of a cell's sample must have split it.
+                let reachable = SourceToVertex::reachable(&shot, &mesh);
+                let mut cache = EdgeCache::default();
+                let (e, rays) =
+                    EXACT.vertex_irradiance(&shot, &mesh, &caster, &reachable, v, &mut cache);
+                assert_eq!(e.to_array(), out[v].to_array(), "vertex {v}: distribute");
+                assert!(
+                    rays <= 16 * 64,
+                    "vertex {v}: {rays} rays, at most 4³ per cell"
+                );
+                if rays > 16 {
+                    split += 1;
+                }
+                checked += 1;
+            }
+            // Some floor vertex lies within 0.5 m of a cell's sample here.
+            assert!(split > 0, "{lamp_text}: no cell was split");
+            // The lamp's own vertices receive nothing.
+            for (v, e) in out.iter().enumerate() {
+                if mesh.pieces[mesh.vertices[v].piece as usize].patch == lamp {
+                    assert_eq!(*e, Vec3::ZERO, "lamp vertex {v}");
+                }
+            }
+        }
+        assert_eq!(checked, 100);
+    }
+
+    /// Far from the lamp (1.5 m, cells 0.25 m: no split, one shadow ray per
+    /// cell), a vertex casts exactly one ray per cell, and the disk rule is
+    /// Wallace's estimate Σ πLe·cosθr·cosθs·ΔA/(πr² + ΔA) over the cells'
+    /// samples, every cell beyond DISK_RATIO·√ΔA = 1 m. Nearer (0.6 m) the
+    /// cells within 1 m of the receiver take the exact factor instead.
+    /// Tolerance: f32 rounding of a 16-term sum of positive terms, 16·4 ε
+    /// relative (4 roundings per term); the exact cells' terms as above.
+    #[test]
+    fn the_disk_rule_is_wallaces_estimate_beyond_disk_ratio_and_exact_within() {
+        let disk = SourceToVertex {
+            far_field: FarFieldRule::Disk,
+            visibility_stride: 1,
+        };
+        let mut checked = 0;
+        let mut exact_cells = 0;
+        for h in [1.5f32, 0.6] {
+            let lamp_text = format!("[(0, 0, {h}), (0, 1, {h}), (1, 1, {h}), (1, 0, {h})]");
+            let (mesh, caster, lamp) = lamp_and_floor(&lamp_text, "");
+            let shot = emission_shot(&mesh, lamp);
+            assert_eq!(shot.cells.len(), 16);
+            let reachable = SourceToVertex::reachable(&shot, &mesh);
+            let mut cache = EdgeCache::default();
+            for v in floor_vertices(&mesh) {
+                let (x, n) = receiver_point(&mesh, v);
+                let mut expected = 0.0f64;
+                for cell in &shot.cells {
+                    let d = (cell.sample - x).as_dvec3();
+                    let r2 = d.length_squared();
+                    let area = cell.area as f64;
+                    expected += if r2 < (DISK_RATIO * DISK_RATIO) as f64 * area {
+                        exact_cells += 1;
+                        PI as f64 * reference_factor(x, n, &cell.corners)
+                    } else {
+                        let r = r2.sqrt();
+                        let cos_r = n.as_dvec3().dot(d) / r;
+                        let cos_s = d.z / r;
+                        PI as f64 * cos_r * cos_s * area / (std::f64::consts::PI * r2 + area)
+                    };
+                }
+                let (e, rays) =
+                    disk.vertex_irradiance(&shot, &mesh, &caster, &reachable, v, &mut cache);
+                assert_eq!(rays, 16, "h = {h}, vertex {v}: one ray per cell");
+                assert!(
+                    (e.x as f64 - expected).abs() < 64.0 * f32::EPSILON as f64 * expected + 1e-5,
+                    "h = {h}, vertex {v}: {} against {expected}",
+                    e.x
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 50);
+        assert!(
+            exact_cells > 0,
+            "no cell was near enough for the exact rule"
+        );
+    }
+
+    /// A blocker halfway between the lamp and the floor: the tally's
+    /// unoccluded irradiance is what the vertex gets without the blocker,
+    /// the delivered irradiance is less by at least the cells the blocker
+    /// certainly hides, and a vertex the blocker cannot hide some cells from
+    /// still gets them. Tolerances: f32 rounding as in the exact test.
+    #[test]
+    fn a_blocker_removes_the_cells_it_hides_and_the_tally_keeps_the_unoccluded_light() {
+        let lamp_text = "[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]";
+        let blocker = r#"(name: "blocker", shape: Quad([(0.3, 0.3, 0.5), (0.7, 0.3, 0.5), (0.7, 0.7, 0.5), (0.3, 0.7, 0.5)]), material: "m"),"#;
+        let (open, open_caster, lamp) = lamp_and_floor(lamp_text, "");
+        let (mesh, caster, blocked_lamp) = lamp_and_floor(lamp_text, blocker);
+        let (open_shot, shot) = (
+            emission_shot(&open, lamp),
+            emission_shot(&mesh, blocked_lamp),
+        );
+        let (open_reach, reach) = (
+            SourceToVertex::reachable(&open_shot, &open),
+            SourceToVertex::reachable(&shot, &mesh),
+        );
+        let mut cache = EdgeCache::default();
+        let at = |m: &Mesh, p: Vec3| {
+            (0..m.vertices.len())
+                .find(|&v| m.vertices[v].position.distance(p) < 1e-6)
+                .unwrap()
+        };
+        let lamp_corners =
+            mesh.pieces[mesh.patches[blocked_lamp as usize].pieces.start as usize].corners;
+        let rect = |a: f32, b: f32| {
+            [
+                Vec3::new(a, a, 1.0),
+                Vec3::new(b, a, 1.0),
+                Vec3::new(b, b, 1.0),
+                Vec3::new(a, b, 1.0),
+            ]
+        };
+        let tolerance = 5e-4 * PI;
+        // Under the blocker's centre, its shadow on the lamp is [0.1, 0.9]²,
+        // which holds the samples of the four central cells ([0.25, 0.75]²).
+        let centre = Vec3::new(0.5, 0.5, 0.0);
+        // From the corner (0, 0) the shadow is [0.6, 1.4]²: the cells of
+        // [0, 0.5]² are seen whatever their samples.
+        let corner = Vec3::ZERO;
+        let mut checked = 0;
+        for (p, hidden, seen) in [
+            (centre, Some(rect(0.25, 0.75)), None),
+            (corner, None, Some(rect(0.0, 0.5))),
+        ] {
+            let (open_e, _) = EXACT.vertex_irradiance(
+                &open_shot,
+                &open,
+                &open_caster,
+                &open_reach,
+                at(&open, p),
+                &mut cache,
+            );
+            let v = at(&mesh, p);
+            let (x, n) = receiver_point(&mesh, v);
+            let (e, tally) = EXACT.point_tally(
+                &shot,
+                &mesh,
+                &caster,
+                &reach,
+                mesh.vertices[v].piece,
+                mesh.vertices[v].position,
+                &mut cache,
+            );
+            assert_eq!(tally.rays, 16, "{p}: one ray per cell");
+            assert!(
+                (tally.unoccluded.x - open_e.x).abs() < tolerance,
+                "{p}: unoccluded {} against {}",
+                tally.unoccluded.x,
+                open_e.x
+            );
+            let full = PI as f64 * reference_factor(x, n, &lamp_corners);
+            if let Some(hidden) = hidden {
+                let removed = PI as f64 * reference_factor(x, n, &hidden);
+                assert!(
+                    (e.x as f64) < full - removed + tolerance as f64,
+                    "{p}: {} not below {}",
+                    e.x,
+                    full - removed
+                );
+                assert!(e.x < tally.unoccluded.x);
+            }
+            if let Some(seen) = seen {
+                let kept = PI as f64 * reference_factor(x, n, &seen);
+                assert!(
+                    (e.x as f64) > kept - tolerance as f64,
+                    "{p}: {} below {kept}",
+                    e.x
+                );
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, 2);
+    }
+
+    /// A lamp facing away from the floor, or the floor in the lamp's plane,
+    /// cannot be reached; neither can the shooter itself.
+    #[test]
+    fn pieces_behind_beside_and_on_the_shooter_are_unreachable() {
+        let mut checked = 0;
+        // The floor's height, the lamp, and whether the floor is reached;
+        // the last two are the first and fourth with the scene raised by
+        // 0.5 m, so that the heights are taken from the pieces' own planes.
+        for (z, lamp_text, floor_reached) in [
+            (0.0, "[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]", true),
+            (0.0, "[(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]", false),
+            (0.0, "[(1, 0, 0), (2, 0, 0), (2, 1, 0), (1, 1, 0)]", false),
+            // Above the floor's plane only at one edge: it faces the floor,
+            // but the floor faces away from it.
+            (0.0, "[(2, 0, 0), (2, 1, 0), (2, 1, -1), (2, 0, -1)]", false),
+            // Standing on the floor's edge, facing away: the floor touches
+            // its plane but is nowhere in front of it.
+            (0.0, "[(0, 0, 0), (0, 0, 1), (0, 1, 1), (0, 1, 0)]", false),
+            (
+                0.5,
+                "[(0, 0, 1.5), (0, 1, 1.5), (1, 1, 1.5), (1, 0, 1.5)]",
+                true,
+            ),
+            (
+                0.5,
+                "[(2, 0, 0.5), (2, 1, 0.5), (2, 1, -0.5), (2, 0, -0.5)]",
+                false,
+            ),
+        ] {
+            let (mesh, caster, lamp) = lamp_and_floor_at(z, lamp_text, "");
+            let shot = emission_shot(&mesh, lamp);
+            let reachable = SourceToVertex::reachable(&shot, &mesh);
+            assert_eq!(reachable.len(), mesh.pieces.len());
+            for (k, piece) in mesh.pieces.iter().enumerate() {
+                let expected = piece.patch != lamp && floor_reached;
+                assert_eq!(reachable[k], expected, "{lamp_text}: piece {k}");
+                checked += 1;
+            }
+            let mut out = vec![Vec3::ONE; mesh.vertices.len()];
+            EXACT.distribute(&shot, &mesh, &caster, &mut out);
+            if !floor_reached {
+                assert!(out.iter().all(|e| *e == Vec3::ZERO), "{lamp_text}");
+            }
+        }
+        assert_eq!(checked, 14);
+    }
+
+    #[test]
+    fn four_corners_agree_only_when_each_cast_a_ray_and_found_the_same() {
+        use Outcome::*;
+        assert_eq!(Outcome::agreed([Visible; 4]), Some(true));
+        assert_eq!(Outcome::agreed([Blocked; 4]), Some(false));
+        let mut checked = 0;
+        for other in [NoContribution, Subdivided, Blocked, Visible] {
+            for k in 0..4 {
+                for base in [Visible, Blocked] {
+                    if other == base {
+                        continue;
+                    }
+                    let mut corners = [base; 4];
+                    corners[k] = other;
+                    assert_eq!(Outcome::agreed(corners), None, "{corners:?}");
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 24);
+    }
+
+    #[test]
+    fn coarse_nodes_are_every_stride_th_and_the_last() {
+        assert_eq!(coarse_nodes(10, 4), [0, 4, 8, 10]);
+        assert_eq!(coarse_nodes(8, 4), [0, 4, 8]);
+        assert_eq!(coarse_nodes(3, 1), [0, 1, 2, 3]);
+        assert_eq!(coarse_nodes(2, 4), [0, 2]);
+    }
+
+    /// A vertex takes a cell's visibility from the four coarse nodes of the
+    /// block it lies in: along each side the last block [u_a, u_a+1] with
+    /// u_a ≤ g. Checked against outcomes drawn at random per node and cell,
+    /// on the second of two pieces so that its nodes start past the
+    /// first's.
+    #[test]
+    fn known_visibility_comes_from_the_four_nodes_of_the_vertexs_block() {
+        let mesh = two_quads();
+        let piece = &mesh.pieces[1];
+        let (nu, nv) = (piece.nu, piece.nv);
+        assert_eq!((nu, nv), (4, 4));
+        let cells = 32;
+        let mut checked = 0;
+        // Strides 3 and 1: three nodes along a side (a short last block),
+        // and five (every node coarse).
+        for (stride, nodes) in [(3, vec![0, 3, 4]), (1, vec![0, 1, 2, 3, 4])] {
+            let (us, vs) = (coarse_nodes(nu, stride), coarse_nodes(nv, stride));
+            assert_eq!(us, nodes);
+            let first = 5;
+            let outcome = |node: usize, k: usize| {
+                if random::hash(11, &[node as u64, k as u64]).is_multiple_of(3) {
+                    Outcome::Blocked
+                } else {
+                    Outcome::Visible
+                }
+            };
+            let outcomes: Vec<Vec<Outcome>> = (0..first + us.len() * vs.len())
+                .map(|node| (0..cells).map(|k| outcome(node, k)).collect())
+                .collect();
+            let grid = CoarseVisibility {
+                stride,
+                pieces: vec![
+                    None,
+                    Some(CoarseNodes {
+                        u: us.clone(),
+                        v: vs.clone(),
+                        first,
+                    }),
+                ],
+                outcomes,
+            };
+            // The last block starting at or before g (a node between two
+            // blocks belongs to the later one, the last node to the last block).
+            let block = |g: u32, nodes: &[u32]| {
+                (0..nodes.len() - 1).rev().find(|&a| nodes[a] <= g).unwrap()
+            };
+            let mut known = Vec::new();
+            for j in 0..=nv {
+                for i in 0..=nu {
+                    let uv = Vec2::new(i as f32 / nu as f32, j as f32 / nv as f32);
+                    grid.known_at(piece, 1, uv, &mut known);
+                    assert_eq!(known.len(), cells);
+                    let (a, b) = (block(i, &us), block(j, &vs));
+                    let node = |a: usize, b: usize| first + b * us.len() + a;
+                    for (k, got) in known.iter().enumerate() {
+                        let corners = [
+                            node(a, b),
+                            node(a + 1, b),
+                            node(a + 1, b + 1),
+                            node(a, b + 1),
+                        ]
+                        .map(|c| outcome(c, k));
+                        assert_eq!(*got, Outcome::agreed(corners), "node ({i}, {j}) cell {k}");
+                        checked += 1;
+                    }
+                }
+            }
+            // An unreachable piece knows nothing.
+            grid.known_at(&mesh.pieces[0], 0, Vec2::ZERO, &mut known);
+            assert!(known.is_empty());
+        }
+        assert_eq!(checked, 2 * 25 * cells);
+    }
+
+    /// With a block in the room and stride 4: the coarse nodes are evaluated
+    /// with every ray, so they read bit for bit what stride 1 gives and
+    /// the rays counted are at least theirs, plus the rays the other
+    /// vertices cast where a shadow edge crosses their block.
+    #[test]
+    fn coarse_nodes_cast_every_ray_and_the_rest_cast_near_shadow_edges() {
+        let (every, _) = floor_shot(true, 1);
+        let (coarse, rays) = floor_shot(true, 4);
+        let mesh = Mesh::build(&crate::mesh::tests_support::scene(r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [ (name: "room", shape: Box(min: (0, 0, 0), max: (2, 2, 2), inward: true), material: "m") ],
+        )"#), 0.1).unwrap();
+        // The room's own pieces come first in the block scene too (same
+        // object order), so its base nodes have the same indices.
+        let mut nodes = 0;
+        for piece in &mesh.pieces {
+            for j in coarse_nodes(piece.nv, 4) {
+                for i in coarse_nodes(piece.nu, 4) {
+                    let v = piece.vertex(i, j) as usize;
+                    assert_eq!(
+                        every[v].to_array().map(f32::to_bits),
+                        coarse[v].to_array().map(f32::to_bits),
+                        "coarse node {v}"
+                    );
+                    nodes += 1;
+                }
+            }
+        }
+        assert!(nodes > 100, "{nodes} coarse nodes");
+        let (_, rays_empty) = floor_shot(false, 4);
+        assert!(
+            rays > rays_empty,
+            "{rays} with the block, {rays_empty} without"
+        );
+    }
+
+    /// An emitter's shot keeps a ray per vertex and cell whatever the
+    /// stride: bit for bit the stride-1 result, with a block casting shadows.
+    #[test]
+    fn an_emitters_shot_ignores_the_visibility_stride() {
+        let blocker = r#"(name: "blocker", shape: Quad([(0.3, 0.3, 0.5), (0.7, 0.3, 0.5), (0.7, 0.7, 0.5), (0.3, 0.7, 0.5)]), material: "m"),"#;
+        let (mesh, caster, lamp) =
+            lamp_and_floor("[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]", blocker);
+        let shot = emission_shot(&mesh, lamp);
+        let run = |stride| {
+            let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
+            caster.take_ray_count();
+            SourceToVertex {
+                far_field: FarFieldRule::Exact,
+                visibility_stride: stride,
+            }
+            .distribute(&shot, &mesh, &caster, &mut out);
+            (out, caster.take_ray_count())
+        };
+        let (one, rays_one) = run(1);
+        let (four, rays_four) = run(4);
+        assert_eq!(rays_one, rays_four);
+        // At least the floor's 25 vertices cast a ray to each of the 16
+        // cells (1 m away: none split).
+        assert!(rays_one >= 25 * 16, "{rays_one} rays");
+        for (v, (a, b)) in one.iter().zip(&four).enumerate() {
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits),
+                "vertex {v}"
+            );
+        }
+    }
+
+    /// The near-field split stops at MAX_DEPTH levels: a one-cell shot
+    /// casts at most 4^MAX_DEPTH = 64 rays at any receiver, even at one
+    /// touching the lamp (a floor vertex on the foot of a wall lamp, where
+    /// r → 0 would split without end), and splits there.
+    #[test]
+    fn the_near_field_split_stops_at_max_depth() {
+        let (mesh, caster, lamp) =
+            lamp_and_floor("[(1, 0, 0), (1, 0, 1), (1, 1, 1), (1, 1, 0)]", "");
+        let unshot = vec![Vec3::ZERO; mesh.vertices.len()];
+        let shot = Shot::new(&mesh, lamp, &unshot, &[], true, 1, Default::default(), 7);
+        assert_eq!(shot.cells.len(), 1);
+        let reachable = SourceToVertex::reachable(&shot, &mesh);
+        let mut cache = EdgeCache::default();
+        let mut touching = 0;
+        for v in floor_vertices(&mesh) {
+            let (_, rays) =
+                EXACT.vertex_irradiance(&shot, &mesh, &caster, &reachable, v, &mut cache);
+            assert!(rays <= 4u64.pow(MAX_DEPTH), "vertex {v}: {rays} rays");
+            if mesh.vertices[v].position.x == 1.0 {
+                assert!(
+                    rays > 4,
+                    "vertex {v}: {rays} rays, not split at the foot of the lamp"
+                );
+                touching += 1;
+            }
+        }
+        assert_eq!(touching, 5);
+    }
+
+    /// One shadow ray per cell, to the cell's jittered sample: a 1 cm chip
+    /// on the segment from a floor vertex to the sample of the cell whose
+    /// sample lies farthest from its centre hides that cell (its exact
+    /// factor is missing from the vertex's irradiance), though it lies off
+    /// the segment to the cell's centre. The chip comes after the lamp, so
+    /// the lamp's pieces and the shot's samples are the same with it.
+    /// Tolerance: f32 rounding as in the exact test, 5e-4·π.
+    #[test]
+    fn the_shadow_ray_goes_to_the_cells_jittered_sample() {
+        let lamp_text = "[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]";
+        let (open, open_caster, lamp) = lamp_and_floor(lamp_text, "");
+        let shot = emission_shot(&open, lamp);
+        let centre = |c: &SourceCell| c.corners.iter().sum::<Vec3>() / 4.0;
+        let cell = *shot
+            .cells
+            .iter()
+            .max_by(|a, b| {
+                a.sample
+                    .distance(centre(a))
+                    .total_cmp(&b.sample.distance(centre(b)))
+            })
+            .unwrap();
+        // Off by more than the chip's half-diagonal (7 mm) at half height.
+        assert!(cell.sample.distance(centre(&cell)) > 0.04);
+        let v = floor_vertices(&open)
+            .into_iter()
+            .find(|&v| open.vertices[v].position.distance(Vec3::new(0.5, 0.5, 0.0)) < 1e-6)
+            .unwrap();
+        let (x, n) = receiver_point(&open, v);
+        let m = 0.5 * (x + cell.sample);
+        let chip = format!(
+            r#"(name: "chip", shape: Quad([({}, {}, {z}), ({}, {}, {z}), ({}, {}, {z}), ({}, {}, {z})]), material: "m"),"#,
+            m.x - 0.005,
+            m.y - 0.005,
+            m.x + 0.005,
+            m.y - 0.005,
+            m.x + 0.005,
+            m.y + 0.005,
+            m.x - 0.005,
+            m.y + 0.005,
+            z = m.z
+        );
+        let (mesh, caster, chipped_lamp) = lamp_and_floor(lamp_text, &chip);
+        assert_eq!(chipped_lamp, lamp);
+        let chipped_shot = emission_shot(&mesh, lamp);
+        assert_eq!(chipped_shot.cells.len(), shot.cells.len());
+        let mut cache = EdgeCache::default();
+        let (e_open, _) = EXACT.vertex_irradiance(
+            &shot,
+            &open,
+            &open_caster,
+            &SourceToVertex::reachable(&shot, &open),
+            v,
+            &mut cache,
+        );
+        let (e, _) = EXACT.vertex_irradiance(
+            &chipped_shot,
+            &mesh,
+            &caster,
+            &SourceToVertex::reachable(&chipped_shot, &mesh),
+            v,
+            &mut cache,
+        );
+        let hidden = PI * reference_factor(x, n, &cell.corners) as f32;
+        assert!(
+            e.x < e_open.x - hidden + 5e-4 * PI,
+            "{} against {} − {hidden}",
+            e.x,
+            e_open.x
+        );
+    }
+
+    /// The rays counted are the rays cast. At stride 1 on a mesh with a
+    /// refined wall (vertices off the base grid), every vertex casts its
+    /// own: the count and the irradiance are those of evaluating each vertex
+    /// alone. At stride 4 the count is at least the coarse nodes' own rays,
+    /// and more: the vertices whose block a shadow edge crosses cast too.
+    #[test]
+    fn the_rays_counted_are_the_rays_cast_at_every_stride() {
+        let (base, _, floor) = room_and_floor(true);
+        // Split elements of a wall (the floor shoots; a wall receives).
+        let wall = base
+            .pieces
+            .iter()
+            .find(|p| p.normal.x > 0.9 && p.patch != floor)
+            .unwrap();
+        let split: Vec<u32> = (wall.first_element..wall.first_element + 60).collect();
+        let (mesh, _) = base.refined(&split);
+        assert!(mesh.vertices.len() > base.vertices.len());
+        let caster = RayCaster::new(&mesh);
+        let unshot = vec![Vec3::ONE; mesh.vertices.len()];
+        let shot = Shot::new(&mesh, floor, &unshot, &[], false, 64, Default::default(), 5);
+        let reachable = SourceToVertex::reachable(&shot, &mesh);
+        let mut cache = EdgeCache::default();
+        let alone: Vec<(Vec3, u64)> = (0..mesh.vertices.len())
+            .map(|v| EXACT.vertex_irradiance(&shot, &mesh, &caster, &reachable, v, &mut cache))
+            .collect();
+        let run = |stride| {
+            let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
+            caster.take_ray_count();
+            SourceToVertex {
+                far_field: FarFieldRule::Exact,
+                visibility_stride: stride,
+            }
+            .distribute(&shot, &mesh, &caster, &mut out);
+            (out, caster.take_ray_count())
+        };
+        let (one, rays_one) = run(1);
+        assert_eq!(rays_one, alone.iter().map(|a| a.1).sum::<u64>());
+        for (v, (e, a)) in one.iter().zip(&alone).enumerate() {
+            assert_eq!(
+                e.to_array().map(f32::to_bits),
+                a.0.to_array().map(f32::to_bits),
+                "vertex {v}"
+            );
+        }
+        let (_, rays_four) = run(4);
+        let mut coarse_rays = 0;
+        for (k, piece) in mesh.pieces.iter().enumerate() {
+            if !reachable[k] {
+                continue;
+            }
+            for j in coarse_nodes(piece.nv, 4) {
+                for i in coarse_nodes(piece.nu, 4) {
+                    coarse_rays += alone[piece.vertex(i, j) as usize].1;
+                }
+            }
+        }
+        assert!(coarse_rays > 0);
+        assert!(
+            rays_four > coarse_rays,
+            "{rays_four} rays at stride 4, {coarse_rays} of them the coarse nodes'"
+        );
+        assert!(rays_four < rays_one);
     }
 }
