@@ -633,36 +633,74 @@ mod tests {
         assert_eq!(checked, 3);
     }
 
-    /// Over K = 200 independent keys at a penumbra point of a trapezoid
-    /// lamp: the mean direct light is the closed form within 4 standard
-    /// errors of that mean (sd/√K, sd the keys' scatter), so the visibility
-    /// weights (kernel × the bilinear map's Jacobian) carry no bias; and the
-    /// stated standard error, an upper bound under stratification, is at
-    /// least the scatter, within the scatter's own noise (3/√(2(K − 1)) of
-    /// it, 15 %).
+    /// The penumbra check ([`penumbra_holds`]) under two lamps.
     #[test]
     fn a_penumbra_is_unbiased_over_keys_and_its_stated_error_bounds_the_scatter() {
-        let lamp = r#"(name: "lamp", shape: Quad([(0, 0, 1), (0, 1, 1), (1, 0.8, 1), (1, 0.2, 1)]), material: "lamp"),"#;
-        let blocker = r#"(name: "blocker", shape: Quad([(0.4, 0.4, 0.5), (0.6, 0.4, 0.5), (0.6, 0.6, 0.5), (0.4, 0.6, 0.5)]), material: "black"),"#;
-        let (mesh, caster) = built(&format!("{FLOOR} {lamp} {blocker}"), "");
-        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
-        let settings = GatherSettings {
-            direct_samples: 16,
-            indirect_samples: 0,
-        };
-        let gather = FinalGather::new(&mesh, &caster, &solution, settings, 3);
+        // A trapezoid lamp parallel to the floor (a non-uniform Jacobian).
         let corners = [
             Vec3::new(0.0, 0.0, 1.0),
             Vec3::new(0.0, 1.0, 1.0),
             Vec3::new(1.0, 0.8, 1.0),
             Vec3::new(1.0, 0.2, 1.0),
         ];
-        let p = Vec3::new(0.35, 0.45, 0.0);
+        penumbra_holds(corners, BLOCKER, Vec3::new(0.35, 0.45, 0.0));
+        // A square lamp tilted 45° towards the receiver: cos θ ≠ cos θ' over
+        // it, so the kernel's two cosines are told apart.
+        let (c, hu, hv) = (
+            Vec3::new(0.5, 0.5, 1.2),
+            Vec3::new(0.3, 0.0, 0.0),
+            Vec3::new(0.0, 0.212_132, 0.212_132),
+        );
+        let tilted = [c - hu - hv, c - hu + hv, c + hu + hv, c + hu - hv];
+        // Its shadow edge runs along u, so the rows the cosines weight
+        // differently are lit differently.
+        let blocker = [
+            Vec3::new(-0.2, 0.38, 0.5),
+            Vec3::new(1.2, 0.38, 0.5),
+            Vec3::new(1.2, 0.46, 0.5),
+            Vec3::new(-0.2, 0.46, 0.5),
+        ];
+        penumbra_holds(tilted, blocker, Vec3::new(0.5, 0.3, 0.0));
+    }
+
+    fn quad_text(name: &str, material: &str, c: &[Vec3; 4]) -> String {
+        let c = c.map(|v| format!("({}, {}, {})", v.x, v.y, v.z));
+        format!(
+            "(name: \"{name}\", shape: Quad([{}]), material: \"{material}\"),",
+            c.join(", ")
+        )
+    }
+
+    /// Over K = 10 000 independent keys at penumbra point `p` of `lamp`
+    /// behind `blocker`: the mean direct light is the closed form within 4
+    /// standard errors of that mean (sd/√K, sd the keys' scatter: 4 % of
+    /// sd), so the visibility weights (kernel × the bilinear map's Jacobian)
+    /// and the strata carry no bias that large; and the stated standard
+    /// error, an upper bound under stratification, is at least the scatter,
+    /// within the scatter's own noise (3/√(2(K − 1)) of it, 2 %). K was 200,
+    /// with the parallel lamp alone, until mutation testing showed weight and
+    /// strata mutants biasing the mean by less than that resolved.
+    fn penumbra_holds(lamp: [Vec3; 4], blocker: [Vec3; 4], p: Vec3) {
+        let objects = format!(
+            "{FLOOR} {} {}",
+            quad_text("lamp", "lamp", &lamp),
+            quad_text("blocker", "black", &blocker)
+        );
+        let (mesh, caster) = built(&objects, "");
+        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+        let settings = GatherSettings {
+            direct_samples: 16,
+            indirect_samples: 0,
+        };
+        let gather = FinalGather::new(&mesh, &caster, &solution, settings, 3);
         let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
-        let expected = analytic::direct_irradiance(x, Vec3::Z, 2.0, &corners, &BLOCKER).unwrap();
-        let full = 2.0 * std::f64::consts::PI * analytic::form_factor(x, Vec3::Z, &corners);
-        assert!(expected > 0.2 * full && expected < 0.9 * full, "a penumbra");
-        let k = 200;
+        let expected = analytic::direct_irradiance(x, Vec3::Z, 2.0, &lamp, &blocker).unwrap();
+        let full = 2.0 * std::f64::consts::PI * analytic::form_factor(x, Vec3::Z, &lamp);
+        assert!(
+            expected > 0.2 * full && expected < 0.9 * full,
+            "a penumbra: {expected} of {full}"
+        );
+        let k = 10_000;
         let (mut sum, mut sum2, mut stated) = (0.0f64, 0.0f64, 0.0f64);
         for key in 0..k {
             let g = gather.gather(p, Vec3::Z, 0, 1000 + key);
@@ -683,5 +721,54 @@ mod tests {
             stated > sd * (1.0 - 3.0 / (2.0 * (k - 1.0)).sqrt()),
             "stated {stated} against scatter {sd}"
         );
+    }
+
+    /// A small lamp 2 m above the receiver, half hidden by a blocker whose
+    /// edge (at y = 0.5, 1 m up) throws its shadow exactly on the lamp's
+    /// u = ½ line. With `direct_samples` 3 the lamp gets 2 × 2 strata
+    /// (count ⌈3·(1 + 40F)⌉ = 4 for its F ≈ 8e-4), so the visible strata
+    /// are exactly those with u < ½: v̂ = ½ for every key, and the stated
+    /// error is that of four two-valued samples, √(Σw²(V − v̂)²)/Σw = ¼ for
+    /// equal weights. The weights (cos·cos'/r⁴) vary by at most 0.4 % over
+    /// the lamp (r² = 4 + d², d ≤ 0.07 m), which bounds both departures:
+    /// tolerances 0.5 % of the light for v̂, 1 % of ¼ for the error.
+    #[test]
+    fn a_lamp_half_hidden_along_its_strata_reads_half_with_the_two_valued_error() {
+        let lamp = r#"(name: "lamp", shape: Quad([(0.45, 0.45, 2), (0.45, 0.55, 2), (0.55, 0.55, 2), (0.55, 0.45, 2)]), material: "lamp"),"#;
+        let blocker = r#"(name: "blocker", shape: Quad([(-0.5, 0.5, 1), (1.5, 0.5, 1), (1.5, 1.5, 1), (-0.5, 1.5, 1)]), material: "black"),"#;
+        let (mesh, caster) = built(&format!("{FLOOR} {lamp} {blocker}"), "");
+        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+        let settings = GatherSettings {
+            direct_samples: 3,
+            indirect_samples: 0,
+        };
+        let gather = FinalGather::new(&mesh, &caster, &solution, settings, 3);
+        let corners = [
+            Vec3::new(0.45, 0.45, 2.0),
+            Vec3::new(0.45, 0.55, 2.0),
+            Vec3::new(0.55, 0.55, 2.0),
+            Vec3::new(0.55, 0.45, 2.0),
+        ];
+        let p = Vec3::new(0.5, 0.5, 0.0);
+        let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
+        let full =
+            (2.0 * std::f64::consts::PI * analytic::form_factor(x, Vec3::Z, &corners)) as f32;
+        let mut checked = 0;
+        for key in 0..32 {
+            let g = gather.gather(p, Vec3::Z, 0, 500 + key);
+            assert!(
+                (g.direct.x - 0.5 * full).abs() < 0.005 * full,
+                "key {key}: {} against half of {full}",
+                g.direct.x
+            );
+            assert!(
+                (g.standard_error.x - 0.25 * full).abs() < 0.01 * 0.25 * full,
+                "key {key}: stated error {} against {}",
+                g.standard_error.x,
+                0.25 * full
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 32);
     }
 }

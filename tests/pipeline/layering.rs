@@ -93,6 +93,17 @@ fn code_of(text: &str) -> String {
         .join("\n")
 }
 
+/// A source file without its unit tests (the `#[cfg(test)]` module, which
+/// the crate's files keep at their end): tests beside the code may import the
+/// oracles they check it against (`analytic`, `reference`); the code itself
+/// may not, and it is the code whose imports follow the data flow.
+fn without_tests(text: &str) -> &str {
+    match text.find("\n#[cfg(test)]") {
+        Some(i) => &text[..i],
+        None => text,
+    }
+}
+
 /// Top-level modules named by `crate::name` and `crate::{a, b::c}` paths.
 fn imported_modules(code: &str) -> Vec<String> {
     let ident = |s: &str| -> String {
@@ -159,7 +170,7 @@ fn imports_follow_the_data_flow() {
             unranked.insert(module.clone(), file.clone());
             continue;
         };
-        let code = code_of(&std::fs::read_to_string(file).unwrap());
+        let code = code_of(without_tests(&std::fs::read_to_string(file).unwrap()));
         for target in imported_modules(&code) {
             if target == module {
                 continue;
