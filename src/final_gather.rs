@@ -771,4 +771,53 @@ mod tests {
         }
         assert_eq!(checked, 32);
     }
+
+    /// A free point (on no patch) lying on a surface 100 m from the origin is
+    /// lifted off it by `RECEIVER_LIFT` of the scene's diagonal (1.4e-4 m
+    /// here), well above f32's spacing at 100 m (7.6e-6 m), so its shadow
+    /// rays leave the surface and an unblocked lamp reads its exact π·Le·F.
+    /// A lift that did not scale with the scene (1e-6 m or less) would be
+    /// lost in the rounding, and the rays would start on the floor; the
+    /// closed form is taken where the point receives, lifted (the lift moves
+    /// E by 2.8e-4 here, more than the tolerance). Tolerance: f32, 1e-4.
+    #[test]
+    fn a_free_point_on_a_surface_far_from_the_origin_still_sees_its_lamp() {
+        let s = scene(
+            r#"(
+            materials: {
+                "black": (reflectance: (0, 0, 0)),
+                "lamp": (reflectance: (0, 0, 0), emission: (2, 2, 2)),
+            },
+            objects: [
+                (name: "floor", shape: Quad([(-50, -50, 100), (50, -50, 100), (50, 50, 100), (-50, 50, 100)]), material: "black"),
+                (name: "lamp", shape: Quad([(0, 0, 101), (0, 1, 101), (1, 1, 101), (1, 0, 101)]), material: "lamp"),
+            ],
+        )"#,
+        );
+        let mesh = Mesh::build(&s, 25.0).unwrap();
+        let caster = RayCaster::new(&mesh);
+        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+        let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+        let lamp = [
+            Vec3::new(0.0, 0.0, 101.0),
+            Vec3::new(0.0, 1.0, 101.0),
+            Vec3::new(1.0, 1.0, 101.0),
+            Vec3::new(1.0, 0.0, 101.0),
+        ];
+        let mut checked = 0;
+        for p in [Vec3::new(0.5, 0.5, 100.0), Vec3::new(0.2, 0.7, 100.0)] {
+            // Where the free point receives: lifted along its normal.
+            let x = p + Vec3::Z * (crate::mesh::RECEIVER_LIFT * mesh.scene_diagonal);
+            assert!(x.z - p.z > 10.0 * 7.6e-6, "lifted by {}", x.z - p.z);
+            let expected = 2.0 * PI * analytic::form_factor(x, Vec3::Z, &lamp) as f32;
+            let g = gather.gather(p, Vec3::Z, u32::MAX, 9);
+            assert!(
+                (g.direct.x - expected).abs() < 1e-4 * expected,
+                "{p}: {} against {expected}",
+                g.direct.x
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 2);
+    }
 }

@@ -1502,4 +1502,60 @@ mod tests {
         );
         assert!(rays_four < rays_one);
     }
+
+    /// Where nothing is in the way, the vertices between coarse nodes take
+    /// every cell's visibility from their corners and cast only for cells
+    /// split in the near field, so the count at stride 4 is the coarse
+    /// nodes' own rays (each what that vertex casts alone) plus those: at
+    /// least the coarse nodes', and less than every vertex's at stride 1.
+    /// (A count that left the coarse nodes out would fall below them: the
+    /// near-field rays are fewer here, which the test checks first.)
+    #[test]
+    fn the_count_at_a_stride_includes_the_coarse_nodes_rays() {
+        // Two unit squares 1 m apart: no contact, so few near-field splits.
+        let mesh = crate::mesh::tests_support::two_quads();
+        let caster = RayCaster::new(&mesh);
+        let unshot = vec![Vec3::ONE; mesh.vertices.len()];
+        let shot = Shot::new(&mesh, 0, &unshot, &[], false, 64, Default::default(), 5);
+        let reachable = SourceToVertex::reachable(&shot, &mesh);
+        let mut cache = EdgeCache::default();
+        let alone: Vec<u64> = (0..mesh.vertices.len())
+            .map(|v| {
+                EXACT
+                    .vertex_irradiance(&shot, &mesh, &caster, &reachable, v, &mut cache)
+                    .1
+            })
+            .collect();
+        let mut coarse_rays = 0;
+        for (k, piece) in mesh.pieces.iter().enumerate() {
+            if !reachable[k] {
+                continue;
+            }
+            for j in coarse_nodes(piece.nv, 4) {
+                for i in coarse_nodes(piece.nu, 4) {
+                    coarse_rays += alone[piece.vertex(i, j) as usize];
+                }
+            }
+        }
+        caster.take_ray_count();
+        let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
+        SourceToVertex {
+            far_field: FarFieldRule::Exact,
+            visibility_stride: 4,
+        }
+        .distribute(&shot, &mesh, &caster, &mut out);
+        let rays_four = caster.take_ray_count();
+        let near_field = rays_four - coarse_rays.min(rays_four);
+        assert!(coarse_rays > 0);
+        assert!(
+            near_field < coarse_rays,
+            "{near_field} near-field rays against {coarse_rays} coarse"
+        );
+        assert!(
+            rays_four >= coarse_rays,
+            "{rays_four} rays at stride 4, fewer than the coarse nodes' {coarse_rays}"
+        );
+        let every: u64 = alone.iter().sum();
+        assert!(rays_four < every, "{rays_four} against {every} at stride 1");
+    }
 }

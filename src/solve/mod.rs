@@ -1145,4 +1145,56 @@ mod tests {
         }
         assert!((stats.unshot_fraction - 1.0 / 3.0).abs() < 1e-6);
     }
+
+    /// The books read each rule's values: with `Interpolated` (the default)
+    /// the absorbed power is Σ (1 − ρ)·w·E over the vertices' own point
+    /// values (to the f32 rounding of each (1 − ρ)·E, 6e-8); with `Projected`
+    /// it is the same sum over their L2 projection, which under a lamp's
+    /// curved light differs from the point values' (the projection moves a
+    /// hump's integral by O(h²): here by more than 1e-4 of it).
+    #[test]
+    fn the_books_read_point_values_unless_the_source_rule_is_projected() {
+        let text = |rule: &str| {
+            scene(&format!(
+                r#"(
+                materials: {{
+                    "grey": (reflectance: (0.5, 0.5, 0.5)),
+                    "lamp": (reflectance: (0, 0, 0), emission: (5, 5, 5)),
+                }},
+                objects: [
+                    (name: "floor", shape: Quad([(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0)]), material: "grey"),
+                    (name: "lamp", shape: Quad([(0.8, 0.8, 0.5), (0.8, 1.2, 0.5), (1.2, 1.2, 0.5), (1.2, 0.8, 0.5)]), material: "lamp"),
+                ],
+                mesh: (element_size: 0.25, meshing: Uniform),
+                solver: (source_radiosity: {rule}, shooter_cells: 16, residual: 1e-3),
+            )"#
+            ))
+        };
+        let absorbed_of = |s: &Scene| {
+            let (mesh, caster) = prepared(s);
+            let solution = solve(&mesh, &caster, &s.solver).unwrap();
+            let point: f64 = mesh
+                .vertices
+                .iter()
+                .zip(&solution.irradiance)
+                .map(|(v, e)| {
+                    let patch = mesh.pieces[v.piece as usize].patch as usize;
+                    let rho = mesh.patches[patch].reflectance.x as f64;
+                    (1.0 - rho) * e.x as f64 * v.area_weight as f64
+                })
+                .sum();
+            (solution.stats.absorbed_power[0], point)
+        };
+        let (booked, point) = absorbed_of(&text("Interpolated"));
+        assert!(point > 0.0);
+        assert!(
+            (booked - point).abs() <= 1e-7 * point,
+            "Interpolated: books {booked} against the point values' {point}"
+        );
+        let (booked, point) = absorbed_of(&text("Projected"));
+        assert!(
+            (booked - point).abs() > 1e-4 * point,
+            "Projected: books {booked} read the point values {point}"
+        );
+    }
 }
