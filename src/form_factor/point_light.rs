@@ -90,11 +90,18 @@ pub fn gathered_at(
 /// Writes into `out[v]` the irradiance `light` delivers to every vertex v of
 /// `mesh`; counts its rays on `caster`.
 pub fn distribute(light: &PointLight, mesh: &Mesh, caster: &RayCaster, out: &mut [Vec3]) {
+    // Receivers an enclosure seals off from the light get nothing, without
+    // a ray (`mesh::enclosure`: only what every ray would find occluded).
+    let regions = mesh.enclosures.point(light.position);
     let rays: u64 = out
         .par_iter_mut()
         .enumerate()
         .map(|(v, o)| {
             let vertex = &mesh.vertices[v];
+            if !mesh.enclosures.reaches(&regions, vertex.piece as usize) {
+                *o = Vec3::ZERO;
+                return 0;
+            }
             let pc = &mesh.pieces[vertex.piece as usize];
             let x = mesh.evaluation_point(vertex.piece, vertex.position);
             let (e, cast) = irradiance_at(light, caster, x, pc.normal, pc.patch);

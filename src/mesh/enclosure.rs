@@ -49,6 +49,24 @@ pub struct Enclosures {
     /// (enclosure, side mask) for every enclosure a piece is not simply
     /// outside of; sorted by enclosure within a piece.
     entries: Vec<(u32, u8)>,
+    /// Per enclosure, what sides a point: its box and, for a shell of at most
+    /// [`POINT_TEST_FACETS`] triangles, its facets (`None`: a point in its
+    /// box is on both sides).
+    shapes: Vec<Shape>,
+    /// Length tolerance of the point tests, metres.
+    tolerance: f64,
+}
+
+/// The largest shell whose facets are kept for siding points (point lights):
+/// a room's few dozen triangles, not a million-triangle model's.
+const POINT_TEST_FACETS: usize = 4096;
+
+/// An enclosure's box and facets.
+#[derive(Clone, Debug)]
+struct Shape {
+    lo: DVec3,
+    hi: DVec3,
+    facets: Option<Vec<Facet>>,
 }
 
 /// The sides of every enclosure that one shooter lights.
@@ -181,6 +199,7 @@ impl Enclosures {
         let mut per_piece: Vec<Vec<(u32, u8, bool)>> = vec![Vec::new(); n];
         let mut budget = CLASSIFY_BUDGET;
         let mut count = 0u32;
+        let mut shapes = Vec::new();
         for (query, shell) in shells.iter().enumerate() {
             let triangles: Vec<[DVec3; 3]> = shell
                 .iter()
@@ -235,6 +254,11 @@ impl Enclosures {
                     per_piece[p].push((k, side, false));
                 }
             }
+            shapes.push(Shape {
+                lo: lo - pad,
+                hi: hi + pad,
+                facets: (shell_facets.len() <= POINT_TEST_FACETS).then_some(shell_facets),
+            });
         }
         // Backs: off a shell, their front's side; on it, the other side.
         for p in 0..n {
@@ -257,6 +281,39 @@ impl Enclosures {
             count,
             offsets,
             entries,
+            shapes,
+            tolerance: 1e-7 * diagonal,
+        }
+    }
+
+    /// The sides of each enclosure that a point light at `p` shines into:
+    /// outside every enclosure whose box does not hold it; for one whose box
+    /// does, the side a parity count finds, or both when it cannot tell (a
+    /// light on a wall, a shell too large to keep its facets).
+    pub fn point(&self, p: Vec3) -> ShooterRegions {
+        let p = p.as_dvec3();
+        let mut masks = vec![OUTSIDE; self.count as usize];
+        let mut inside_only = Vec::new();
+        for (k, shape) in self.shapes.iter().enumerate() {
+            if !(p.cmpge(shape.lo).all() && p.cmple(shape.hi).all()) {
+                continue;
+            }
+            masks[k] = match shape
+                .facets
+                .as_deref()
+                .and_then(|f| inside(p, f, self.tolerance))
+            {
+                Some(true) => INSIDE,
+                Some(false) => OUTSIDE,
+                None => BOTH,
+            };
+            if masks[k] == INSIDE {
+                inside_only.push(k as u32);
+            }
+        }
+        ShooterRegions {
+            masks,
+            inside: inside_only,
         }
     }
 
@@ -498,6 +555,7 @@ fn side_of(piece: &Piece, shell: &[Facet], tolerance: f64) -> u8 {
 
 /// A shell or piece triangle with what the crossing tests need made once:
 /// its unit normal and the unit inward normals of its edges.
+#[derive(Clone, Debug)]
 struct Facet {
     corners: [DVec3; 3],
     normal: DVec3,
@@ -686,6 +744,35 @@ mod tests {
         // The block's faces face out of the block, into room a.
         assert!(reaches_object(&mesh, 3, 0).iter().all(|&r| r));
         assert!(reaches_object(&mesh, 3, 2).iter().all(|&r| r));
+    }
+
+    #[test]
+    fn a_point_is_sided_by_its_rooms_and_on_a_wall_by_none() {
+        let mesh = rooms("");
+        let reached = |p: Vec3, object: u32| -> Vec<bool> {
+            let regions = mesh.enclosures.point(p);
+            patches_of(&mesh, object)
+                .iter()
+                .flat_map(|&q| mesh.patches[q as usize].pieces.clone())
+                .map(|piece| mesh.enclosures.reaches(&regions, piece as usize))
+                .collect()
+        };
+        // In room a: its walls and block, not room b.
+        let in_a = Vec3::new(2.0, 1.5, 1.5);
+        assert!(reached(in_a, 0).iter().all(|&r| r));
+        assert!(reached(in_a, 3).iter().all(|&r| r));
+        assert!(reached(in_a, 1).iter().all(|&r| !r));
+        // Between the rooms (in the wall's gap): neither room's inside.
+        let between = Vec3::new(4.1, 1.5, 1.5);
+        assert!(reached(between, 0).iter().all(|&r| !r));
+        assert!(reached(between, 1).iter().all(|&r| !r));
+        // On room a's wall: the parity test cannot tell, so both sides.
+        let on_wall = Vec3::new(4.0, 1.5, 1.5);
+        assert!(reached(on_wall, 0).iter().all(|&r| r));
+        assert!(
+            reached(on_wall, 1).iter().all(|&r| !r),
+            "room b is still sealed"
+        );
     }
 
     #[test]

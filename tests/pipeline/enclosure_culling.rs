@@ -8,7 +8,8 @@ use diffusor::ray_caster::RayCaster;
 use diffusor::solve;
 
 /// Three sealed rooms in a row, 0.2 m walls between them; a lamp in the first
-/// two, an outward block in the first and a two-sided partition in the third.
+/// two and a point light in the first, an outward block in the first and a
+/// two-sided partition in the third.
 const ROOMS: &str = r#"(
     materials: {
         "wall": (reflectance: (0.6, 0.5, 0.4)),
@@ -24,6 +25,7 @@ const ROOMS: &str = r#"(
         (name: "block", shape: Box(min: (0.5, 0, 0.5), max: (1.2, 0.8, 1.2)), material: "wall"),
         (name: "partition", shape: Quad([(7.9, 0, 0.5), (7.9, 0, 2.5), (7.9, 2, 2.5), (7.9, 2, 0.5)]), material: "two"),
     ],
+    lights: [Point(position: (1.5, 2.2, 2.5), intensity: (3, 3, 3))],
     mesh: (element_size: 0.25, meshing: Uniform),
     solver: (residual: 1e-4),
 )"#;
