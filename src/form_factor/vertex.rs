@@ -733,14 +733,37 @@ mod tests {
         let (mesh, caster, floor) = room_and_floor(block);
         let unshot = vec![Vec3::ONE; mesh.vertices.len()];
         let shot = Shot::new(&mesh, floor, &unshot, &[], false, 64, Default::default(), 5);
-        let estimator = SourceToVertex {
-            far_field: FarFieldRule::Exact,
-            visibility_stride: stride,
-        };
+        distributed(&shot, &mesh, &caster, stride)
+    }
+
+    /// `shot` distributed at visibility stride `stride` with the exact rule:
+    /// per-vertex irradiance and the shadow rays counted.
+    fn distributed(shot: &Shot, mesh: &Mesh, caster: &RayCaster, stride: u32) -> (Vec<Vec3>, u64) {
         let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
         caster.take_ray_count();
-        estimator.distribute(&shot, &mesh, &caster, &mut out);
+        SourceToVertex {
+            far_field: FarFieldRule::Exact,
+            visibility_stride: stride,
+        }
+        .distribute(shot, mesh, caster, &mut out);
         (out, caster.take_ray_count())
+    }
+
+    /// The rays the coarse nodes (at `stride`) of the pieces `shot` reaches
+    /// cast, each as that vertex alone casts them (`alone`, per vertex).
+    fn coarse_node_rays(mesh: &Mesh, reachable: &[bool], alone: &[u64], stride: u32) -> u64 {
+        let mut rays = 0;
+        for (k, piece) in mesh.pieces.iter().enumerate() {
+            if !reachable[k] {
+                continue;
+            }
+            for j in coarse_nodes(piece.nv, stride) {
+                for i in coarse_nodes(piece.nu, stride) {
+                    rays += alone[piece.vertex(i, j) as usize];
+                }
+            }
+        }
+        rays
     }
 
     #[test]
@@ -1313,16 +1336,7 @@ mod tests {
         let (mesh, caster, lamp) =
             lamp_and_floor("[(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)]", blocker);
         let shot = emission_shot(&mesh, lamp);
-        let run = |stride| {
-            let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
-            caster.take_ray_count();
-            SourceToVertex {
-                far_field: FarFieldRule::Exact,
-                visibility_stride: stride,
-            }
-            .distribute(&shot, &mesh, &caster, &mut out);
-            (out, caster.take_ray_count())
-        };
+        let run = |stride| distributed(&shot, &mesh, &caster, stride);
         let (one, rays_one) = run(1);
         let (four, rays_four) = run(4);
         assert_eq!(rays_one, rays_four);
@@ -1464,16 +1478,7 @@ mod tests {
         let alone: Vec<(Vec3, u64)> = (0..mesh.vertices.len())
             .map(|v| EXACT.vertex_irradiance(&shot, &mesh, &caster, &reachable, v, &mut cache))
             .collect();
-        let run = |stride| {
-            let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
-            caster.take_ray_count();
-            SourceToVertex {
-                far_field: FarFieldRule::Exact,
-                visibility_stride: stride,
-            }
-            .distribute(&shot, &mesh, &caster, &mut out);
-            (out, caster.take_ray_count())
-        };
+        let run = |stride| distributed(&shot, &mesh, &caster, stride);
         let (one, rays_one) = run(1);
         assert_eq!(rays_one, alone.iter().map(|a| a.1).sum::<u64>());
         for (v, (e, a)) in one.iter().zip(&alone).enumerate() {
@@ -1484,17 +1489,8 @@ mod tests {
             );
         }
         let (_, rays_four) = run(4);
-        let mut coarse_rays = 0;
-        for (k, piece) in mesh.pieces.iter().enumerate() {
-            if !reachable[k] {
-                continue;
-            }
-            for j in coarse_nodes(piece.nv, 4) {
-                for i in coarse_nodes(piece.nu, 4) {
-                    coarse_rays += alone[piece.vertex(i, j) as usize].1;
-                }
-            }
-        }
+        let alone_rays: Vec<u64> = alone.iter().map(|a| a.1).collect();
+        let coarse_rays = coarse_node_rays(&mesh, &reachable, &alone_rays, 4);
         assert!(coarse_rays > 0);
         assert!(
             rays_four > coarse_rays,
@@ -1526,25 +1522,8 @@ mod tests {
                     .1
             })
             .collect();
-        let mut coarse_rays = 0;
-        for (k, piece) in mesh.pieces.iter().enumerate() {
-            if !reachable[k] {
-                continue;
-            }
-            for j in coarse_nodes(piece.nv, 4) {
-                for i in coarse_nodes(piece.nu, 4) {
-                    coarse_rays += alone[piece.vertex(i, j) as usize];
-                }
-            }
-        }
-        caster.take_ray_count();
-        let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
-        SourceToVertex {
-            far_field: FarFieldRule::Exact,
-            visibility_stride: 4,
-        }
-        .distribute(&shot, &mesh, &caster, &mut out);
-        let rays_four = caster.take_ray_count();
+        let coarse_rays = coarse_node_rays(&mesh, &reachable, &alone, 4);
+        let (_, rays_four) = distributed(&shot, &mesh, &caster, 4);
         let near_field = rays_four - coarse_rays.min(rays_four);
         assert!(coarse_rays > 0);
         assert!(
