@@ -501,7 +501,7 @@ pub fn gathered_radiance(
             let e = gather
                 .gather(vertex.position, piece.normal, piece.patch, v as u64)
                 .irradiance;
-            patch.emission + patch.reflectance * e / std::f32::consts::PI
+            patch.radiance(e)
         })
         .collect()
 }

@@ -63,6 +63,15 @@ pub struct Patch {
     pub side: Side,
 }
 
+impl Patch {
+    /// The radiance it sends under irradiance `e` (W·m⁻²): L = Le + ρ·E/π,
+    /// W·sr⁻¹·m⁻² (Lambertian).
+    #[inline]
+    pub fn radiance(&self, e: Vec3) -> Vec3 {
+        self.emission + self.reflectance * e / std::f32::consts::PI
+    }
+}
+
 /// Which face of an input face a patch is.
 ///
 /// A two-sided face (its material's or its object's `two_sided`) is meshed as

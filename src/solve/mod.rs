@@ -109,7 +109,7 @@ impl Solution {
     #[inline]
     pub fn radiance(&self, mesh: &Mesh, v: usize) -> Vec3 {
         let patch = &mesh.patches[mesh.pieces[mesh.vertices[v].piece as usize].patch as usize];
-        patch.emission + patch.reflectance * self.shown_irradiance(v) / std::f32::consts::PI
+        patch.radiance(self.shown_irradiance(v))
     }
 }
 

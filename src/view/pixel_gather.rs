@@ -31,7 +31,6 @@ use crate::scene::GatherSettings;
 use crate::solve::Solution;
 use glam::Vec3;
 use rayon::prelude::*;
-use std::f32::consts::PI;
 
 /// Keys of pixel samples start here, clear of the vertex keys (vertex index)
 /// that a gather at every vertex uses, so the two never share samples.
@@ -101,7 +100,7 @@ fn sample_radiance(
     let e = gather
         .gather(hit.point, piece.normal, hit.patch, key)
         .irradiance;
-    patch.emission + patch.reflectance * e / PI
+    patch.radiance(e)
 }
 
 #[cfg(test)]
