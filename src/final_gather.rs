@@ -113,6 +113,15 @@ impl<'a> FinalGather<'a> {
         }
     }
 
+    /// The direct irradiance from the emitters and point lights alone at a
+    /// receiver's evaluation point `origin` (already lifted and inset, as
+    /// [`Mesh::evaluation_point`] places it), W·m⁻² (RGB): the part of
+    /// [`FinalGather::gather`] that needs no solution. The sky's direct light is
+    /// not in it: the gather estimates that with its indirect rays.
+    pub fn direct_irradiance_at(&self, origin: Vec3, n: Vec3, own: u32, key: u64) -> Vec3 {
+        self.direct(origin, n, own, key).0
+    }
+
     /// Direct irradiance and its variance.
     fn direct(&self, x: Vec3, n: Vec3, own: u32, key: u64) -> (Vec3, Vec3) {
         let mut sum = Vec3::ZERO;

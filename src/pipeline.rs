@@ -321,7 +321,7 @@ impl Solved {
             &scene.camera,
             &radiance,
             options.samples,
-            options.pixel_gather,
+            options.shading(),
         )?;
         times.meter = view.meter_seconds;
         times.raster += view.raster_seconds;
@@ -367,7 +367,7 @@ impl Solved {
         settings: &MeteringSettings,
         options: &RenderOptions,
     ) -> Vec<Vec3> {
-        if options.pixel_gather.is_some() {
+        if options.shading() != PixelShading::Interpolated {
             let own = MeteringSettings {
                 gather: None,
                 ..settings.clone()
@@ -380,8 +380,7 @@ impl Solved {
 
     /// Meters (with `settings`) and rasterizes one view of this solution
     /// through `camera` (the scene's, or a camera path's frame), showing
-    /// `radiance` per vertex, or with `pixel_gather` a final gather at every
-    /// pixel sample ([`crate::view::pixel_gather`]; rays per pixel).
+    /// `radiance` per vertex, or shading every pixel sample as `shading` says.
     pub fn view(
         &self,
         scene: &Scene,
@@ -389,23 +388,37 @@ impl Solved {
         camera: &Camera,
         radiance: &[Vec3],
         samples: Samples,
-        pixel_gather: Option<GatherSettings>,
+        shading: PixelShading,
     ) -> Result<View> {
         let t = Instant::now();
         let mut metering = self.meter_through(settings, scene, camera)?;
         let meter_seconds = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let mut image = rasterize(camera, &self.mesh, radiance, samples);
-        if let Some(per_pixel) = pixel_gather {
-            image.pixels = crate::view::pixel_gather::gather_pixels(
-                camera,
-                &self.mesh,
-                &self.caster,
-                &self.solution,
-                per_pixel,
-                samples,
-                scene.solver.seed,
-            );
+        match shading {
+            PixelShading::Interpolated => {}
+            PixelShading::Gather(per_pixel) => {
+                image.pixels = crate::view::pixel_gather::gather_pixels(
+                    camera,
+                    &self.mesh,
+                    &self.caster,
+                    &self.solution,
+                    per_pixel,
+                    samples,
+                    scene.solver.seed,
+                );
+            }
+            PixelShading::Direct(rays) => {
+                image.pixels = crate::view::pixel_direct::direct_pixels(
+                    camera,
+                    &self.mesh,
+                    &self.caster,
+                    &self.solution,
+                    rays,
+                    samples,
+                    scene.solver.seed,
+                );
+            }
         }
         // Printed and reported with the view's other warnings.
         metering
@@ -458,9 +471,38 @@ pub struct RenderOptions {
     /// rays per pixel, and meter the diffusors by the same gather (in place
     /// of `view_gather` and `metering.gather`).
     pub pixel_gather: Option<GatherSettings>,
+    /// Shade the view with the direct light at every pixel sample (this many
+    /// shadow rays per emitter per pixel) and the indirect light interpolated
+    /// from the solution ([`crate::view::pixel_direct`]); the diffusors are
+    /// metered as without it. Ignored when `pixel_gather` is set.
+    pub pixel_direct: Option<u32>,
+}
+
+/// How a view's pixels get their radiance.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum PixelShading {
+    /// The vertices' radiance, interpolated by the rasterizer.
+    #[default]
+    Interpolated,
+    /// A final gather at every pixel sample, with these rays per pixel
+    /// ([`crate::view::pixel_gather`]).
+    Gather(GatherSettings),
+    /// The direct light at every pixel sample, with this many shadow rays per
+    /// emitter per pixel, the indirect light interpolated
+    /// ([`crate::view::pixel_direct`]).
+    Direct(u32),
 }
 
 impl RenderOptions {
+    /// How these options shade the view's pixels.
+    pub fn shading(&self) -> PixelShading {
+        match (self.pixel_gather, self.pixel_direct) {
+            (Some(g), _) => PixelShading::Gather(g),
+            (None, Some(rays)) => PixelShading::Direct(rays),
+            (None, None) => PixelShading::Interpolated,
+        }
+    }
+
     /// The scene's metering settings with these options' gather in place of
     /// `metering.gather`: what the view and its diffusors both use.
     pub fn metering(&self, scene: &Scene) -> MeteringSettings {

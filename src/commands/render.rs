@@ -45,6 +45,14 @@ pub struct RenderArgs {
     #[arg(long, value_name = "RAYS", conflicts_with = "gather",
           value_parser = clap::value_parser!(u32).range(1..))]
     pub pixel_gather: Option<u32>,
+    /// Shade every pixel with the direct light computed where each of its
+    /// --samples lands (this many shadow rays per emitter per pixel, spread
+    /// over the samples) and the indirect light interpolated from the
+    /// solution: sharp shadows from a coarse mesh for a few rays per pixel.
+    /// The diffusors are measured as without it.
+    #[arg(long, value_name = "RAYS", conflicts_with_all = ["gather", "pixel_gather"],
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub pixel_direct: Option<u32>,
     #[command(flatten)]
     pub meter: MeterArgs,
     #[command(flatten)]
@@ -109,6 +117,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             if let Some(flag) = [
                 (args.gather.is_some(), "--gather"),
                 (args.pixel_gather.is_some(), "--pixel-gather"),
+                (args.pixel_direct.is_some(), "--pixel-direct"),
             ]
             .iter()
             .find_map(|&(given, flag)| given.then_some(flag))
@@ -151,6 +160,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         view_gather: None,
         samples: view::Samples::new(args.samples)?,
         pixel_gather: args.pixel_gather.map(GatherSettings::with_indirect),
+        pixel_direct: args.pixel_direct,
     };
     if let Some(path) = &camera_path {
         if let Some(line) = &mix_line
@@ -172,6 +182,12 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             per_pixel.direct_samples,
             args.samples,
             args.samples
+        ));
+    }
+    if let Some(rays) = options.pixel_direct {
+        notes.push(format!(
+            "view: direct light at every pixel sample ({rays} shadow rays per emitter per pixel, over {} × {} samples), indirect light interpolated from the solution",
+            args.samples, args.samples
         ));
     }
     let (pixels, width) = match args.false_color.false_color {

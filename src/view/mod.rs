@@ -12,6 +12,7 @@
 //! image no exposure of the raw file gives (docs/view.md).
 
 pub mod false_color;
+pub mod pixel_direct;
 pub mod pixel_gather;
 mod projection;
 pub mod raster;

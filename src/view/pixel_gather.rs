@@ -59,6 +59,20 @@ pub fn gather_pixels(
     seed: u64,
 ) -> Vec<Vec3> {
     let gather = FinalGather::new(mesh, caster, solution, per_sample(per_pixel, samples), seed);
+    shade_samples(camera, samples, |dir, key| {
+        sample_radiance(mesh, caster, &gather, camera.eye, dir, key)
+    })
+}
+
+/// Every pixel of `camera`'s view, row-major from the top row, as the mean
+/// of `shade(direction, key)` over its N × N samples. Keys are unique per
+/// pixel sample and clear of vertex keys ([`PIXEL_KEY_BASE`]), and the
+/// pixels are independent, so the image does not depend on the thread count.
+pub(super) fn shade_samples(
+    camera: &Camera,
+    samples: Samples,
+    shade: impl Fn(Vec3, u64) -> Vec3 + Sync,
+) -> Vec<Vec3> {
     let n = samples.per_axis();
     let (w, h) = (camera.width as usize, camera.height as usize);
     (0..w * h)
@@ -71,7 +85,7 @@ pub fn gather_pixels(
                     let offset = samples.offset(i, j);
                     let dir = camera.ray_direction((x + offset.x) as f32, (y + offset.y) as f32);
                     let key = PIXEL_KEY_BASE + (p as u64) * u64::from(n * n) + u64::from(j * n + i);
-                    sum += sample_radiance(mesh, caster, &gather, camera.eye, dir, key);
+                    sum += shade(dir, key);
                 }
             }
             sum / (n * n) as f32

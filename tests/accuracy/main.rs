@@ -22,6 +22,7 @@ mod lights;
 mod luminaires;
 mod metering;
 mod metering_baselines;
+mod pixel_direct;
 mod pixel_gather;
 mod sharp_shadow;
 mod sky;

@@ -18,6 +18,7 @@ mod light_groups_cli;
 mod metering_flags;
 mod obj_input;
 mod photometric_units;
+mod pixel_direct_cli;
 mod pixel_gather_cli;
 mod probe_cli;
 mod scene_format_doc;

@@ -74,7 +74,7 @@ fn display(scene: &Scene, solved: &Solved, wireframe: bool) -> Vec<u8> {
             &scene.camera,
             &radiance,
             Samples::DEFAULT,
-            None,
+            pipeline::PixelShading::Interpolated,
         )
         .expect("renders");
     let mut pixels = view::display_pixels(&v.image, &v.mapping);

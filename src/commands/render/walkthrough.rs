@@ -105,7 +105,7 @@ pub fn run(
             camera,
             &radiance,
             options.samples,
-            options.pixel_gather,
+            options.shading(),
         )?;
         let mapping = if v.metering_mode == MeteringMode::Incident {
             Mapping::incident(&Metering {

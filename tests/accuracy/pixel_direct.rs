@@ -1,0 +1,271 @@
+//! The view with the direct light at every pixel sample and the indirect
+//! light interpolated (`render --pixel-direct`, `view::pixel_direct`) against
+//! closed forms: the furnace seen from inside (where the split E = D + I
+//! carries all of the light through both parts), and a point light's pool
+//! on a plane meshed far too coarsely for its curve, pixel by pixel against
+//! the rasterized view of a fine mesh.
+
+use crate::support::scene;
+use diffusor::pipeline::{self, RenderOptions};
+use diffusor::view::{RadianceImage, Samples};
+use glam::Vec3;
+
+fn render(text: &str, options: &RenderOptions) -> RadianceImage {
+    let scene = scene(text);
+    pipeline::solve(&scene, |_| true)
+        .unwrap()
+        .render_with(&scene, options)
+        .unwrap()
+        .image
+}
+
+fn direct(rays: u32, samples: Samples) -> RenderOptions {
+    RenderOptions {
+        samples,
+        pixel_direct: Some(rays),
+        ..RenderOptions::default()
+    }
+}
+
+/// Inside a closed box whose faces all emit Le and reflect ρ, every pixel
+/// shows L = Le/(1 − ρ): the direct part πLe (every face emits; nothing
+/// occludes, so the visible fraction is 1 without noise and Σ F = 1) and the
+/// indirect part E − D = πLe·ρ/(1 − ρ), interpolated.
+///
+/// Tolerance 0.5 %: the direct parts at the vertices and at the pixels are
+/// Lambert's exact factors, so the only error is the solution's, which
+/// `furnace::furnace_holds` bounds by 0.5 % at every vertex.
+#[test]
+fn the_furnace_seen_from_inside_is_le_over_one_minus_rho_at_every_pixel() {
+    let rho = 0.5f32;
+    let text = format!(
+        r#"(
+        materials: {{ "wall": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
+        objects: [ (name: "box", shape: Box(min: (0, 0, 0), max: (1, 1, 1), inward: true), material: "wall") ],
+        camera: (eye: (0.5, 0.5, 0.05), target: (0.5, 0.5, 1.0), fov_y_degrees: 90, width: 24, height: 24),
+        mesh: (element_size: 0.125, meshing: Uniform),
+        solver: (residual: 1e-6, max_shots: 100000),
+    )"#
+    );
+    let image = render(&text, &direct(4, Samples::new(2).unwrap()));
+    let expected = 1.0 / (1.0 - rho);
+    assert_eq!(image.pixels.len(), 24 * 24);
+    let worst = image
+        .pixels
+        .iter()
+        .flat_map(|p| p.to_array())
+        .map(|c| (c - expected).abs() / expected)
+        .fold(0.0f32, f32::max);
+    assert!(worst < 0.005, "worst pixel off by {:.4} %", 100.0 * worst);
+}
+
+/// A point light of intensity I at height h over a grey plane (ρ = 0.5, alone:
+/// no indirect light), meshed in elements of 0.5 m: the view with per-pixel
+/// direct light agrees pixel by pixel with the rasterized view of a 2 cm
+/// mesh, where the rasterized view of its own coarse mesh is far off (the
+/// check that the direct light is not interpolated).
+///
+/// Tolerance per pixel, as `pixel_gather`'s pool test derives it: the fine
+/// raster's interpolation error ½·M·R² (R = d/√2, M = 3ρI/(πh⁴) the largest
+/// second derivative of L on the plane) plus 1e-5 of the peak. The point
+/// light's direct irradiance is exact at vertices and pixels alike, so the
+/// coarse mesh's indirect part, E − D, is zero to rounding.
+#[test]
+fn a_point_lights_pool_on_a_coarse_mesh_matches_the_fine_rasterized_view() {
+    let (i, h, d, rho) = (2.0f32, 1.0f32, 0.02f32, 0.5f32);
+    let text = |size: f32| {
+        format!(
+            r#"(
+        materials: {{ "grey": (reflectance: ({rho}, {rho}, {rho})) }},
+        objects: [
+            (name: "floor", material: "grey",
+             shape: Quad([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)])),
+        ],
+        lights: [Point(position: (0.25, {h}, -0.15), intensity: ({i}, {i}, {i}))],
+        camera: (eye: (0.05, 1.5, 0.02), target: (0, 0, 0), fov_y_degrees: 40, width: 40, height: 30),
+        mesh: (element_size: {size}, meshing: Uniform),
+        solver: (residual: 1e-6),
+    )"#
+        )
+    };
+    let one = RenderOptions {
+        samples: Samples::ONE,
+        ..RenderOptions::default()
+    };
+    let fine = render(&text(d), &one);
+    let coarse = render(&text(0.5), &one);
+    let shaded = render(&text(0.5), &direct(1, Samples::ONE));
+    let peak = rho * i / (std::f32::consts::PI * h * h);
+    let m = 3.0 * rho * i / (std::f32::consts::PI * h.powi(4));
+    let tolerance = 0.5 * m * (d * d / 2.0) + 1e-5 * peak;
+    let worst = |image: &RadianceImage| {
+        fine.pixels
+            .iter()
+            .zip(&image.pixels)
+            .map(|(r, g)| (*r - *g).abs().max_element())
+            .fold(0.0f32, f32::max)
+    };
+    assert_eq!(shaded.pixels.len(), 40 * 30);
+    assert!(
+        fine.pixels.iter().all(|p| p.x > 0.0),
+        "the plane fills the view"
+    );
+    // The coarse mesh cannot show the pool: the test can tell the two apart.
+    assert!(
+        worst(&coarse) > 20.0 * tolerance,
+        "the coarse raster is off by only {:e}",
+        worst(&coarse)
+    );
+    assert!(
+        worst(&shaded) <= tolerance,
+        "worst pixel {:e} against {tolerance:e} (peak {peak})",
+        worst(&shaded)
+    );
+}
+
+/// The view is the same bit for bit on one thread and on two.
+#[test]
+fn the_view_with_direct_light_per_pixel_does_not_depend_on_the_thread_count() {
+    let mut scene = crate::support::scene_file("scenes/cornell-box.ron");
+    scene.element_size = 0.1;
+    scene.meshing.mode = diffusor::scene::MeshingMode::Uniform;
+    scene.camera.width = 24;
+    scene.camera.height = 24;
+    let options = direct(8, Samples::new(2).unwrap());
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                pipeline::solve(&scene, |_| true)
+                    .unwrap()
+                    .render_with(&scene, &options)
+                    .unwrap()
+                    .image
+                    .pixels
+            })
+    };
+    let (one, two) = (on(1), on(2));
+    assert!(one.iter().any(|p| *p != Vec3::ZERO));
+    assert!(crate::support::bits(&one) == crate::support::bits(&two));
+}
+
+/// The furnace with an open-bottomed block resting on the floor, meshed so
+/// that floor elements straddle the block's base: the floor vertices under
+/// the block are hidden (they receive nothing), so the rasterized view's
+/// interpolation darkens the floor in a band around the base, but the view
+/// with per-pixel direct light fills their indirect light from their visible
+/// neighbours, so every floor pixel is as right as the floor's visible
+/// vertices.
+///
+/// Tolerance: a floor pixel shows Le + ρ(D + Σ w_v I_v)/π with weights
+/// w_v ≥ 0 summing to 1 over the floor's visible vertices (hidden ones filled
+/// from visible ones) and D the exact πLe up to the sampled visible fraction
+/// of the walls the block hides. So its relative error is at most
+/// ρ·(ε + 2δ): ε the solution's largest relative error at a visible floor
+/// vertex (measured here), δ = 1 % for the visible fraction sampled with
+/// 1024 shadow rays at the pixel and 64 at the vertex.
+#[test]
+fn a_block_resting_in_the_furnace_leaves_no_dark_band_around_its_base() {
+    let rho = 0.5f32;
+    let scene = scene(&format!(
+        r#"(
+        materials: {{ "wall": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
+        objects: [
+            (name: "floor", material: "wall", shape: Quad([(0, 0, 0), (0, 0, 1), (1, 0, 1), (1, 0, 0)])),
+            (name: "ceiling", material: "wall", shape: Quad([(0, 1, 0), (1, 1, 0), (1, 1, 1), (0, 1, 1)])),
+            (name: "wall x0", material: "wall", shape: Quad([(0, 0, 0), (0, 1, 0), (0, 1, 1), (0, 0, 1)])),
+            (name: "wall x1", material: "wall", shape: Quad([(1, 0, 0), (1, 0, 1), (1, 1, 1), (1, 1, 0)])),
+            (name: "wall z0", material: "wall", shape: Quad([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)])),
+            (name: "wall z1", material: "wall", shape: Quad([(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)])),
+            (name: "top", material: "wall", shape: Quad([(0.3, 0.4, 0.3), (0.3, 0.4, 0.6), (0.6, 0.4, 0.6), (0.6, 0.4, 0.3)])),
+            (name: "front", material: "wall", shape: Quad([(0.3, 0, 0.3), (0.3, 0.4, 0.3), (0.6, 0.4, 0.3), (0.6, 0, 0.3)])),
+            (name: "back", material: "wall", shape: Quad([(0.6, 0, 0.6), (0.6, 0.4, 0.6), (0.3, 0.4, 0.6), (0.3, 0, 0.6)])),
+            (name: "left", material: "wall", shape: Quad([(0.3, 0, 0.6), (0.3, 0.4, 0.6), (0.3, 0.4, 0.3), (0.3, 0, 0.3)])),
+            (name: "right", material: "wall", shape: Quad([(0.6, 0, 0.3), (0.6, 0.4, 0.3), (0.6, 0.4, 0.6), (0.6, 0, 0.6)])),
+        ],
+        camera: (eye: (0.5, 0.95, 0.05), target: (0.45, 0, 0.45), fov_y_degrees: 70, width: 32, height: 32),
+        mesh: (element_size: 0.125, meshing: Uniform),
+        solver: (residual: 1e-6, max_shots: 100000),
+    )"#
+    ));
+    let expected = 1.0 / (1.0 - rho);
+    let e_star = std::f32::consts::PI * expected;
+    let solved = pipeline::solve(&scene, |_| true).unwrap();
+    let (mesh, caster) = (&solved.mesh, &solved.caster);
+    let floor = mesh
+        .patches
+        .iter()
+        .position(|p| scene.objects[p.object as usize].name == "floor")
+        .unwrap() as u32;
+    let hidden = diffusor::solve::hidden::hidden_vertices(mesh, caster);
+    let on_floor = |v: usize| mesh.pieces[mesh.vertices[v].piece as usize].patch == floor;
+    assert!(
+        (0..hidden.len()).any(|v| hidden[v] && on_floor(v)),
+        "the floor under the block is hidden"
+    );
+    let epsilon = (0..mesh.vertices.len())
+        .filter(|&v| on_floor(v) && !hidden[v])
+        .flat_map(|v| solved.solution.shown_irradiance(v).to_array())
+        .map(|e| (e / e_star - 1.0).abs())
+        .fold(0.0f32, f32::max);
+    // Pixels whose area (a 3 × 3 grid of rays) shows only the floor.
+    let camera = &scene.camera;
+    let floor_pixels: Vec<usize> = (0..(camera.width * camera.height) as usize)
+        .filter(|&p| {
+            let (x, y) = (
+                (p % camera.width as usize) as f32,
+                (p / camera.width as usize) as f32,
+            );
+            (0..9).all(|k| {
+                let (u, w) = (0.1 + 0.4 * (k % 3) as f32, 0.1 + 0.4 * (k / 3) as f32);
+                let dir = camera.ray_direction(x + u, y + w);
+                caster
+                    .closest_hit(camera.eye, dir, 0.0, f32::INFINITY)
+                    .is_some_and(|h| h.patch == floor)
+            })
+        })
+        .collect();
+    let worst = |image: &RadianceImage| {
+        floor_pixels
+            .iter()
+            .flat_map(|&p| image.pixels[p].to_array())
+            .map(|c| (c - expected).abs() / expected)
+            .fold(0.0f32, f32::max)
+    };
+    let samples = Samples::new(2).unwrap();
+    let raster = solved
+        .render_with(
+            &scene,
+            &RenderOptions {
+                samples,
+                ..RenderOptions::default()
+            },
+        )
+        .unwrap()
+        .image;
+    let shaded = pipeline::solve(&scene, |_| true)
+        .unwrap()
+        .render_with(&scene, &direct(1024, samples))
+        .unwrap()
+        .image;
+    let tolerance = rho * (epsilon + 2.0 * 0.01);
+    assert!(
+        floor_pixels.len() > 200,
+        "{} floor pixels",
+        floor_pixels.len()
+    );
+    assert!(
+        worst(&raster) > 2.0 * tolerance,
+        "the raster shows no band: {}",
+        worst(&raster)
+    );
+    assert!(
+        worst(&shaded) <= tolerance,
+        "worst floor pixel off by {:.3} %, against {:.3} % (ε = {:.3} %)",
+        100.0 * worst(&shaded),
+        100.0 * tolerance,
+        100.0 * epsilon
+    );
+}

@@ -1,0 +1,71 @@
+//! `diffusor render --pixel-direct N`: the view with the direct light at every
+//! pixel sample, its note in the report, and the flags it refuses.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn dir(name: &str) -> PathBuf {
+    // One subfolder per test: tests run in parallel.
+    let d = std::env::temp_dir()
+        .join(format!("diffusor-pixel-direct-cli-{}", std::process::id()))
+        .join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn render(d: &Path, extra: &[&str]) -> Output {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron");
+    Command::new(env!("CARGO_BIN_EXE_diffusor"))
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(d.join("out.png"))
+        .args(["--width", "16", "--height", "16", "--element-size", "0.2"])
+        .args(["--meshing", "uniform", "-q"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_view_with_direct_light_per_pixel_is_written_and_says_so_in_the_report() {
+    let d = dir("written");
+    let report = d.join("report.json");
+    let out = render(
+        &d,
+        &["--pixel-direct", "8", "--report", report.to_str().unwrap()],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let png = image::open(d.join("out.png")).unwrap().to_rgb8();
+    assert_eq!(png.dimensions(), (16, 16));
+    assert!(png.pixels().any(|p| p.0 != [0, 0, 0]), "a lit image");
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let notes = json["notes"].as_array().unwrap();
+    assert!(
+        notes.iter().any(|n| n
+            .as_str()
+            .unwrap()
+            .contains("direct light at every pixel sample (8 shadow rays")),
+        "{notes:?}"
+    );
+}
+
+#[test]
+fn a_view_with_direct_light_per_pixel_refuses_no_rays_the_gathers_and_false_colour() {
+    let d = dir("refused");
+    let zero = render(&d, &["--pixel-direct", "0"]);
+    assert_eq!(zero.status.code(), Some(2), "usage error");
+    for other in [["--gather", "16"], ["--pixel-gather", "16"]] {
+        let both = render(&d, &[&["--pixel-direct", "8"][..], &other[..]].concat());
+        assert_eq!(both.status.code(), Some(2), "usage error with {other:?}");
+    }
+    let false_colour = render(&d, &["--pixel-direct", "8", "--false-color", "illuminance"]);
+    assert!(!false_colour.status.success());
+    let err = String::from_utf8_lossy(&false_colour.stderr);
+    assert!(err.contains("does not take --pixel-direct"), "{err}");
+    assert!(!d.join("out.png").exists(), "nothing written");
+}
