@@ -89,6 +89,9 @@ def parse_ron(path):
         body = cm.group(1)
         for key in ("eye", "target", "up"):
             v = re.search(key + r":\s*\(([^)]*)\)", body)
+            if v is None and key == "up":
+                cam[key] = (0.0, 1.0, 0.0)      # the scene format's default
+                continue
             cam[key] = tuple(float(c) for c in v.group(1).split(","))
         for key in ("fov_y_degrees", "width", "height"):
             v = re.search(key + r":\s*([0-9.eE+-]+)", body)
