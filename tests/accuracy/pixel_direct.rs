@@ -5,18 +5,13 @@
 //! on a plane meshed far too coarsely for its curve, pixel by pixel against
 //! the rasterized view of a fine mesh.
 
-use crate::support::scene;
+use crate::support::{self, scene};
 use diffusor::pipeline::{self, RenderOptions};
 use diffusor::view::{RadianceImage, Samples};
 use glam::Vec3;
 
 fn render(text: &str, options: &RenderOptions) -> RadianceImage {
-    let scene = scene(text);
-    pipeline::solve(&scene, |_| true)
-        .unwrap()
-        .render_with(&scene, options)
-        .unwrap()
-        .image
+    support::rendered_image(&scene(text), options)
 }
 
 fn direct(rays: u32, samples: Samples) -> RenderOptions {
@@ -38,24 +33,12 @@ fn direct(rays: u32, samples: Samples) -> RenderOptions {
 #[test]
 fn the_furnace_seen_from_inside_is_le_over_one_minus_rho_at_every_pixel() {
     let rho = 0.5f32;
-    let text = format!(
-        r#"(
-        materials: {{ "wall": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
-        objects: [ (name: "box", shape: Box(min: (0, 0, 0), max: (1, 1, 1), inward: true), material: "wall") ],
-        camera: (eye: (0.5, 0.5, 0.05), target: (0.5, 0.5, 1.0), fov_y_degrees: 90, width: 24, height: 24),
-        mesh: (element_size: 0.125, meshing: Uniform),
-        solver: (residual: 1e-6, max_shots: 100000),
-    )"#
+    let image = support::rendered_image(
+        &support::emitting_box(rho),
+        &direct(4, Samples::new(2).unwrap()),
     );
-    let image = render(&text, &direct(4, Samples::new(2).unwrap()));
-    let expected = 1.0 / (1.0 - rho);
     assert_eq!(image.pixels.len(), 24 * 24);
-    let worst = image
-        .pixels
-        .iter()
-        .flat_map(|p| p.to_array())
-        .map(|c| (c - expected).abs() / expected)
-        .fold(0.0f32, f32::max);
+    let worst = support::worst_pixel(&image.pixels, 1.0 / (1.0 - rho));
     assert!(worst < 0.005, "worst pixel off by {:.4} %", 100.0 * worst);
 }
 
@@ -126,29 +109,13 @@ fn a_point_lights_pool_on_a_coarse_mesh_matches_the_fine_rasterized_view() {
 /// The view is the same bit for bit on one thread and on two.
 #[test]
 fn the_view_with_direct_light_per_pixel_does_not_depend_on_the_thread_count() {
-    let mut scene = crate::support::scene_file("scenes/cornell-box.ron");
-    scene.element_size = 0.1;
-    scene.meshing.mode = diffusor::scene::MeshingMode::Uniform;
-    scene.camera.width = 24;
-    scene.camera.height = 24;
     let options = direct(8, Samples::new(2).unwrap());
-    let on = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                pipeline::solve(&scene, |_| true)
-                    .unwrap()
-                    .render_with(&scene, &options)
-                    .unwrap()
-                    .image
-                    .pixels
-            })
-    };
-    let (one, two) = (on(1), on(2));
+    let (one, two) = (
+        support::cornell_view_on(1, &options),
+        support::cornell_view_on(2, &options),
+    );
     assert!(one.iter().any(|p| *p != Vec3::ZERO));
-    assert!(crate::support::bits(&one) == crate::support::bits(&two));
+    assert!(support::bits(&one) == support::bits(&two));
 }
 
 /// The furnace with an open-bottomed block resting on the floor, meshed so
@@ -228,11 +195,7 @@ fn a_block_resting_in_the_furnace_leaves_no_dark_band_around_its_base() {
         })
         .collect();
     let worst = |image: &RadianceImage| {
-        floor_pixels
-            .iter()
-            .flat_map(|&p| image.pixels[p].to_array())
-            .map(|c| (c - expected).abs() / expected)
-            .fold(0.0f32, f32::max)
+        support::worst_pixel(floor_pixels.iter().map(|&p| &image.pixels[p]), expected)
     };
     let samples = Samples::new(2).unwrap();
     let raster = solved

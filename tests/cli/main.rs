@@ -20,6 +20,7 @@ mod obj_input;
 mod photometric_units;
 mod pixel_direct_cli;
 mod pixel_gather_cli;
+mod pixel_view_cli;
 mod probe_cli;
 mod scene_format_doc;
 mod sky_cli;

@@ -1,30 +1,11 @@
 //! `diffusor render --pixel-direct N`: the view with the direct light at every
 //! pixel sample, its note in the report, and the flags it refuses.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use crate::pixel_view_cli::render_small_cornell as render;
+use std::path::PathBuf;
 
 fn dir(name: &str) -> PathBuf {
-    // One subfolder per test: tests run in parallel.
-    let d = std::env::temp_dir()
-        .join(format!("diffusor-pixel-direct-cli-{}", std::process::id()))
-        .join(name);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn render(d: &Path, extra: &[&str]) -> Output {
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron");
-    Command::new(env!("CARGO_BIN_EXE_diffusor"))
-        .arg("render")
-        .arg(&scene)
-        .arg("-o")
-        .arg(d.join("out.png"))
-        .args(["--width", "16", "--height", "16", "--element-size", "0.2"])
-        .args(["--meshing", "uniform", "-q"])
-        .args(extra)
-        .output()
-        .unwrap()
+    crate::support::test_dir("pixel-direct-cli", name)
 }
 
 #[test]

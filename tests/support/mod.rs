@@ -75,3 +75,65 @@ pub fn bits(v: &[Vec3]) -> Vec<u32> {
         .flat_map(|e| e.to_array().map(f32::to_bits))
         .collect()
 }
+
+/// The radiance image of `scene`'s view, solved and rendered with `options`.
+pub fn rendered_image(
+    scene: &Scene,
+    options: &diffusor::pipeline::RenderOptions,
+) -> diffusor::view::RadianceImage {
+    diffusor::pipeline::solve(scene, |_| true)
+        .unwrap()
+        .render_with(scene, options)
+        .unwrap()
+        .image
+}
+
+/// A closed unit box, meshed in 0.125 m elements, whose faces all emit
+/// Le = 1 and reflect ρ, seen from inside in a 24 × 24 view: every pixel
+/// shows Le/(1 − ρ).
+pub fn emitting_box(rho: f32) -> Scene {
+    scene(&format!(
+        r#"(
+        materials: {{ "wall": (reflectance: ({rho}, {rho}, {rho}), emission: (1, 1, 1)) }},
+        objects: [ (name: "box", shape: Box(min: (0, 0, 0), max: (1, 1, 1), inward: true), material: "wall") ],
+        camera: (eye: (0.5, 0.5, 0.05), target: (0.5, 0.5, 1.0), fov_y_degrees: 90, width: 24, height: 24),
+        mesh: (element_size: 0.125, meshing: Uniform),
+        solver: (residual: 1e-6, max_shots: 100000),
+    )"#
+    ))
+}
+
+/// The largest relative deviation from `expected` of any channel of any of
+/// `pixels`.
+pub fn worst_pixel<'a>(pixels: impl IntoIterator<Item = &'a Vec3>, expected: f32) -> f32 {
+    pixels
+        .into_iter()
+        .flat_map(|p| p.to_array())
+        .map(|c| (c - expected).abs() / expected)
+        .fold(0.0f32, f32::max)
+}
+
+/// The pixels of the Cornell box's view (0.1 m uniform mesh, 24 × 24)
+/// solved and rendered with `options` on a pool of `threads` threads.
+pub fn cornell_view_on(threads: usize, options: &diffusor::pipeline::RenderOptions) -> Vec<Vec3> {
+    let mut scene = scene_file("scenes/cornell-box.ron");
+    scene.element_size = 0.1;
+    scene.meshing.mode = diffusor::scene::MeshingMode::Uniform;
+    scene.camera.width = 24;
+    scene.camera.height = 24;
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| rendered_image(&scene, options).pixels)
+}
+
+/// A fresh folder for one CLI test (tests run in parallel): `group/name`
+/// under the system's temporary folder, per process.
+pub fn test_dir(group: &str, name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir()
+        .join(format!("diffusor-{group}-{}", std::process::id()))
+        .join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
