@@ -10,28 +10,10 @@ fn dir(name: &str) -> PathBuf {
 
 #[test]
 fn a_view_with_direct_light_per_pixel_is_written_and_says_so_in_the_report() {
-    let d = dir("written");
-    let report = d.join("report.json");
-    let out = render(
-        &d,
-        &["--pixel-direct", "8", "--report", report.to_str().unwrap()],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let png = image::open(d.join("out.png")).unwrap().to_rgb8();
-    assert_eq!(png.dimensions(), (16, 16));
-    assert!(png.pixels().any(|p| p.0 != [0, 0, 0]), "a lit image");
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
-    let notes = json["notes"].as_array().unwrap();
-    assert!(
-        notes.iter().any(|n| n
-            .as_str()
-            .unwrap()
-            .contains("direct light at every pixel sample (8 shadow rays")),
-        "{notes:?}"
+    crate::pixel_view_cli::assert_rendered_with_note(
+        &dir("written"),
+        &["--pixel-direct", "8"],
+        "direct light at every pixel sample (8 shadow rays",
     );
 }
 

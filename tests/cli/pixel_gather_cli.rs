@@ -10,28 +10,10 @@ fn dir(name: &str) -> PathBuf {
 
 #[test]
 fn a_gathered_view_is_written_and_says_so_in_the_report() {
-    let d = dir("written");
-    let report = d.join("report.json");
-    let out = render(
-        &d,
-        &["--pixel-gather", "16", "--report", report.to_str().unwrap()],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let png = image::open(d.join("out.png")).unwrap().to_rgb8();
-    assert_eq!(png.dimensions(), (16, 16));
-    assert!(png.pixels().any(|p| p.0 != [0, 0, 0]), "a lit image");
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
-    let notes = json["notes"].as_array().unwrap();
-    assert!(
-        notes.iter().any(|n| n
-            .as_str()
-            .unwrap()
-            .contains("final gather at every pixel sample (16 indirect")),
-        "{notes:?}"
+    crate::pixel_view_cli::assert_rendered_with_note(
+        &dir("written"),
+        &["--pixel-gather", "16"],
+        "final gather at every pixel sample (16 indirect",
     );
 }
 

@@ -18,3 +18,27 @@ pub fn render_small_cornell(dir: &Path, extra: &[&str]) -> std::process::Output 
         .output()
         .unwrap()
 }
+
+/// Renders with `flags` and a report into `dir`, and checks that a lit
+/// 16 × 16 PNG was written and that the report's notes hold `note`.
+pub fn assert_rendered_with_note(dir: &Path, flags: &[&str], note: &str) {
+    let report = dir.join("report.json");
+    let out = render_small_cornell(
+        dir,
+        &[flags, &["--report", report.to_str().unwrap()]].concat(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let png = image::open(dir.join("out.png")).unwrap().to_rgb8();
+    assert_eq!(png.dimensions(), (16, 16));
+    assert!(png.pixels().any(|p| p.0 != [0, 0, 0]), "a lit image");
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let notes = json["notes"].as_array().unwrap();
+    assert!(
+        notes.iter().any(|n| n.as_str().unwrap().contains(note)),
+        "{notes:?}"
+    );
+}
