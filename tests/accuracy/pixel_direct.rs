@@ -10,10 +10,6 @@ use diffusor::pipeline::{self, RenderOptions};
 use diffusor::view::{RadianceImage, Samples};
 use glam::Vec3;
 
-fn render(text: &str, options: &RenderOptions) -> RadianceImage {
-    support::rendered_image(&scene(text), options)
-}
-
 fn direct(rays: u32, samples: Samples) -> RenderOptions {
     RenderOptions {
         samples,
@@ -48,39 +44,23 @@ fn the_furnace_seen_from_inside_is_le_over_one_minus_rho_at_every_pixel() {
 /// mesh, where the rasterized view of its own coarse mesh is far off (the
 /// check that the direct light is not interpolated).
 ///
-/// Tolerance per pixel, as `pixel_gather`'s pool test derives it: the fine
-/// raster's interpolation error ½·M·R² (R = d/√2, M = 3ρI/(πh⁴) the largest
-/// second derivative of L on the plane) plus 1e-5 of the peak. The point
+/// Tolerance per pixel: the fine raster's interpolation error ½·M·R²
+/// (R = d/√2, M = 3ρI/(πh⁴) the largest second derivative of L on the
+/// plane) plus 1e-5 of the peak (`support::pool_peak_and_raster_bound`). The point
 /// light's direct irradiance is exact at vertices and pixels alike, so the
 /// coarse mesh's indirect part, E − D, is zero to rounding.
 #[test]
 fn a_point_lights_pool_on_a_coarse_mesh_matches_the_fine_rasterized_view() {
-    let (i, h, d, rho) = (2.0f32, 1.0f32, 0.02f32, 0.5f32);
-    let text = |size: f32| {
-        format!(
-            r#"(
-        materials: {{ "grey": (reflectance: ({rho}, {rho}, {rho})) }},
-        objects: [
-            (name: "floor", material: "grey",
-             shape: Quad([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)])),
-        ],
-        lights: [Point(position: (0.25, {h}, -0.15), intensity: ({i}, {i}, {i}))],
-        camera: (eye: (0.05, 1.5, 0.02), target: (0, 0, 0), fov_y_degrees: 40, width: 40, height: 30),
-        mesh: (element_size: {size}, meshing: Uniform),
-        solver: (residual: 1e-6),
-    )"#
-        )
-    };
+    let d = 0.02f32;
     let one = RenderOptions {
         samples: Samples::ONE,
         ..RenderOptions::default()
     };
-    let fine = render(&text(d), &one);
-    let coarse = render(&text(0.5), &one);
-    let shaded = render(&text(0.5), &direct(1, Samples::ONE));
-    let peak = rho * i / (std::f32::consts::PI * h * h);
-    let m = 3.0 * rho * i / (std::f32::consts::PI * h.powi(4));
-    let tolerance = 0.5 * m * (d * d / 2.0) + 1e-5 * peak;
+    let fine = support::rendered_image(&support::point_light_pool(d), &one);
+    let coarse_scene = support::point_light_pool(0.5);
+    let coarse = support::rendered_image(&coarse_scene, &one);
+    let shaded = support::rendered_image(&coarse_scene, &direct(1, Samples::ONE));
+    let (peak, tolerance) = support::pool_peak_and_raster_bound(d);
     let worst = |image: &RadianceImage| {
         fine.pixels
             .iter()
@@ -197,22 +177,28 @@ fn a_block_resting_in_the_furnace_leaves_no_dark_band_around_its_base() {
     let worst = |image: &RadianceImage| {
         support::worst_pixel(floor_pixels.iter().map(|&p| &image.pixels[p]), expected)
     };
+    // Both views of the one solution.
+    let view = |options: &RenderOptions| {
+        let settings = options.metering(&scene);
+        let radiance = solved.raster_radiance(&scene, &settings, options);
+        solved
+            .view(
+                &scene,
+                &settings,
+                camera,
+                &radiance,
+                options.samples,
+                options.shading(),
+            )
+            .unwrap()
+            .image
+    };
     let samples = Samples::new(2).unwrap();
-    let raster = solved
-        .render_with(
-            &scene,
-            &RenderOptions {
-                samples,
-                ..RenderOptions::default()
-            },
-        )
-        .unwrap()
-        .image;
-    let shaded = pipeline::solve(&scene, |_| true)
-        .unwrap()
-        .render_with(&scene, &direct(1024, samples))
-        .unwrap()
-        .image;
+    let raster = view(&RenderOptions {
+        samples,
+        ..RenderOptions::default()
+    });
+    let shaded = view(&direct(1024, samples));
     let tolerance = rho * (epsilon + 2.0 * 0.01);
     assert!(
         floor_pixels.len() > 200,

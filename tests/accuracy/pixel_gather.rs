@@ -4,15 +4,11 @@
 //! rasterized view of a fine mesh (whose projection is written independently
 //! of the camera rays the gather casts).
 
-use crate::support::{self, scene};
+use crate::support;
 use diffusor::pipeline::RenderOptions;
 use diffusor::scene::GatherSettings;
-use diffusor::view::{RadianceImage, Samples};
+use diffusor::view::Samples;
 use glam::Vec3;
-
-fn render(text: &str, options: &RenderOptions) -> RadianceImage {
-    support::rendered_image(&scene(text), options)
-}
 
 fn gathered(rays: u32, samples: Samples) -> RenderOptions {
     RenderOptions {
@@ -50,36 +46,22 @@ fn the_furnace_seen_from_inside_is_le_over_one_minus_rho_at_every_pixel() {
 /// right triangle with legs d, at most ½·M·R² with R = d/√2 its circumradius
 /// and M the largest second derivative of L on the plane, 3ρI/(πh⁴) (under the
 /// light, where E = I·h/(h² + r²)^{3/2} curves most); plus 1e-5 of the peak
-/// for f32 and the receivers' lift and inset. The light stands off the view's
+/// for f32 and the receivers' lift and inset (`support::pool_peak_and_raster_bound`). The light stands off the view's
 /// centre, so a view flipped, mirrored or shifted by a pixel is off by far
 /// more than that.
 #[test]
 fn a_point_lights_pool_matches_the_rasterized_closed_form_pixel_by_pixel() {
-    let (i, h, d, rho) = (2.0f32, 1.0f32, 0.02f32, 0.5f32);
-    let text = format!(
-        r#"(
-        materials: {{ "grey": (reflectance: ({rho}, {rho}, {rho})) }},
-        objects: [
-            (name: "floor", material: "grey",
-             shape: Quad([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)])),
-        ],
-        lights: [Point(position: (0.25, {h}, -0.15), intensity: ({i}, {i}, {i}))],
-        camera: (eye: (0.05, 1.5, 0.02), target: (0, 0, 0), fov_y_degrees: 40, width: 40, height: 30),
-        mesh: (element_size: {d}, meshing: Uniform),
-        solver: (residual: 1e-6),
-    )"#
-    );
-    let raster = render(
-        &text,
+    let d = 0.02f32;
+    let scene = support::point_light_pool(d);
+    let raster = support::rendered_image(
+        &scene,
         &RenderOptions {
             samples: Samples::ONE,
             ..RenderOptions::default()
         },
     );
-    let gathered = render(&text, &gathered(16, Samples::ONE));
-    let peak = rho * i / (std::f32::consts::PI * h * h);
-    let m = 3.0 * rho * i / (std::f32::consts::PI * h.powi(4));
-    let tolerance = 0.5 * m * (d * d / 2.0) + 1e-5 * peak;
+    let gathered = support::rendered_image(&scene, &gathered(16, Samples::ONE));
+    let (peak, tolerance) = support::pool_peak_and_raster_bound(d);
     let mut worst = 0.0f32;
     let mut brightest = 0.0f32;
     for (r, g) in raster.pixels.iter().zip(&gathered.pixels) {

@@ -137,3 +137,41 @@ pub fn test_dir(group: &str, name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// A point light of intensity I = 2 (W·sr⁻¹ per channel) at height h = 1 m
+/// over a grey plane (ρ = 0.5, alone: no indirect light), meshed uniformly
+/// at `element_size`, seen off-centre in a 40 × 30 view.
+pub fn point_light_pool(element_size: f32) -> Scene {
+    let (i, h, rho) = (POOL_INTENSITY, POOL_HEIGHT, POOL_RHO);
+    scene(&format!(
+        r#"(
+        materials: {{ "grey": (reflectance: ({rho}, {rho}, {rho})) }},
+        objects: [
+            (name: "floor", material: "grey",
+             shape: Quad([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)])),
+        ],
+        lights: [Point(position: (0.25, {h}, -0.15), intensity: ({i}, {i}, {i}))],
+        camera: (eye: (0.05, 1.5, 0.02), target: (0, 0, 0), fov_y_degrees: 40, width: 40, height: 30),
+        mesh: (element_size: {element_size}, meshing: Uniform),
+        solver: (residual: 1e-6),
+    )"#
+    ))
+}
+
+/// [`point_light_pool`]'s intensity, height and reflectance.
+pub const POOL_INTENSITY: f32 = 2.0;
+pub const POOL_HEIGHT: f32 = 1.0;
+pub const POOL_RHO: f32 = 0.5;
+
+/// For [`point_light_pool`]: its peak radiance ρI/(πh²), and the largest
+/// error of its rasterized view on a mesh of size `d`: the linear
+/// interpolation of L over a right triangle with legs d, at most ½·M·R² with
+/// R = d/√2 the circumradius and M = 3ρI/(πh⁴) the largest second derivative
+/// of L on the plane (under the light, where E = I·h/(h² + r²)^{3/2} curves
+/// most), plus 1e-5 of the peak for f32 and the receivers' lift and inset.
+pub fn pool_peak_and_raster_bound(d: f32) -> (f32, f32) {
+    let (i, h, rho) = (POOL_INTENSITY, POOL_HEIGHT, POOL_RHO);
+    let peak = rho * i / (std::f32::consts::PI * h * h);
+    let m = 3.0 * rho * i / (std::f32::consts::PI * h.powi(4));
+    (peak, 0.5 * m * (d * d / 2.0) + 1e-5 * peak)
+}
