@@ -45,10 +45,11 @@ pub struct RenderArgs {
     #[arg(long, value_name = "RAYS", conflicts_with = "gather",
           value_parser = clap::value_parser!(u32).range(1..))]
     pub pixel_gather: Option<u32>,
-    /// Shade every pixel with the direct light computed where each of its
-    /// --samples lands (this many shadow rays per emitter per pixel, spread
-    /// over the samples) and the indirect light interpolated from the
-    /// solution: sharp shadows from a coarse mesh for a few rays per pixel.
+    /// Shade every pixel with the direct light computed in it (this many
+    /// shadow rays per emitter per pixel, from the mean point of its
+    /// --samples on each surface they meet) and the indirect light
+    /// interpolated from the solution: sharp shadows from a coarse mesh for
+    /// a few rays per pixel.
     /// The diffusors are measured as without it.
     #[arg(long, value_name = "RAYS", conflicts_with_all = ["gather", "pixel_gather"],
           value_parser = clap::value_parser!(u32).range(1..))]
@@ -186,7 +187,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     }
     if let Some(rays) = options.pixel_direct {
         notes.push(format!(
-            "view: direct light at every pixel sample ({rays} shadow rays per emitter per pixel, over {} × {} samples), indirect light interpolated from the solution",
+            "view: direct light in every pixel ({rays} shadow rays per emitter per pixel, from its {} × {} samples' mean point on each surface), indirect light interpolated from the solution",
             args.samples, args.samples
         ));
     }

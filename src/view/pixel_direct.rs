@@ -1,5 +1,5 @@
-//! A view with the direct light computed at every pixel sample and the
-//! indirect light interpolated from the solution (`render --pixel-direct N`).
+//! A view with the direct light computed in every pixel and the indirect
+//! light interpolated from the solution (`render --pixel-direct N`).
 //!
 //! What makes a rasterized radiosity view wrong is mostly the direct light:
 //! shadows and penumbrae change faster than any affordable mesh, while the
@@ -7,8 +7,9 @@
 //! irradiance is split, E = D + I, with D the direct irradiance from the
 //! emitters and point lights, estimated at the vertex by
 //! [`FinalGather::direct_irradiance_at`], and I = E − D the rest. Every pixel
-//! sample's surface point is found by a camera ray, and its radiance is
-//! L = Le + ρ·(D(x) + I(x))/π with D(x) the same estimator at the point
+//! sample's surface point is found by a camera ray; the samples on one piece
+//! are shaded once, at their mean point x, with radiance
+//! L = Le + ρ·(D(x) + I(x))/π, D(x) the same estimator at the point
 //! (Lambert's exact unoccluded factor times a visible fraction from
 //! stratified shadow rays: exact wherever the light is wholly seen or wholly
 //! hidden) and I(x) the mesh's interpolation of the vertices' I.
@@ -26,15 +27,17 @@
 //! - E is clamped at zero per channel: where a penumbra vertex's D reads
 //!   above the solver's (both are sampled), I can be negative.
 //! - A sample that meets the back of a one-sided face, or nothing, is 0, as
-//!   in the rasterized view; samples are keyed by pixel and sample, vertices
-//!   by their index, so the image does not depend on the thread count.
+//!   in the rasterized view; a pixel is the coverage-weighted mean of its
+//!   pieces' radiance, so silhouettes keep the samples' 1/N² coverage.
+//! - Shading points are keyed by pixel and first sample, vertices by their
+//!   index, so the image does not depend on the thread count.
 //!
-//! The cost is a camera ray and the direct rays per sample, against a
-//! hemisphere of gather rays for [`super::pixel_gather`]: the direct light is
-//! the part of the image that needs per-pixel work, and it is a few shadow
-//! rays per pixel.
+//! The cost is a camera ray per sample and the direct rays per pixel and
+//! piece, against a hemisphere of gather rays per sample for
+//! [`super::pixel_gather`]: the direct light is the part of the image that
+//! needs per-pixel work, and it is a few shadow rays per pixel.
 
-use super::pixel_gather::shade_samples;
+use super::pixel_gather::PIXEL_KEY_BASE;
 use super::raster::Samples;
 use crate::camera::Camera;
 use crate::final_gather::FinalGather;
@@ -85,8 +88,18 @@ pub fn vertex_indirect(
 
 /// Radiance (W·sr⁻¹·m⁻², RGB) of every pixel of `camera`'s view, row-major
 /// from the top row, each the mean of its N × N samples, with the direct
-/// light from `rays_per_pixel` shadow rays per emitter per pixel (spread over
-/// the samples, at least one each) and the indirect light from `solution`.
+/// light from `rays_per_pixel` shadow rays per emitter per pixel and the
+/// indirect light from `solution`.
+///
+/// A pixel's samples only find what it covers: each casts a camera ray, and
+/// the samples that meet the front of one piece are shaded once, at their
+/// mean point, with the pixel's rays in proportion to their share (at least
+/// one), weighted by that share. Within a pixel the direct light varies
+/// smoothly (a penumbra is many pixels wide) and the interpolated indirect
+/// light is linear across an element, so one shading point per piece loses
+/// nothing the samples resolved, while a silhouette's coverage is kept to
+/// 1/N². Shading every sample instead cost 16× the surface evaluations at
+/// 4 × 4 samples for the same image (docs/performance.md).
 pub fn direct_pixels(
     camera: &Camera,
     mesh: &Mesh,
@@ -97,28 +110,64 @@ pub fn direct_pixels(
     seed: u64,
 ) -> Vec<Vec3> {
     let indirect = vertex_indirect(mesh, caster, solution, seed);
-    let n2 = samples.per_axis() * samples.per_axis();
-    let gather = FinalGather::new(
-        mesh,
-        caster,
-        solution,
-        GatherSettings {
-            direct_samples: rays_per_pixel.div_ceil(n2).max(1),
-            indirect_samples: 0,
-        },
-        seed,
-    );
-    shade_samples(camera, samples, |dir, key| {
-        let Some(hit) = caster.closest_hit(camera.eye, dir, 0.0, f32::INFINITY) else {
-            return Vec3::ZERO;
-        };
-        if !hit.front {
-            return Vec3::ZERO;
-        }
-        let piece = &mesh.pieces[hit.piece as usize];
-        let origin = mesh.evaluation_point(hit.piece, hit.point);
-        let e = gather.direct_irradiance_at(origin, piece.normal, hit.patch, key)
-            + mesh.value_at(hit.piece, hit.point, |v| indirect[v as usize]);
-        mesh.patches[hit.patch as usize].radiance(e.max(Vec3::ZERO))
-    })
+    let n = samples.per_axis();
+    let n2 = n * n;
+    let gathers: Vec<FinalGather> = (1..=n2)
+        .map(|covered| {
+            let rays =
+                (u64::from(rays_per_pixel.max(1)) * u64::from(covered)).div_ceil(u64::from(n2));
+            FinalGather::new(
+                mesh,
+                caster,
+                solution,
+                GatherSettings {
+                    direct_samples: rays.max(1) as u32,
+                    indirect_samples: 0,
+                },
+                seed,
+            )
+        })
+        .collect();
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    (0..w * h)
+        .into_par_iter()
+        .map(|p| {
+            let (x, y) = ((p % w) as f64, (p / w) as f64);
+            // (piece, samples, sum of their hit points, first sample's index):
+            // a pixel meets few pieces, so a short list searched in order.
+            let mut groups: Vec<(u32, u32, Vec3, u32)> = Vec::new();
+            for j in 0..n {
+                for i in 0..n {
+                    let offset = samples.offset(i, j);
+                    let dir = camera.ray_direction((x + offset.x) as f32, (y + offset.y) as f32);
+                    let Some(hit) = caster.closest_hit(camera.eye, dir, 0.0, f32::INFINITY) else {
+                        continue;
+                    };
+                    if !hit.front {
+                        continue;
+                    }
+                    match groups.iter_mut().find(|g| g.0 == hit.piece) {
+                        Some(g) => {
+                            g.1 += 1;
+                            g.2 += hit.point;
+                        }
+                        None => groups.push((hit.piece, 1, hit.point, j * n + i)),
+                    }
+                }
+            }
+            let mut sum = Vec3::ZERO;
+            for (piece_index, covered, point_sum, first) in groups {
+                let piece = &mesh.pieces[piece_index as usize];
+                let point = point_sum / covered as f32;
+                let key = PIXEL_KEY_BASE + (p as u64) * u64::from(n2) + u64::from(first);
+                let origin = mesh.evaluation_point(piece_index, point);
+                let gather = &gathers[covered as usize - 1];
+                let e = gather.direct_irradiance_at(origin, piece.normal, piece.patch, key)
+                    + mesh.value_at(piece_index, point, |v| indirect[v as usize]);
+                sum +=
+                    covered as f32 * mesh.patches[piece.patch as usize].radiance(e.max(Vec3::ZERO));
+            }
+            sum / n2 as f32
+        })
+        .collect()
 }

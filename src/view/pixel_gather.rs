@@ -34,7 +34,7 @@ use rayon::prelude::*;
 
 /// Keys of pixel samples start here, clear of the vertex keys (vertex index)
 /// that a gather at every vertex uses, so the two never share samples.
-const PIXEL_KEY_BASE: u64 = 1 << 48;
+pub(super) const PIXEL_KEY_BASE: u64 = 1 << 48;
 
 /// The gather settings of one of a pixel's N × N samples, for `per_pixel`
 /// rays per pixel.

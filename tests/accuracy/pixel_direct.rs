@@ -1,4 +1,4 @@
-//! The view with the direct light at every pixel sample and the indirect
+//! The view with the direct light in every pixel and the indirect
 //! light interpolated (`render --pixel-direct`, `view::pixel_direct`) against
 //! closed forms: the furnace seen from inside (where the split E = D + I
 //! carries all of the light through both parts), and a point light's pool
@@ -217,4 +217,48 @@ fn a_block_resting_in_the_furnace_leaves_no_dark_band_around_its_base() {
         100.0 * tolerance,
         100.0 * epsilon
     );
+}
+
+/// A pixel is the coverage-weighted mean of the pieces its samples meet: an
+/// emitting, non-reflecting quad (L = Le wherever it is seen) at a slant
+/// across a 16 × 16 view of nothing, its edges crossing pixels at every
+/// fraction (a second such panel behind the eye, out of view, lights the
+/// quad for the meter). Shading once per piece must give each pixel exactly what
+/// shading every sample gives (`--pixel-gather`, which shades each sample
+/// on its own, here also Le or 0): the covered fraction of Le, to float
+/// rounding (1e-6), and edge pixels must be there (neither 0 nor Le).
+#[test]
+fn a_silhouettes_pixels_keep_their_samples_coverage() {
+    let tile = scene(
+        r#"(
+        materials: { "tile": (reflectance: (0, 0, 0), emission: (1, 1, 1)) },
+        objects: [
+            (name: "tile", shape: Quad([(-0.4, 0.6, 0), (0.7, 0.4, 0), (0.5, -0.7, 0), (-0.6, -0.3, 0)]), material: "tile"),
+            (name: "panel behind the eye", shape: Quad([(-2, -2, -3), (2, -2, -3), (2, 2, -3), (-2, 2, -3)]), material: "tile"),
+        ],
+        camera: (eye: (0.1, 0, -2), target: (0, 0, 0), fov_y_degrees: 45, width: 16, height: 16),
+        mesh: (element_size: 0.25, meshing: Uniform),
+    )"#,
+    );
+    let samples = Samples::new(4).unwrap();
+    let per_piece = support::rendered_image(&tile, &direct(4, samples));
+    let per_sample = support::rendered_image(
+        &tile,
+        &RenderOptions {
+            samples,
+            pixel_gather: Some(diffusor::scene::GatherSettings {
+                direct_samples: 16,
+                indirect_samples: 16,
+            }),
+            ..RenderOptions::default()
+        },
+    );
+    let mut edges = 0;
+    for (a, b) in per_piece.pixels.iter().zip(&per_sample.pixels) {
+        assert!((a.x - b.x).abs() < 1e-6, "{a} against {b}");
+        if a.x > 0.01 && a.x < 0.99 {
+            edges += 1;
+        }
+    }
+    assert!(edges > 8, "only {edges} pixels on the tile's edges");
 }

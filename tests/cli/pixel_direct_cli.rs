@@ -13,7 +13,7 @@ fn a_view_with_direct_light_per_pixel_is_written_and_says_so_in_the_report() {
     crate::pixel_view_cli::assert_rendered_with_note(
         &dir("written"),
         &["--pixel-direct", "8"],
-        "direct light at every pixel sample (8 shadow rays",
+        "direct light in every pixel (8 shadow rays",
     );
 }
 
