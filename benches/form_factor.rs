@@ -1,7 +1,10 @@
 //! One shot's form factors: `SourceToVertex::distribute` of the light's first
 //! shot on the Cornell box at its default element size (0.025 m), and of a
 //! reflector's (the floor, lit) with every vertex casting its own shadow rays
-//! and with the visibility of coarse nodes reused (`visibility_stride` 4).
+//! and with the visibility of coarse nodes reused (`visibility_stride` 4);
+//! the floor's shot again with the exact factor for every cell
+//! (`far_field: Exact`, against the default Gauss rule beyond 6 edges) and
+//! with every shadow ray through the BVH (no occluder lists).
 //!
 //! `cargo bench --bench form_factor`; uses the global rayon pool (set
 //! RAYON_NUM_THREADS=1 for the single-thread figure).
@@ -12,6 +15,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use diffusor::form_factor::{FormFactorEstimator, Shot, SourceToVertex};
 use diffusor::mesh::Mesh;
 use diffusor::ray_caster::RayCaster;
+use diffusor::scene::FarFieldRule;
 use glam::Vec3;
 use std::time::Duration;
 
@@ -82,6 +86,24 @@ fn reflector_shot(c: &mut Criterion) {
             b.iter(|| estimator.distribute(&shot, &mesh, &caster, &mut out))
         });
     }
+    // The default's two shortcuts, each undone alone: the exact factor for
+    // every cell (no Gauss rule far away), and every shadow ray through the
+    // BVH (no occluder lists; the same answers bit for bit).
+    let exact = SourceToVertex {
+        far_field: FarFieldRule::Exact,
+        visibility_stride: 1,
+    };
+    g.bench_function("cornell_floor_shot_exact_far_field", |b| {
+        b.iter(|| exact.distribute(&shot, &mesh, &caster, &mut out))
+    });
+    let bvh_only = RayCaster::new(&mesh).without_occluder_lists();
+    let default = SourceToVertex {
+        far_field: scene.solver.far_field,
+        visibility_stride: 1,
+    };
+    g.bench_function("cornell_floor_shot_bvh_only", |b| {
+        b.iter(|| default.distribute(&shot, &mesh, &bvh_only, &mut out))
+    });
     g.finish();
 }
 

@@ -146,6 +146,10 @@ impl<'a> FinalGather<'a> {
             let factor = (1.0 + solid_angle / (0.1 * PI)).min(16.0);
             let count = (self.settings.direct_samples.max(1) as f32 * factor).ceil() as u32;
             let side = (count as f32).sqrt().ceil() as u32;
+            // Every shadow ray runs from x to a point of the piece.
+            let occluders = self
+                .caster
+                .occluders_in_pyramid(x, &piece.corners, [own, piece.patch]);
             // Σw, Σw over visible samples, Σw² over visible and hidden samples:
             // all the visible fraction and its spread need, without a buffer.
             let (mut wsum, mut wv) = (0.0f32, 0.0f32);
@@ -169,7 +173,13 @@ impl<'a> FinalGather<'a> {
                     let dv = (1.0 - uv.x) * (piece.corners[3] - piece.corners[0])
                         + uv.x * (piece.corners[2] - piece.corners[1]);
                     let w = cos_x * cos_y / (r2 * r2) * du.cross(dv).length();
-                    let visible = !self.caster.occluded(x, y, own, piece.patch);
+                    let visible = match &occluders {
+                        Some(list) => {
+                            self.caster.count_rays(1);
+                            !self.caster.occluded_among(list, x, y)
+                        }
+                        None => !self.caster.occluded(x, y, own, piece.patch),
+                    };
                     wsum += w;
                     if visible {
                         wv += w;

@@ -66,7 +66,40 @@ pub struct RayCaster {
     /// two-sided face ([`crate::mesh::Side`]): closest hits skip it from
     /// behind, where its coincident twin faces the ray.
     twinned: Vec<bool>,
+    /// Bounding box of each triangle, BVH units, in BVH primitive order,
+    /// widened past [`EDGE_SLACK`]'s reach: for [`OccluderList`]s. Empty when
+    /// the scene has more than [`OCCLUDER_LIST_SCENE`] triangles.
+    bounds_of: Vec<(Vec3A, Vec3A)>,
     rays: AtomicU64,
+}
+
+/// Scenes of at most this many triangles answer shadow rays from
+/// [`OccluderList`]s where one applies: scanning every triangle's box for
+/// one receiver and one shooter costs less than the rays it saves (a room,
+/// a Cornell box); larger scenes take every ray through the BVH.
+pub const OCCLUDER_LIST_SCENE: usize = 256;
+
+/// The longest [`OccluderList`]: each ray tests the listed triangles' boxes
+/// against its own and the triangles whose boxes meet it; past a few dozen
+/// that costs what a BVH traversal does.
+pub const OCCLUDER_LIST_MAX: usize = 24;
+
+/// The triangles that can block a segment lying in one box (BVH primitive
+/// indices): what [`RayCaster::occluders_in_box`] found. A shot's shadow
+/// rays from one receiver to one shooter piece all lie in the box around
+/// both; in an open room most such boxes hold no occluder at all, and the
+/// rays then cost nothing.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct OccluderList {
+    ids: [u32; OCCLUDER_LIST_MAX],
+    len: usize,
+}
+
+impl OccluderList {
+    /// The listed triangles.
+    pub fn ids(&self) -> &[u32] {
+        &self.ids[..self.len]
+    }
 }
 
 impl RayCaster {
@@ -128,8 +161,31 @@ impl RayCaster {
         // Reorder the triangles into BVH order so a leaf's triangles are adjacent.
         let order: Vec<usize> = bvh.primitive_indices.iter().map(|&i| i as usize).collect();
         let piece_of: Vec<u32> = order.iter().map(|&i| piece_of[i]).collect();
+        let triangles: Vec<Triangle> = order.iter().map(|&i| tris[i]).collect();
+        // A hit counts up to EDGE_SLACK past each edge in barycentrics, so up
+        // to 2·EDGE_SLACK of the triangle's extent past its box; padding by
+        // 1e-4 of the extent (and 1e-6 of the scene) covers that and rounding.
+        let scene_pad = Vec3A::splat(1e-6 * BVH_DIAGONAL);
+        let bounds_of = if triangles.len() <= OCCLUDER_LIST_SCENE + 1 {
+            triangles
+                .iter()
+                .zip(&piece_of)
+                .map(|(t, &p)| {
+                    if p == NO_PIECE {
+                        // Never hit (zero area): never listed.
+                        return (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY));
+                    }
+                    let (lo, hi) = (t.v0.min(t.v1.min(t.v2)), t.v0.max(t.v1.max(t.v2)));
+                    let pad = Vec3A::splat(1e-4 * (hi - lo).max_element()) + scene_pad;
+                    (lo - pad, hi + pad)
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         Self {
-            triangles: order.iter().map(|&i| tris[i]).collect(),
+            triangles,
+            bounds_of,
             patch_of: piece_of
                 .iter()
                 .map(|&p| mesh.pieces.get(p as usize).map_or(NO_PIECE, |pc| pc.patch))
@@ -212,12 +268,10 @@ impl RayCaster {
     /// rays in bulk with [`Self::count_rays`].
     #[inline]
     pub fn occluded_uncounted(&self, from: Vec3, to: Vec3, ignore_a: u32, ignore_b: u32) -> bool {
-        let d = to - from;
-        let len = d.length();
-        if len <= 0.0 {
-            return false;
+        match self.shadow_ray(from, to) {
+            Some(ray) => self.traverse_occluded(ray, [ignore_a, ignore_b]),
+            None => false,
         }
-        self.occluded_ray_uncounted(from, d / len, len * (1.0 - 1e-5), [ignore_a, ignore_b])
     }
 
     /// Adds `n` rays to the count that [`Self::take_ray_count`] returns.
@@ -241,6 +295,149 @@ impl RayCaster {
         self.occluded_ray_uncounted(origin, direction, t_max, ignore)
     }
 
+    /// This caster with every shadow ray answered by the BVH, never by an
+    /// [`OccluderList`]: the reference the lists are tested against, and the
+    /// benches' baseline.
+    pub fn without_occluder_lists(mut self) -> Self {
+        self.bounds_of = Vec::new();
+        self
+    }
+
+    /// The triangles other than those of patches `ignore` that can meet a
+    /// segment from `apex` to a point of the planar convex polygon `base`
+    /// (metres; a quad, or a triangle with a repeated corner): those whose
+    /// boxes meet the box around apex and base and that no face of the
+    /// pyramid between them (its sides, its base's plane) leaves wholly
+    /// outside. So [`Self::occluded_among`] answers every such segment as
+    /// [`Self::occluded_uncounted`] does. `None` when the scene is larger
+    /// than [`OCCLUDER_LIST_SCENE`] triangles or more than
+    /// [`OCCLUDER_LIST_MAX`] qualify: the BVH is then the faster answer.
+    pub fn occluders_in_pyramid(
+        &self,
+        apex: Vec3,
+        base: &[Vec3; 4],
+        ignore: [u32; 2],
+    ) -> Option<OccluderList> {
+        if self.bounds_of.is_empty() {
+            return None;
+        }
+        let k = self.scale;
+        let x = Vec3A::from(apex * k);
+        let c = base.map(|p| Vec3A::from(p * k));
+        let (lo, hi) = c.iter().fold((x, x), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        // The pyramid's faces as (unit normal, offset), inside where
+        // n·p ≥ offset: a side only where the base's other corners are
+        // inside it (a hull face), and the base's plane facing the apex.
+        let mut faces = [(Vec3A::ZERO, 0.0f32); 5];
+        let mut count = 0;
+        for i in 0..4 {
+            let (a, b) = (c[i], c[(i + 1) % 4]);
+            let n = (a - x).cross(b - x).normalize_or_zero();
+            if n == Vec3A::ZERO {
+                continue;
+            }
+            let offset = n.dot(x);
+            let n = if c.iter().map(|&p| n.dot(p) - offset).sum::<f32>() < 0.0 {
+                -n
+            } else {
+                n
+            };
+            let offset = n.dot(x);
+            if c.iter().all(|&p| n.dot(p) - offset >= -1e-4 * BVH_DIAGONAL) {
+                faces[count] = (n, offset);
+                count += 1;
+            }
+        }
+        let plane = (c[1] - c[0]).cross(c[2] - c[0]) + (c[2] - c[0]).cross(c[3] - c[0]);
+        let plane = plane.normalize_or_zero();
+        if plane != Vec3A::ZERO {
+            let n = if plane.dot(x - c[0]) < 0.0 {
+                -plane
+            } else {
+                plane
+            };
+            faces[count] = (n, n.dot(c[0]));
+            count += 1;
+        }
+        let mut list = OccluderList::default();
+        for (id, (a, b)) in self.bounds_of.iter().enumerate() {
+            if !(a.cmple(hi).all() && b.cmpge(lo).all()) {
+                continue;
+            }
+            let patch = self.patch_of[id];
+            if patch == ignore[0] || patch == ignore[1] {
+                continue;
+            }
+            let t = &self.triangles[id];
+            // The box's padding is the margin a hit can reach past the
+            // triangle; a face that leaves the triangle farther outside than
+            // that separates it from the pyramid.
+            let margin = (*b - *a).max_element();
+            let outside = faces[..count].iter().any(|&(n, offset)| {
+                [t.v0, t.v1, t.v2]
+                    .iter()
+                    .all(|&v| n.dot(v) - offset < -margin)
+            });
+            if outside {
+                continue;
+            }
+            if list.len == OCCLUDER_LIST_MAX {
+                return None;
+            }
+            list.ids[list.len] = id as u32;
+            list.len += 1;
+        }
+        Some(list)
+    }
+
+    /// Whether any triangle of `list` lies on the open segment from `from` to
+    /// `to`, uncounted: for a segment inside the box the list was found for,
+    /// the same answer (the same ray, the same triangle test) as
+    /// [`Self::occluded_uncounted`] with the list's `ignore`.
+    #[inline]
+    pub fn occluded_among(&self, list: &OccluderList, from: Vec3, to: Vec3) -> bool {
+        if list.len == 0 {
+            return false;
+        }
+        let Some(ray) = self.shadow_ray(from, to) else {
+            return false;
+        };
+        // Only triangles whose boxes meet the segment's own box can meet
+        // it: a few comparisons spare most triangle tests.
+        let (a, b) = (Vec3A::from(from * self.scale), Vec3A::from(to * self.scale));
+        let (lo, hi) = (a.min(b), a.max(b));
+        list.ids().iter().any(|&id| {
+            let (tlo, thi) = self.bounds_of[id as usize];
+            tlo.cmple(hi).all()
+                && thi.cmpge(lo).all()
+                && intersect(&self.triangles[id as usize], &ray) < ray.tmax
+        })
+    }
+
+    /// The BVH-unit ray of the open segment from `from` to `to`, stopped just
+    /// short of `to`; `None` for a segment of zero length.
+    #[inline]
+    fn shadow_ray(&self, from: Vec3, to: Vec3) -> Option<Ray> {
+        let d = to - from;
+        let len = d.length();
+        if len <= 0.0 {
+            return None;
+        }
+        Some(self.scaled_ray(from, d / len, len * (1.0 - 1e-5)))
+    }
+
+    /// The BVH-unit ray from `origin` along unit `direction` within (0, `t_max`).
+    #[inline]
+    fn scaled_ray(&self, origin: Vec3, direction: Vec3, t_max: f32) -> Ray {
+        let k = self.scale;
+        Ray::new(
+            (origin * k).into(),
+            positive_zeros(direction).into(),
+            0.0,
+            t_max * k,
+        )
+    }
+
     /// [`Self::occluded_ray`] without counting the ray (see
     /// [`Self::occluded_uncounted`]).
     #[inline]
@@ -251,13 +448,12 @@ impl RayCaster {
         t_max: f32,
         ignore: [u32; 2],
     ) -> bool {
-        let k = self.scale;
-        let ray = Ray::new(
-            (origin * k).into(),
-            positive_zeros(direction).into(),
-            0.0,
-            t_max * k,
-        );
+        self.traverse_occluded(self.scaled_ray(origin, direction, t_max), ignore)
+    }
+
+    /// Whether the BVH-unit `ray` meets a triangle of a patch not in `ignore`.
+    #[inline]
+    fn traverse_occluded(&self, ray: Ray, ignore: [u32; 2]) -> bool {
         !self.bvh.ray_traverse_miss(ray, |ray, id| {
             let patch = self.patch_of[id];
             if patch == ignore[0] || patch == ignore[1] {

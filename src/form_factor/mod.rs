@@ -48,6 +48,13 @@ pub struct SourceCell {
     pub radiosity: Vec3,
     /// Key of the cell for deriving sub-cell jitter.
     pub key: u64,
+    /// Square of its longest edge, m²: the size the Gauss rule's error goes
+    /// with (a sliver's area says nothing of its length).
+    pub longest_edge2: f32,
+    /// The cell's 2 × 2 Gauss points, world space ([`vertex::gauss_rule`]).
+    pub gauss_points: [Vec3; 4],
+    /// Their weights, m² / π: the far-field factor is Σ w·cos θx·cos θy/r².
+    pub gauss_weights: [f32; 4],
 }
 
 /// The source cells of one piece: a `cu × cv` grid of parameter rectangles,
@@ -199,6 +206,7 @@ impl Shot {
             .length();
         let (a, b) = random::unit_pair(self.seed, &[key]);
         let uv = uv_min + (uv_max - uv_min) * Vec2::new(a, b);
+        let (gauss_points, gauss_weights) = vertex::gauss_rule(&corners);
         SourceCell {
             piece,
             uv_min,
@@ -208,6 +216,11 @@ impl Shot {
             sample: pc.point(uv.x, uv.y),
             radiosity: self.radiosity_at(mesh, piece, uv),
             key,
+            longest_edge2: (0..4)
+                .map(|k| corners[k].distance_squared(corners[(k + 1) % 4]))
+                .fold(0.0, f32::max),
+            gauss_points,
+            gauss_weights,
         }
     }
 

@@ -14,16 +14,22 @@
 //!    unshot radiosity), so visibility and radiosity are resolved near the receiver;
 //! 2. a leaf cell's geometric factor is the exact point-to-polygon form factor
 //!    (Lambert) when r < [`DISK_RATIO`]·√ΔA or when the far-field rule is
-//!    [`FarFieldRule::Exact`]; otherwise Wallace's disk estimate.
+//!    [`FarFieldRule::Exact`]; with [`FarFieldRule::Disk`], Wallace's disk
+//!    estimate beyond; with [`FarFieldRule::Gauss`] (the default), the exact
+//!    factor within [`GAUSS_RATIO`] of the cell's longest edges and the point
+//!    kernel integrated by a 2 × 2 Gauss rule beyond.
 //!
-//! The exact rule is the default: measured on the closed-box furnace it is the one
-//! that keeps Σ_j F = 1 (see docs/accuracy.md).
+//! The exact factor near and Gauss's rule far is the default: on the
+//! closed-box furnace the exact factor is what keeps Σ_j F = 1 (see
+//! docs/accuracy.md), and beyond 6 longest edges the Gauss rule matches it
+//! to 2·10⁻⁴ (6·10⁻⁴ for a sliver) for a fifth of its cost (four kernel values against the `atan2`s and
+//! normalisations of four edges); most of a receiver's cells are far.
 
 use super::{FormFactorEstimator, Shot, SourceCell};
 use crate::lambert;
 use crate::mesh::Mesh;
 use crate::random;
-use crate::ray_caster::RayCaster;
+use crate::ray_caster::{OccluderList, RayCaster};
 use crate::scene::FarFieldRule;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -36,6 +42,55 @@ pub const MAX_DEPTH: u32 = 3;
 /// With the disk rule, leaf cells closer than this many √ΔA use the exact factor;
 /// beyond it the disk estimate's bias, about ΔA/(πr²), is below 2 %.
 pub const DISK_RATIO: f32 = 4.0;
+
+/// With [`FarFieldRule::Gauss`], leaf cells at least this many times their
+/// longest edge away take the 2 × 2 Gauss rule of the point kernel
+/// ([`gauss_factor`]) in place of the exact factor. The rule's relative
+/// error falls as (edge/r)⁴; at 6 it is below 2·10⁻⁴ for quads of any
+/// orientation and 6·10⁻⁴ for a fan's slivers, whose error falls only as
+/// (edge/r)³ (unit test against an f64 reference). Measured
+/// against the longest edge, not √ΔA: a disk's fan of thin triangles has
+/// cells far longer than their area says.
+pub const GAUSS_RATIO: f32 = 6.0;
+
+/// The 2 × 2 Gauss rule over the parameters of the planar bilinear quad
+/// `c` = [p00, p10, p11, p01]: its four points and their weights, each ¼ of
+/// the map's Jacobian (m²) divided by π, so that Σ wᵢ·cos θx·cos θy/rᵢ² is
+/// the form factor from a point to the quad. The rule integrates polynomials
+/// to degree 3 exactly; the kernel's fourth derivatives set its error,
+/// O((size/r)⁴).
+pub fn gauss_rule(c: &[Vec3; 4]) -> ([Vec3; 4], [f32; 4]) {
+    // (1 ∓ 1/√3)/2: the two-point Gauss–Legendre nodes on [0, 1].
+    const G: [f32; 2] = [0.211_324_87, 0.788_675_1];
+    let (e_u0, e_v0) = (c[1] - c[0], c[3] - c[0]);
+    // ∂y/∂u = e_u0 + v·twist and ∂y/∂v = e_v0 + u·twist.
+    let twist = c[2] - c[3] - c[1] + c[0];
+    let mut points = [Vec3::ZERO; 4];
+    let mut weights = [0.0f32; 4];
+    for (k, (u, v)) in [(G[0], G[0]), (G[1], G[0]), (G[0], G[1]), (G[1], G[1])]
+        .into_iter()
+        .enumerate()
+    {
+        points[k] = c[0] + u * e_u0 + v * e_v0 + (u * v) * twist;
+        weights[k] = (e_u0 + v * twist).cross(e_v0 + u * twist).length() / (4.0 * PI);
+    }
+    (points, weights)
+}
+
+/// The form factor from receiver point `x` (unit normal `n`) to a planar
+/// cell with unit normal `nc`, by its [`gauss_rule`] `points` and `weights`
+/// of the point-to-point kernel cos θx·cos θy/(π r²). For a cell wholly above
+/// x's tangent plane, x in front of it and far from it compared with its size.
+#[inline]
+pub fn gauss_factor(x: Vec3, n: Vec3, nc: Vec3, points: &[Vec3; 4], weights: &[f32; 4]) -> f32 {
+    let mut sum = 0.0f32;
+    for (y, w) in points.iter().zip(weights) {
+        let d = *y - x;
+        let r2 = d.length_squared();
+        sum += w * (n.dot(d).max(0.0) * (-nc.dot(d)).max(0.0)) / (r2 * r2);
+    }
+    sum
+}
 
 /// The source-to-vertex estimator.
 #[derive(Clone, Copy, Debug)]
@@ -60,6 +115,10 @@ struct Reception<'a> {
     n: Vec3,
     /// The patch it lies on (ignored by its shadow rays).
     receiver: u32,
+    /// The triangles that can block its rays to the shooter piece being
+    /// evaluated, when the scene is small enough to list them
+    /// ([`RayCaster::occluders_in_box`]); `None`: ask the BVH.
+    occluders: Option<OccluderList>,
 }
 
 impl Reception<'_> {
@@ -121,10 +180,16 @@ impl Reception<'_> {
                 .sum();
             return (e, Outcome::Subdivided);
         }
-        let exact = self.estimator.far_field == FarFieldRule::Exact
+        let exact = self.estimator.far_field != FarFieldRule::Disk
             || r2 < DISK_RATIO * DISK_RATIO * cell.area;
         let factor = if exact {
-            if above.iter().all(|&h| h >= 0.0) {
+            let wholly_above = above.iter().all(|&h| h >= 0.0);
+            if wholly_above
+                && self.estimator.far_field == FarFieldRule::Gauss
+                && r2 >= GAUSS_RATIO * GAUSS_RATIO * cell.longest_edge2
+            {
+                gauss_factor(x, n, source_normal, &cell.gauss_points, &cell.gauss_weights)
+            } else if wholly_above {
                 // Wholly above the plane: clipping would change nothing.
                 match grid {
                     Some((cache, i, j)) => cache.factor(x, n, &cell.corners, i, j),
@@ -163,9 +228,14 @@ impl Reception<'_> {
             Some(v) => v,
             None => {
                 tally.rays += 1;
-                !self
-                    .caster
-                    .occluded_uncounted(x, target, self.receiver, self.shot.patch)
+                match &self.occluders {
+                    Some(list) => !self.caster.occluded_among(list, x, target),
+                    None => {
+                        !self
+                            .caster
+                            .occluded_uncounted(x, target, self.receiver, self.shot.patch)
+                    }
+                }
             }
         };
         if visible {
@@ -423,7 +493,7 @@ impl SourceToVertex {
         mut outcomes: Option<&mut Vec<Outcome>>,
     ) -> Vec3 {
         let piece = &mesh.pieces[piece_index as usize];
-        let reception = Reception {
+        let mut reception = Reception {
             estimator: self,
             shot,
             mesh,
@@ -431,12 +501,22 @@ impl SourceToVertex {
             x: mesh.evaluation_point(piece_index, p),
             n: piece.normal,
             receiver: piece.patch,
+            occluders: None,
         };
         if let Some(o) = outcomes.as_deref_mut() {
             o.clear();
         }
         let mut total = Vec3::ZERO;
         for g in &shot.grids {
+            // Every shadow ray to this grid runs from x to a point of its
+            // piece (a sample, or the centre of a part above x's horizon),
+            // so inside the pyramid from x to the piece.
+            let Some(first) = shot.cells.get(g.first_cell as usize) else {
+                continue;
+            };
+            let corners = &mesh.pieces[first.piece as usize].corners;
+            reception.occluders =
+                caster.occluders_in_pyramid(reception.x, corners, [piece.patch, shot.patch]);
             let (cu, cv) = (g.cu as usize, g.cv as usize);
             cache.reset(cu, cv);
             for j in 0..cv {
@@ -736,6 +816,82 @@ mod tests {
         distributed(&shot, &mesh, &caster, stride)
     }
 
+    /// Occluder lists change which code answers a shadow ray, never the
+    /// answer: a room with a block, every shot (the lamp above the ceiling,
+    /// the floor, a wall, the block's top) distributed with the lists and
+    /// with every ray through the BVH gives the same irradiance bit for bit
+    /// and the same ray count, and the block's shadow is there to find.
+    #[test]
+    fn occluder_lists_give_the_bvhs_answers_bit_for_bit() {
+        let (mesh, caster, floor) = room_and_floor(true);
+        let bvh_only = RayCaster::new(&mesh).without_occluder_lists();
+        let unshot = vec![Vec3::ONE; mesh.vertices.len()];
+        let estimator = SourceToVertex {
+            far_field: FarFieldRule::Gauss,
+            visibility_stride: 1,
+        };
+        let mut blocked_somewhere = false;
+        let shooters = [
+            floor,
+            1,
+            mesh.patches.len() as u32 - 1,
+            mesh.patches.len() as u32 - 3,
+        ];
+        for patch in shooters {
+            let shot = Shot::new(&mesh, patch, &unshot, &[], false, 64, Default::default(), 3);
+            let (mut a, mut b) = (
+                vec![Vec3::ZERO; mesh.vertices.len()],
+                vec![Vec3::ZERO; mesh.vertices.len()],
+            );
+            caster.take_ray_count();
+            estimator.distribute(&shot, &mesh, &caster, &mut a);
+            bvh_only.take_ray_count();
+            estimator.distribute(&shot, &mesh, &bvh_only, &mut b);
+            assert_eq!(
+                caster.take_ray_count(),
+                bvh_only.take_ray_count(),
+                "shooter {patch}"
+            );
+            for (v, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(
+                    x.to_array().map(f32::to_bits),
+                    y.to_array().map(f32::to_bits),
+                    "shooter {patch}, vertex {v}"
+                );
+            }
+            // The lists' own answers include blocked rays: some vertex gets
+            // less than its unoccluded share.
+            let reachable = SourceToVertex::reachable(&shot, &mesh);
+            let mut cache = EdgeCache::default();
+            for vertex in &mesh.vertices {
+                let (e, tally) = estimator.point_tally(
+                    &shot,
+                    &mesh,
+                    &caster,
+                    &reachable,
+                    vertex.piece,
+                    vertex.position,
+                    &mut cache,
+                );
+                blocked_somewhere |= e.x < 0.99 * tally.unoccluded.x;
+            }
+        }
+        assert!(blocked_somewhere, "the block's shadow was not found");
+        // And the lists were in use: this scene is small enough for them.
+        let corners = &mesh.pieces[0].corners;
+        let apex = Vec3::new(1.0, 1.0, 1.0);
+        assert!(
+            caster
+                .occluders_in_pyramid(apex, corners, [u32::MAX; 2])
+                .is_some()
+        );
+        assert!(
+            bvh_only
+                .occluders_in_pyramid(apex, corners, [u32::MAX; 2])
+                .is_none()
+        );
+    }
+
     /// `shot` distributed at visibility stride `stride` with the exact rule:
     /// per-vertex irradiance and the shadow rays counted.
     fn distributed(shot: &Shot, mesh: &Mesh, caster: &RayCaster, stride: u32) -> (Vec<Vec3>, u64) {
@@ -806,6 +962,101 @@ mod tests {
         assert!(
             rays > rays_empty,
             "{rays} rays with the block, {rays_empty} without"
+        );
+    }
+
+    /// The Gauss rule beyond [`GAUSS_RATIO`] longest edges against the f64
+    /// exact factor: square, skewed, trapezoidal and sliver cells, facing,
+    /// tilted and seen edge-on, all wholly above the receiver's plane. The
+    /// bounds are the rule's own error at the ratio: 2·10⁻⁴ for quads, whose
+    /// error is (1/6)⁴ × the kernel's fourth-derivative constant (measured
+    /// 1.9·10⁻⁴), and 6·10⁻⁴ for the sliver, whose Jacobian vanishes at the
+    /// apex and leaves a third-order term (measured 5.5·10⁻⁴). At half the
+    /// ratio the error must be several times larger (why near cells keep the
+    /// exact factor).
+    #[test]
+    fn the_gauss_rule_matches_the_exact_factor_beyond_its_ratio() {
+        let cells: [[Vec3; 4]; 4] = [
+            [
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(0.1, 0.0, 0.0),
+                Vec3::new(0.1, 0.1, 0.0),
+                Vec3::new(0.0, 0.1, 0.0),
+            ],
+            [
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(0.12, 0.0, 0.0),
+                Vec3::new(0.16, 0.08, 0.0),
+                Vec3::new(0.04, 0.08, 0.0),
+            ],
+            [
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(0.14, 0.0, 0.0),
+                Vec3::new(0.1, 0.07, 0.0),
+                Vec3::new(0.03, 0.07, 0.0),
+            ],
+            // A sliver of a disk's fan (a triangle piece's cell: two corners
+            // at its apex): its area understates its length 15-fold.
+            [
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(0.3, 0.01, 0.0),
+                Vec3::new(0.3, -0.01, 0.0),
+            ],
+        ];
+        // Receivers below the cells (the cells face −z), normals towards them.
+        let directions = [
+            Vec3::new(0.0, 0.0, -1.0),
+            Vec3::new(0.5, 0.2, -1.0).normalize(),
+            Vec3::new(-0.9, 0.3, -0.4).normalize(),
+        ];
+        let normals = [
+            Vec3::Z,
+            Vec3::new(0.3, -0.2, 1.0).normalize(),
+            Vec3::new(0.8, 0.0, 0.6).normalize(),
+        ];
+        // Worst relative error at the ratio over the regular cells, over the
+        // sliver, and over all at half the ratio.
+        let (mut worst_regular, mut worst_sliver, mut worst_near) = (0.0f64, 0.0f64, 0.0f64);
+        for (index, c) in cells.iter().enumerate() {
+            let edge = (0..4)
+                .map(|k| c[k].distance(c[(k + 1) % 4]))
+                .fold(0.0, f32::max);
+            let centre = c.iter().sum::<Vec3>() / 4.0;
+            let nc = -Vec3::Z;
+            for dir in directions {
+                for n in normals {
+                    let far = if index < 3 {
+                        &mut worst_regular
+                    } else {
+                        &mut worst_sliver
+                    };
+                    for (ratio, worst) in [(GAUSS_RATIO, far), (0.5 * GAUSS_RATIO, &mut worst_near)]
+                    {
+                        let x = centre + dir * (ratio * edge);
+                        if c.iter().any(|&p| n.dot(p - x) <= 0.0) {
+                            continue;
+                        }
+                        let exact = reference_factor(x, n, c);
+                        let (points, weights) = gauss_rule(c);
+                        let gauss = f64::from(gauss_factor(x, n, nc, &points, &weights));
+                        *worst = worst.max((gauss / exact - 1.0).abs());
+                    }
+                }
+            }
+        }
+        assert!(
+            worst_regular < 2e-4,
+            "{worst_regular} at {GAUSS_RATIO} edges"
+        );
+        assert!(
+            worst_sliver < 6e-4,
+            "sliver: {worst_sliver} at {GAUSS_RATIO} edges"
+        );
+        let worst_far = worst_regular.max(worst_sliver);
+        assert!(
+            worst_near > 4.0 * worst_far,
+            "{worst_near} at half the ratio against {worst_far}"
         );
     }
 
