@@ -154,10 +154,16 @@ impl<'a> FinalGather<'a> {
             // all the visible fraction and its spread need, without a buffer.
             let (mut wsum, mut wv) = (0.0f32, 0.0f32);
             let (mut w2_visible, mut w2_hidden) = (0.0f32, 0.0f32);
+            // The bilinear map's ∂y/∂u = e_u + v·w and ∂y/∂v = e_v + u·w, so
+            // its Jacobian vector ∂y/∂u × ∂y/∂v is e_u×e_v + u·(e_u×w) + v·(w×e_v).
+            let c = &piece.corners;
+            let (e_u, e_v, w) = (c[1] - c[0], c[3] - c[0], c[2] - c[3] - c[1] + c[0]);
+            let (jac_0, jac_u, jac_v) = (e_u.cross(e_v), e_u.cross(w), w.cross(e_v));
+            // The samples' keys share their prefix: hash it once.
+            let prefix = random::hash(self.seed, &[key, 1, pi as u64]);
             for j in 0..side {
                 for i in 0..side {
-                    let (a, b) =
-                        random::unit_pair(self.seed, &[key, 1, pi as u64, (j * side + i) as u64]);
+                    let (a, b) = random::unit_pair_after(prefix, (j * side + i) as u64);
                     let uv = Vec2::new((i as f32 + a) / side as f32, (j as f32 + b) / side as f32);
                     let y = piece.point(uv.x, uv.y);
                     let d = y - x;
@@ -168,11 +174,8 @@ impl<'a> FinalGather<'a> {
                         continue;
                     }
                     // Kernel × Jacobian of the bilinear map (uniform in uv).
-                    let du = (1.0 - uv.y) * (piece.corners[1] - piece.corners[0])
-                        + uv.y * (piece.corners[2] - piece.corners[3]);
-                    let dv = (1.0 - uv.x) * (piece.corners[3] - piece.corners[0])
-                        + uv.x * (piece.corners[2] - piece.corners[1]);
-                    let w = cos_x * cos_y / (r2 * r2) * du.cross(dv).length();
+                    let jacobian = (jac_0 + uv.x * jac_u + uv.y * jac_v).length();
+                    let w = cos_x * cos_y / (r2 * r2) * jacobian;
                     let visible = match &occluders {
                         Some(list) => {
                             self.caster.count_rays(1);

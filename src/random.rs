@@ -32,9 +32,29 @@ pub fn unit_pair(seed: u64, keys: &[u64]) -> (f32, f32) {
     (unit_f32(h), unit_f32(mix(h)))
 }
 
+/// [`unit_pair`] of keys `[k₁ … kₙ, last]` from `prefix` = `hash(seed,
+/// [k₁ … kₙ])`: the same two numbers, for loops whose keys differ only in
+/// the last one.
+#[inline]
+pub fn unit_pair_after(prefix: u64, last: u64) -> (f32, f32) {
+    let h = mix(prefix ^ last);
+    (unit_f32(h), unit_f32(mix(h)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_hashed_prefix_gives_the_whole_keys_pair() {
+        for k in 0..100u64 {
+            let prefix = hash(3, &[k, 1, 7]);
+            assert_eq!(
+                unit_pair_after(prefix, k * 5),
+                unit_pair(3, &[k, 1, 7, k * 5])
+            );
+        }
+    }
 
     #[test]
     fn unit_values_stay_in_range_and_fill_it() {
