@@ -45,7 +45,7 @@ fn emitter(half: f64, le: f64, h: f64, rule: &str, radius: f64) -> (f64, f64) {
 
 #[test]
 fn tiny_and_large_emitters_of_equal_power_agree_far_away() {
-    for rule in ["Exact", "Disk"] {
+    for rule in ["Gauss", "Exact", "Disk"] {
         let (tiny_err, tiny) = emitter(0.05, 100.0, 10.0, rule, 1.0);
         let (large_err, large) = emitter(0.5, 1.0, 10.0, rule, 1.0);
         let d = rel(tiny, large);
@@ -62,7 +62,7 @@ fn tiny_and_large_emitters_of_equal_power_agree_far_away() {
 
 #[test]
 fn tiny_and_large_emitters_match_the_closed_form_close_up() {
-    for rule in ["Exact", "Disk"] {
+    for rule in ["Gauss", "Exact", "Disk"] {
         for (name, half, le) in [("tiny", 0.05, 100.0), ("large", 0.5, 1.0)] {
             let (err, on_axis) = emitter(half, le, 0.1, rule, 1.0);
             println!(
@@ -78,7 +78,7 @@ fn tiny_and_large_emitters_match_the_closed_form_close_up() {
             // Exact: the catalogue's 2 % target. Disk: **not derived**, a pin
             // set above the measured failure that only catches it growing
             // (docs/stability.md, "Bounds").
-            let bound = if rule == "Exact" { 0.02 } else { 0.30 };
+            let bound = if rule == "Disk" { 0.30 } else { 0.02 };
             assert!(err < bound, "{rule} {name}: {err}");
         }
     }

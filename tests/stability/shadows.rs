@@ -63,7 +63,7 @@ fn shadow_depth(size: f64, c: f64, rule: &str) -> (f64, f64) {
 
 #[test]
 fn thin_occluder_shadow_is_kept_as_far_as_the_element_size_allows() {
-    for rule in ["Exact", "Disk"] {
+    for rule in ["Gauss", "Exact", "Disk"] {
         for factor in [0.25, 0.5, 1.0, 2.0] {
             let size = factor * UMBRA;
             let mut worst_measured = f64::INFINITY;

@@ -45,8 +45,8 @@ fn geometry(x0: f32, x: f32, y: f32, z: f32) -> (String, String) {
 }
 
 #[test]
-fn shared_edge_factors_within_two_percent_for_both_rules() {
-    for rule in ["Exact", "Disk"] {
+fn shared_edge_factors_within_two_percent_for_every_rule() {
+    for rule in ["Gauss", "Exact", "Disk"] {
         for (x, y, z, expected) in [
             (1.0, 1.0, 1.0, 0.200044),
             (1.0, 1.0, 2.0, 0.232853),
@@ -77,12 +77,12 @@ fn shared_edge_factors_within_two_percent_for_both_rules() {
 }
 
 #[test]
-fn shared_corner_factor_within_two_percent_for_both_rules() {
+fn shared_corner_factor_within_two_percent_for_every_rule() {
     // Form-factor algebra on a 2 × 1 strip meeting a 2 × 1 wall: the corner
     // pair's factor is F(2, 1, 1) − F(1, 1, 1).
     let expected =
         perpendicular_shared_edge(2.0, 1.0, 1.0) - perpendicular_shared_edge(1.0, 1.0, 1.0);
-    for rule in ["Exact", "Disk"] {
+    for rule in ["Gauss", "Exact", "Disk"] {
         let (source, receiver) = geometry(1.0, 1.0, 1.0, 1.0);
         let (mesh, solution) = one_shot(&source, &receiver, rule);
         let f = patch_mean(&mesh, &solution.irradiance, &[1]).x as f64;
@@ -97,7 +97,7 @@ fn shared_corner_factor_within_two_percent_for_both_rules() {
         // rule holds (+0.12 %). Exact: the 2 % target. Disk: **not derived**, a
         // pin on a known failure set above the measured −3.3 %: it only catches
         // the failure growing (docs/stability.md, "Bounds").
-        let bound = if rule == "Exact" { 0.02 } else { 0.05 };
+        let bound = if rule == "Disk" { 0.05 } else { 0.02 };
         assert!(
             f.is_finite() && e.abs() < bound,
             "{rule}: {f} vs {expected}"
@@ -116,7 +116,7 @@ fn no_spike_along_the_shared_edge() {
         Vec3::new(1.0, 0.0, 1.0),
         Vec3::X,
     ];
-    for rule in ["Exact", "Disk"] {
+    for rule in ["Gauss", "Exact", "Disk"] {
         let (source, receiver) = geometry(0.0, 1.0, 1.0, 1.0);
         let (mesh, solution) = one_shot(&source, &receiver, rule);
         let h = mesh.element_size;
@@ -164,7 +164,7 @@ fn no_spike_along_the_shared_edge() {
         // the edge, not the edge itself: no spike, but a 2 % dip one row in.
         // Exact: the 2 % target (measured 0.02 %). Disk: **not derived**, a pin
         // set above the measured 2.4 %.
-        let bound = if rule == "Exact" { 0.02 } else { 0.04 };
+        let bound = if rule == "Disk" { 0.04 } else { 0.02 };
         assert!(worst_step < bound, "{rule}: {worst_step}");
     }
 }
