@@ -84,11 +84,11 @@ pub const OCCLUDER_LIST_SCENE: usize = 256;
 /// that costs what a BVH traversal does.
 pub const OCCLUDER_LIST_MAX: usize = 24;
 
-/// The triangles that can block a segment lying in one box (BVH primitive
-/// indices): what [`RayCaster::occluders_in_box`] found. A shot's shadow
-/// rays from one receiver to one shooter piece all lie in the box around
-/// both; in an open room most such boxes hold no occluder at all, and the
-/// rays then cost nothing.
+/// The triangles that can block a segment from one point to one convex
+/// piece (BVH primitive indices): what [`RayCaster::occluders_in_pyramid`]
+/// found. A shot's shadow rays from one receiver to one shooter piece all
+/// lie in the pyramid between them; in an open room most such pyramids hold
+/// few occluders or none, and the rays then cost a few box tests.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct OccluderList {
     ids: [u32; OCCLUDER_LIST_MAX],
@@ -166,6 +166,7 @@ impl RayCaster {
         // to 2·EDGE_SLACK of the triangle's extent past its box; padding by
         // 1e-4 of the extent (and 1e-6 of the scene) covers that and rounding.
         let scene_pad = Vec3A::splat(1e-6 * BVH_DIAGONAL);
+        // (+ 1: the padding triangle above.)
         let bounds_of = if triangles.len() <= OCCLUDER_LIST_SCENE + 1 {
             triangles
                 .iter()
@@ -369,10 +370,11 @@ impl RayCaster {
                 continue;
             }
             let t = &self.triangles[id];
-            // The box's padding is the margin a hit can reach past the
-            // triangle; a face that leaves the triangle farther outside than
-            // that separates it from the pyramid.
-            let margin = (*b - *a).max_element();
+            // A hit can reach a hair past the triangle (EDGE_SLACK, and
+            // rounding): a face that leaves it farther outside than the
+            // box's padding (a little more, to be safe) separates it from
+            // the pyramid.
+            let margin = 2e-4 * (*b - *a).max_element() + 2e-6 * BVH_DIAGONAL;
             let outside = faces[..count].iter().any(|&(n, offset)| {
                 [t.v0, t.v1, t.v2]
                     .iter()

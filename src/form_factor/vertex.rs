@@ -117,7 +117,7 @@ struct Reception<'a> {
     receiver: u32,
     /// The triangles that can block its rays to the shooter piece being
     /// evaluated, when the scene is small enough to list them
-    /// ([`RayCaster::occluders_in_box`]); `None`: ask the BVH.
+    /// ([`RayCaster::occluders_in_pyramid`]); `None`: ask the BVH.
     occluders: Option<OccluderList>,
 }
 
