@@ -98,8 +98,8 @@ pub fn vertex_indirect(
 /// smoothly (a penumbra is many pixels wide) and the interpolated indirect
 /// light is linear across an element, so one shading point per piece loses
 /// nothing the samples resolved, while a silhouette's coverage is kept to
-/// 1/N². Shading every sample instead cost 16× the surface evaluations at
-/// 4 × 4 samples for the same image (docs/performance.md).
+/// 1/N². Shading every sample instead took 16× the surface evaluations at
+/// 4 × 4 samples, and 3.5× this view's time (docs/view.md).
 pub fn direct_pixels(
     camera: &Camera,
     mesh: &Mesh,
