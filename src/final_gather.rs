@@ -24,7 +24,7 @@
 
 use crate::form_factor::point_light;
 use crate::lambert;
-use crate::mesh::{Mesh, RECEIVER_LIFT, projection};
+use crate::mesh::{BilinearJacobian, Mesh, RECEIVER_LIFT, projection};
 use crate::random;
 use crate::ray_caster::RayCaster;
 use crate::sampling::{Frame, cosine_hemisphere};
@@ -102,7 +102,7 @@ impl<'a> FinalGather<'a> {
             self.mesh
                 .evaluation_point(self.mesh.piece_of_patch_near(own, x), x)
         };
-        let (direct, direct_var) = self.direct(origin, n, own, key);
+        let (direct, direct_var) = self.direct(origin, n, own, key, self.settings.direct_samples);
         let (indirect, indirect_var, sky, sky_var) = self.indirect(origin, n, own, key);
         let (direct, direct_var) = (direct + sky, direct_var + sky_var);
         Gathered {
@@ -119,11 +119,27 @@ impl<'a> FinalGather<'a> {
     /// [`FinalGather::gather`] that needs no solution. The sky's direct light is
     /// not in it: the gather estimates that with its indirect rays.
     pub fn direct_irradiance_at(&self, origin: Vec3, n: Vec3, own: u32, key: u64) -> Vec3 {
-        self.direct(origin, n, own, key).0
+        self.direct(origin, n, own, key, self.settings.direct_samples)
+            .0
     }
 
-    /// Direct irradiance and its variance.
-    fn direct(&self, x: Vec3, n: Vec3, own: u32, key: u64) -> (Vec3, Vec3) {
+    /// [`FinalGather::direct_irradiance_at`] with `samples` shadow rays per
+    /// emitter (before their growth with its solid angle) in place of the
+    /// settings': for callers whose points take different shares of a budget.
+    pub fn direct_irradiance_with(
+        &self,
+        origin: Vec3,
+        n: Vec3,
+        own: u32,
+        key: u64,
+        samples: u32,
+    ) -> Vec3 {
+        self.direct(origin, n, own, key, samples).0
+    }
+
+    /// Direct irradiance and its variance, with `samples` shadow rays per
+    /// emitter before their growth with its solid angle.
+    fn direct(&self, x: Vec3, n: Vec3, own: u32, key: u64, samples: u32) -> (Vec3, Vec3) {
         let mut sum = Vec3::ZERO;
         let mut var = Vec3::ZERO;
         for light in &self.mesh.point_lights {
@@ -144,7 +160,7 @@ impl<'a> FinalGather<'a> {
             // Solid angle ≈ 2π·F / (mean cosine ½) bounds how large it looks.
             let solid_angle = (4.0 * PI * f).min(2.0 * PI);
             let factor = (1.0 + solid_angle / (0.1 * PI)).min(16.0);
-            let count = (self.settings.direct_samples.max(1) as f32 * factor).ceil() as u32;
+            let count = (samples.max(1) as f32 * factor).ceil() as u32;
             let side = (count as f32).sqrt().ceil() as u32;
             // Every shadow ray runs from x to a point of the piece.
             let occluders = self
@@ -154,11 +170,7 @@ impl<'a> FinalGather<'a> {
             // all the visible fraction and its spread need, without a buffer.
             let (mut wsum, mut wv) = (0.0f32, 0.0f32);
             let (mut w2_visible, mut w2_hidden) = (0.0f32, 0.0f32);
-            // The bilinear map's ∂y/∂u = e_u + v·w and ∂y/∂v = e_v + u·w, so
-            // its Jacobian vector ∂y/∂u × ∂y/∂v is e_u×e_v + u·(e_u×w) + v·(w×e_v).
-            let c = &piece.corners;
-            let (e_u, e_v, w) = (c[1] - c[0], c[3] - c[0], c[2] - c[3] - c[1] + c[0]);
-            let (jac_0, jac_u, jac_v) = (e_u.cross(e_v), e_u.cross(w), w.cross(e_v));
+            let jacobian_at = BilinearJacobian::of(&piece.corners);
             // The samples' keys share their prefix: hash it once.
             let prefix = random::hash(self.seed, &[key, 1, pi as u64]);
             for j in 0..side {
@@ -174,8 +186,7 @@ impl<'a> FinalGather<'a> {
                         continue;
                     }
                     // Kernel × Jacobian of the bilinear map (uniform in uv).
-                    let jacobian = (jac_0 + uv.x * jac_u + uv.y * jac_v).length();
-                    let w = cos_x * cos_y / (r2 * r2) * jacobian;
+                    let w = cos_x * cos_y / (r2 * r2) * jacobian_at.area_scale(uv.x, uv.y);
                     let visible = match &occluders {
                         Some(list) => {
                             self.caster.count_rays(1);

@@ -337,8 +337,8 @@ impl RayCaster {
             if n == Vec3A::ZERO {
                 continue;
             }
-            let offset = n.dot(x);
-            let n = if c.iter().map(|&p| n.dot(p) - offset).sum::<f32>() < 0.0 {
+            // Facing the base's centre (the sum of its corners' offsets).
+            let n = if c.iter().map(|&p| n.dot(p - x)).sum::<f32>() < 0.0 {
                 -n
             } else {
                 n

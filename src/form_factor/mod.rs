@@ -51,10 +51,10 @@ pub struct SourceCell {
     /// Square of its longest edge, m²: the size the Gauss rule's error goes
     /// with (a sliver's area says nothing of its length).
     pub longest_edge2: f32,
-    /// The cell's 2 × 2 Gauss points, world space ([`vertex::gauss_rule`]).
-    pub gauss_points: [Vec3; 4],
-    /// Their weights, m² / π: the far-field factor is Σ w·cos θx·cos θy/r².
-    pub gauss_weights: [f32; 4],
+    /// The cell's far-field quadrature ([`vertex::gauss_rule`]), made once
+    /// per shot for its top-level cells; `None` for near-field sub-cells,
+    /// made per receiver and almost never far enough to use it.
+    pub gauss: Option<vertex::GaussRule>,
 }
 
 /// The source cells of one piece: a `cu × cv` grid of parameter rectangles,
@@ -176,7 +176,8 @@ impl Shot {
                     let uv_min = Vec2::new(i as f32 / cu as f32, j as f32 / cv as f32);
                     let uv_max = Vec2::new((i + 1) as f32 / cu as f32, (j + 1) as f32 / cv as f32);
                     let key = random::hash(piece_index as u64, &[i as u64, j as u64]);
-                    let cell = shot.cell(mesh, piece_index, uv_min, uv_max, key);
+                    let mut cell = shot.cell(mesh, piece_index, uv_min, uv_max, key);
+                    cell.gauss = Some(vertex::gauss_rule(&cell.corners));
                     shot.cells.push(cell);
                 }
             }
@@ -206,7 +207,6 @@ impl Shot {
             .length();
         let (a, b) = random::unit_pair(self.seed, &[key]);
         let uv = uv_min + (uv_max - uv_min) * Vec2::new(a, b);
-        let (gauss_points, gauss_weights) = vertex::gauss_rule(&corners);
         SourceCell {
             piece,
             uv_min,
@@ -219,8 +219,7 @@ impl Shot {
             longest_edge2: (0..4)
                 .map(|k| corners[k].distance_squared(corners[(k + 1) % 4]))
                 .fold(0.0, f32::max),
-            gauss_points,
-            gauss_weights,
+            gauss: None,
         }
     }
 

@@ -27,7 +27,7 @@
 
 use super::{FormFactorEstimator, Shot, SourceCell};
 use crate::lambert;
-use crate::mesh::Mesh;
+use crate::mesh::{BilinearJacobian, Mesh};
 use crate::random;
 use crate::ray_caster::{OccluderList, RayCaster};
 use crate::scene::FarFieldRule;
@@ -59,32 +59,43 @@ pub const GAUSS_RATIO: f32 = 6.0;
 /// the form factor from a point to the quad. The rule integrates polynomials
 /// to degree 3 exactly; the kernel's fourth derivatives set its error,
 /// O((size/r)⁴).
-pub fn gauss_rule(c: &[Vec3; 4]) -> ([Vec3; 4], [f32; 4]) {
+pub fn gauss_rule(c: &[Vec3; 4]) -> GaussRule {
     // (1 ∓ 1/√3)/2: the two-point Gauss–Legendre nodes on [0, 1].
     const G: [f32; 2] = [0.211_324_87, 0.788_675_1];
-    let (e_u0, e_v0) = (c[1] - c[0], c[3] - c[0]);
-    // ∂y/∂u = e_u0 + v·twist and ∂y/∂v = e_v0 + u·twist.
-    let twist = c[2] - c[3] - c[1] + c[0];
-    let mut points = [Vec3::ZERO; 4];
-    let mut weights = [0.0f32; 4];
+    let jacobian = BilinearJacobian::of(c);
+    let mut rule = GaussRule {
+        points: [Vec3::ZERO; 4],
+        weights: [0.0; 4],
+    };
     for (k, (u, v)) in [(G[0], G[0]), (G[1], G[0]), (G[0], G[1]), (G[1], G[1])]
         .into_iter()
         .enumerate()
     {
-        points[k] = c[0] + u * e_u0 + v * e_v0 + (u * v) * twist;
-        weights[k] = (e_u0 + v * twist).cross(e_v0 + u * twist).length() / (4.0 * PI);
+        rule.points[k] =
+            (1.0 - v) * ((1.0 - u) * c[0] + u * c[1]) + v * ((1.0 - u) * c[3] + u * c[2]);
+        rule.weights[k] = jacobian.area_scale(u, v) / (4.0 * PI);
     }
-    (points, weights)
+    rule
+}
+
+/// A cell's 2 × 2 Gauss points (world space) and their weights (m² / π):
+/// the far-field factor is Σ w·cos θx·cos θy/r² ([`gauss_factor`]).
+#[derive(Clone, Copy, Debug)]
+pub struct GaussRule {
+    /// The four points.
+    pub points: [Vec3; 4],
+    /// Their weights.
+    pub weights: [f32; 4],
 }
 
 /// The form factor from receiver point `x` (unit normal `n`) to a planar
-/// cell with unit normal `nc`, by its [`gauss_rule`] `points` and `weights`
-/// of the point-to-point kernel cos θx·cos θy/(π r²). For a cell wholly above
-/// x's tangent plane, x in front of it and far from it compared with its size.
+/// cell with unit normal `nc`, by its [`gauss_rule`] of the point-to-point
+/// kernel cos θx·cos θy/(π r²). For a cell wholly above x's tangent plane,
+/// x in front of it and far from it compared with its size.
 #[inline]
-pub fn gauss_factor(x: Vec3, n: Vec3, nc: Vec3, points: &[Vec3; 4], weights: &[f32; 4]) -> f32 {
+pub fn gauss_factor(x: Vec3, n: Vec3, nc: Vec3, rule: &GaussRule) -> f32 {
     let mut sum = 0.0f32;
-    for (y, w) in points.iter().zip(weights) {
+    for (y, w) in rule.points.iter().zip(&rule.weights) {
         let d = *y - x;
         let r2 = d.length_squared();
         sum += w * (n.dot(d).max(0.0) * (-nc.dot(d)).max(0.0)) / (r2 * r2);
@@ -188,7 +199,10 @@ impl Reception<'_> {
                 && self.estimator.far_field == FarFieldRule::Gauss
                 && r2 >= GAUSS_RATIO * GAUSS_RATIO * cell.longest_edge2
             {
-                gauss_factor(x, n, source_normal, &cell.gauss_points, &cell.gauss_weights)
+                // Top-level cells carry their rule; a near-field sub-cell
+                // (rarely this far) makes its own.
+                let rule = cell.gauss.unwrap_or_else(|| gauss_rule(&cell.corners));
+                gauss_factor(x, n, source_normal, &rule)
             } else if wholly_above {
                 // Wholly above the plane: clipping would change nothing.
                 match grid {
@@ -1038,8 +1052,7 @@ mod tests {
                             continue;
                         }
                         let exact = reference_factor(x, n, c);
-                        let (points, weights) = gauss_rule(c);
-                        let gauss = f64::from(gauss_factor(x, n, nc, &points, &weights));
+                        let gauss = f64::from(gauss_factor(x, n, nc, &gauss_rule(c)));
                         *worst = worst.max((gauss / exact - 1.0).abs());
                     }
                 }

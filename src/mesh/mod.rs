@@ -108,6 +108,37 @@ impl Side {
     }
 }
 
+/// The area scale |∂y/∂u × ∂y/∂v| (m² per unit parameter area) of the
+/// bilinear map y(u, v) over corners [p00, p10, p11, p01], a piece's or a
+/// source cell's. With e_u = p10 − p00, e_v = p01 − p00 and the twist
+/// w = p11 − p01 − p10 + p00, ∂y/∂u = e_u + v·w and ∂y/∂v = e_v + u·w, so the
+/// cross product is linear in (u, v): e_u×e_v + u·(e_u×w) + v·(w×e_v).
+#[derive(Clone, Copy, Debug)]
+pub struct BilinearJacobian {
+    at_origin: Vec3,
+    along_u: Vec3,
+    along_v: Vec3,
+}
+
+impl BilinearJacobian {
+    /// The Jacobian of the bilinear map over `c` = [p00, p10, p11, p01].
+    pub fn of(c: &[Vec3; 4]) -> Self {
+        let (e_u, e_v) = (c[1] - c[0], c[3] - c[0]);
+        let twist = c[2] - c[3] - c[1] + c[0];
+        Self {
+            at_origin: e_u.cross(e_v),
+            along_u: e_u.cross(twist),
+            along_v: twist.cross(e_v),
+        }
+    }
+
+    /// |∂y/∂u × ∂y/∂v| at parameters (u, v), m².
+    #[inline]
+    pub fn area_scale(&self, u: f32, v: f32) -> f32 {
+        (self.at_origin + u * self.along_u + v * self.along_v).length()
+    }
+}
+
 /// A planar part of a patch with a regular `nu × nv` element grid.
 #[derive(Clone, Debug)]
 pub struct Piece {

@@ -112,22 +112,22 @@ pub fn direct_pixels(
     let indirect = vertex_indirect(mesh, caster, solution, seed);
     let n = samples.per_axis();
     let n2 = n * n;
-    let gathers: Vec<FinalGather> = (1..=n2)
-        .map(|covered| {
-            let rays =
-                (u64::from(rays_per_pixel.max(1)) * u64::from(covered)).div_ceil(u64::from(n2));
-            FinalGather::new(
-                mesh,
-                caster,
-                solution,
-                GatherSettings {
-                    direct_samples: rays.max(1) as u32,
-                    indirect_samples: 0,
-                },
-                seed,
-            )
-        })
-        .collect();
+    let gather = FinalGather::new(
+        mesh,
+        caster,
+        solution,
+        GatherSettings {
+            direct_samples: rays_per_pixel,
+            indirect_samples: 0,
+        },
+        seed,
+    );
+    // A piece covering `covered` of the pixel's samples takes that share of
+    // its rays, at least one.
+    let rays_for = |covered: u32| {
+        ((u64::from(rays_per_pixel.max(1)) * u64::from(covered)).div_ceil(u64::from(n2)) as u32)
+            .max(1)
+    };
     let (w, h) = (camera.width as usize, camera.height as usize);
     (0..w * h)
         .into_par_iter()
@@ -161,8 +161,8 @@ pub fn direct_pixels(
                 let point = point_sum / covered as f32;
                 let key = PIXEL_KEY_BASE + (p as u64) * u64::from(n2) + u64::from(first);
                 let origin = mesh.evaluation_point(piece_index, point);
-                let gather = &gathers[covered as usize - 1];
-                let e = gather.direct_irradiance_at(origin, piece.normal, piece.patch, key)
+                let rays = rays_for(covered);
+                let e = gather.direct_irradiance_with(origin, piece.normal, piece.patch, key, rays)
                     + mesh.value_at(piece_index, point, |v| indirect[v as usize]);
                 sum +=
                     covered as f32 * mesh.patches[piece.patch as usize].radiance(e.max(Vec3::ZERO));
