@@ -9,6 +9,9 @@
 //! - `pixel_gather_256`: a final gather at every sample, 256 indirect rays
 //!   per pixel (`view::pixel_gather`).
 //!
+//! The two shaded views include the rasterization whose samples they shade,
+//! as `render` runs them.
+//!
 //! `cargo bench --bench pixel_view`; rayon's default pool (the machine's
 //! cores). Throughput in pixels.
 
@@ -51,17 +54,21 @@ fn pixel_view(c: &mut Criterion) {
         b.iter(|| rasterize(camera, &mesh, &radiance, samples).pixels.len())
     });
     g.bench_function("pixel_direct_16", |b| {
-        b.iter(|| direct_pixels(camera, &mesh, &caster, &solution, 16, samples, seed).len())
+        b.iter(|| {
+            let image = rasterize(camera, &mesh, &radiance, samples);
+            direct_pixels(camera, &mesh, &caster, &solution, 16, &image, seed).len()
+        })
     });
     g.bench_function("pixel_gather_256", |b| {
         b.iter(|| {
+            let image = rasterize(camera, &mesh, &radiance, samples);
             gather_pixels(
                 camera,
                 &mesh,
                 &caster,
                 &solution,
                 GatherSettings::with_indirect(256),
-                samples,
+                &image,
                 seed,
             )
             .len()

@@ -404,7 +404,7 @@ impl Solved {
                     &self.caster,
                     &self.solution,
                     per_pixel,
-                    samples,
+                    &image,
                     scene.solver.seed,
                 );
             }
@@ -415,7 +415,7 @@ impl Solved {
                     &self.caster,
                     &self.solution,
                     rays,
-                    samples,
+                    &image,
                     scene.solver.seed,
                 );
             }

@@ -180,6 +180,34 @@ impl Piece {
         (1.0 - v) * ((1.0 - u) * p00 + u * p10) + v * ((1.0 - u) * p01 + u * p11)
     }
 
+    /// Where the line `origin + t·direction` meets the piece as the ray
+    /// caster traces it: the plane of its triangle (p00, p10, p11), or for a
+    /// quad of (p00, p11, p01) when the point falls on that one's side of
+    /// the diagonal (the two differ only for a slightly non-planar quad).
+    /// `None` when the line runs parallel to the plane or `t` is not finite.
+    /// For a line already known to meet the piece (a sample it was drawn
+    /// at), whatever side of `origin`.
+    pub fn traced_point(&self, origin: Vec3, direction: Vec3) -> Option<Vec3> {
+        let [p00, p10, p11, p01] = self.corners;
+        let on_plane = |a: Vec3, b: Vec3, c: Vec3| {
+            let n = (b - a).cross(c - a);
+            let t = n.dot(a - origin) / n.dot(direction);
+            t.is_finite().then(|| origin + t * direction)
+        };
+        let first = on_plane(p00, p10, p11)?;
+        if self.triangle {
+            return Some(first);
+        }
+        // p10's side of the diagonal p00 → p11 is the first triangle's.
+        let diagonal = p11 - p00;
+        let side = |q: Vec3| diagonal.cross(q - p00).dot(self.normal);
+        if side(first) * side(p10) >= 0.0 {
+            Some(first)
+        } else {
+            on_plane(p00, p11, p01).or(Some(first))
+        }
+    }
+
     /// Vertex index of base grid node (i, j), 0 ≤ i ≤ nu, 0 ≤ j ≤ nv.
     #[inline]
     pub fn vertex(&self, i: u32, j: u32) -> u32 {

@@ -7,7 +7,8 @@
 //! irradiance is split, E = D + I, with D the direct irradiance from the
 //! emitters and point lights, estimated at the vertex by
 //! [`FinalGather::direct_irradiance_at`], and I = E − D the rest. Every pixel
-//! sample's surface point is found by a camera ray; the samples on one piece
+//! sample's surface is the rasterized view's (its z-buffer's piece), its
+//! point the camera ray's on that piece; the samples on one piece
 //! are shaded once, at their mean point x, with radiance
 //! L = Le + ρ·(D(x) + I(x))/π, D(x) the same estimator at the point
 //! (Lambert's exact unoccluded factor times a visible fraction from
@@ -26,19 +27,19 @@
 //!   light, read as it was solved).
 //! - E is clamped at zero per channel: where a penumbra vertex's D reads
 //!   above the solver's (both are sampled), I can be negative.
-//! - A sample that meets the back of a one-sided face, or nothing, is 0, as
-//!   in the rasterized view; a pixel is the coverage-weighted mean of its
+//! - A sample that shows the back of a one-sided face, or nothing, is 0, as
+//!   in the rasterized view, whose samples these are; a pixel is the coverage-weighted mean of its
 //!   pieces' radiance, so silhouettes keep the samples' 1/N² coverage.
 //! - Shading points are keyed by pixel and first sample, vertices by their
 //!   index, so the image does not depend on the thread count.
 //!
-//! The cost is a camera ray per sample and the direct rays per pixel and
-//! piece, against a hemisphere of gather rays per sample for
-//! [`super::pixel_gather`]: the direct light is the part of the image that
-//! needs per-pixel work, and it is a few shadow rays per pixel.
+//! The cost is the direct rays per pixel and piece, against a hemisphere of
+//! gather rays per sample for [`super::pixel_gather`]: the direct light is
+//! the part of the image that needs per-pixel work, and it is a few shadow
+//! rays per pixel.
 
 use super::pixel_gather::PIXEL_KEY_BASE;
-use super::raster::Samples;
+use super::raster::{NO_FRONT, RadianceImage};
 use crate::camera::Camera;
 use crate::final_gather::FinalGather;
 use crate::form_factor::receiver_point;
@@ -89,27 +90,32 @@ pub fn vertex_indirect(
 /// Radiance (W·sr⁻¹·m⁻², RGB) of every pixel of `camera`'s view, row-major
 /// from the top row, each the mean of its N × N samples, with the direct
 /// light from `rays_per_pixel` shadow rays per emitter per pixel and the
-/// indirect light from `solution`.
+/// indirect light from `solution`. `image` is the rasterized view through
+/// the same camera: its samples say which piece's front each one shows.
 ///
-/// A pixel's samples only find what it covers: each casts a camera ray, and
-/// the samples that meet the front of one piece are shaded once, at their
-/// mean point, with the pixel's rays in proportion to their share (at least
-/// one), weighted by that share. Within a pixel the direct light varies
-/// smoothly (a penumbra is many pixels wide) and the interpolated indirect
-/// light is linear across an element, so one shading point per piece loses
-/// nothing the samples resolved, while a silhouette's coverage is kept to
-/// 1/N². Shading every sample instead took 16× the surface evaluations at
-/// 4 × 4 samples, and 3.5× this view's time (docs/view.md).
+/// A pixel's samples only find what it covers: the samples that show the
+/// front of one piece are shaded once, at their mean point (each sample's
+/// point is its camera ray's on the piece), with the pixel's rays in
+/// proportion to their share (at least one), weighted by that share. Within
+/// a pixel the direct light varies smoothly (a penumbra is many pixels wide)
+/// and the interpolated indirect light is linear across an element, so one
+/// shading point per piece loses nothing the samples resolved, while a
+/// silhouette's coverage is kept to 1/N². Shading every sample instead took
+/// 16× the surface evaluations at 4 × 4 samples, and 3.5× this view's time
+/// (docs/view.md). The samples' pieces come from the rasterizer's z-buffer,
+/// which has them already: a camera ray per sample cost more than the
+/// shading (docs/performance.md).
 pub fn direct_pixels(
     camera: &Camera,
     mesh: &Mesh,
     caster: &RayCaster,
     solution: &Solution,
     rays_per_pixel: u32,
-    samples: Samples,
+    image: &RadianceImage,
     seed: u64,
 ) -> Vec<Vec3> {
     let indirect = vertex_indirect(mesh, caster, solution, seed);
+    let samples = image.samples;
     let n = samples.per_axis();
     let n2 = n * n;
     let gather = FinalGather::new(
@@ -132,27 +138,24 @@ pub fn direct_pixels(
     (0..w * h)
         .into_par_iter()
         .map(|p| {
-            let (x, y) = ((p % w) as f64, (p / w) as f64);
-            // (piece, samples, sum of their hit points, first sample's index):
+            let (x, y) = (p % w, p / w);
+            // (piece, samples, sum of their points, first sample's index):
             // a pixel meets few pieces, so a short list searched in order.
             let mut groups: Vec<(u32, u32, Vec3, u32)> = Vec::new();
-            for j in 0..n {
-                for i in 0..n {
-                    let offset = samples.offset(i, j);
-                    let dir = camera.ray_direction((x + offset.x) as f32, (y + offset.y) as f32);
-                    let Some(hit) = caster.closest_hit(camera.eye, dir, 0.0, f32::INFINITY) else {
-                        continue;
-                    };
-                    if !hit.front {
-                        continue;
+            for (j, i, piece_index) in front_pieces_of(image, x, y) {
+                let offset = samples.offset(i, j);
+                let dir = camera
+                    .ray_direction((x as f64 + offset.x) as f32, (y as f64 + offset.y) as f32);
+                let Some(point) = mesh.pieces[piece_index as usize].traced_point(camera.eye, dir)
+                else {
+                    continue;
+                };
+                match groups.iter_mut().find(|g| g.0 == piece_index) {
+                    Some(g) => {
+                        g.1 += 1;
+                        g.2 += point;
                     }
-                    match groups.iter_mut().find(|g| g.0 == hit.piece) {
-                        Some(g) => {
-                            g.1 += 1;
-                            g.2 += hit.point;
-                        }
-                        None => groups.push((hit.piece, 1, hit.point, j * n + i)),
-                    }
+                    None => groups.push((piece_index, 1, point, j * n + i)),
                 }
             }
             let mut sum = Vec3::ZERO;
@@ -170,4 +173,23 @@ pub fn direct_pixels(
             sum / n2 as f32
         })
         .collect()
+}
+
+/// The samples (j, i) of pixel (x, y) that show a front face, with its
+/// piece, in row order.
+pub(super) fn front_pieces_of(
+    image: &RadianceImage,
+    x: usize,
+    y: usize,
+) -> impl Iterator<Item = (u32, u32, u32)> + '_ {
+    let n = image.samples.per_axis() as usize;
+    let row_len = image.width as usize * n;
+    (0..n).flat_map(move |j| {
+        let row = (y * n + j) * row_len + x * n;
+        image.front_pieces[row..row + n]
+            .iter()
+            .enumerate()
+            .filter(|&(_, &piece)| piece != NO_FRONT)
+            .map(move |(i, &piece)| (j as u32, i as u32, piece))
+    })
 }

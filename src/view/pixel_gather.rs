@@ -4,7 +4,8 @@
 //! The rasterized view shows the solution's vertex values, interpolated: its
 //! error is the mesh's wherever the light changes faster than the elements
 //! (penumbrae, contact shadows, the corners of a room). Here every pixel
-//! sample's surface point is found by a camera ray, and its radiance is
+//! sample's surface is the rasterized view's (its z-buffer's piece), its
+//! point the camera ray's on that piece, and its radiance is
 //! L = Le + ρ·E/π with E gathered there ([`FinalGather`]): direct light exact
 //! with shadow rays, indirect light from the solution's reflected radiance
 //! along cosine rays. The solution then only has to carry the indirect light,
@@ -17,12 +18,13 @@
 //! each), so a pixel costs about the same whatever N, and its samples stratify
 //! the pixel's area as well as its hemisphere.
 //!
-//! Invariants: a sample that meets the back of a one-sided face is black, and
-//! one that meets nothing is 0, as in the rasterized view (a two-sided face
-//! shows the side facing the camera); samples are keyed by pixel and sample
+//! Invariants: a sample that shows the back of a one-sided face is black, and
+//! one that shows nothing is 0, as in the rasterized view whose samples these
+//! are (a two-sided face shows the side facing the camera); samples are keyed by pixel and sample
 //! index, so the image does not depend on the thread count.
 
-use super::raster::Samples;
+use super::pixel_direct::front_pieces_of;
+use super::raster::{RadianceImage, Samples};
 use crate::camera::Camera;
 use crate::final_gather::FinalGather;
 use crate::mesh::Mesh;
@@ -48,73 +50,48 @@ pub fn per_sample(per_pixel: GatherSettings, samples: Samples) -> GatherSettings
 
 /// Radiance (W·sr⁻¹·m⁻², RGB) of every pixel of `camera`'s view, row-major
 /// from the top row, each the mean of its N × N samples, with E gathered from
-/// `solution` with `per_pixel` rays per pixel and `seed`.
+/// `solution` with `per_pixel` rays per pixel and `seed`. `image` is the
+/// rasterized view through the same camera: its samples say which piece's
+/// front each one shows.
 pub fn gather_pixels(
     camera: &Camera,
     mesh: &Mesh,
     caster: &RayCaster,
     solution: &Solution,
     per_pixel: GatherSettings,
-    samples: Samples,
+    image: &RadianceImage,
     seed: u64,
 ) -> Vec<Vec3> {
+    let samples = image.samples;
     let gather = FinalGather::new(mesh, caster, solution, per_sample(per_pixel, samples), seed);
-    shade_samples(camera, samples, |dir, key| {
-        sample_radiance(mesh, caster, &gather, camera.eye, dir, key)
-    })
-}
-
-/// Every pixel of `camera`'s view, row-major from the top row, as the mean
-/// of `shade(direction, key)` over its N × N samples. Keys are unique per
-/// pixel sample and clear of vertex keys ([`PIXEL_KEY_BASE`]), and the
-/// pixels are independent, so the image does not depend on the thread count.
-pub(super) fn shade_samples(
-    camera: &Camera,
-    samples: Samples,
-    shade: impl Fn(Vec3, u64) -> Vec3 + Sync,
-) -> Vec<Vec3> {
     let n = samples.per_axis();
     let (w, h) = (camera.width as usize, camera.height as usize);
+    // Keys are unique per pixel sample and clear of vertex keys
+    // ([`PIXEL_KEY_BASE`]), and the pixels are independent, so the image
+    // does not depend on the thread count.
     (0..w * h)
         .into_par_iter()
         .map(|p| {
-            let (x, y) = ((p % w) as f64, (p / w) as f64);
+            let (x, y) = (p % w, p / w);
             let mut sum = Vec3::ZERO;
-            for j in 0..n {
-                for i in 0..n {
-                    let offset = samples.offset(i, j);
-                    let dir = camera.ray_direction((x + offset.x) as f32, (y + offset.y) as f32);
-                    let key = PIXEL_KEY_BASE + (p as u64) * u64::from(n * n) + u64::from(j * n + i);
-                    sum += shade(dir, key);
-                }
+            for (j, i, piece_index) in front_pieces_of(image, x, y) {
+                let offset = samples.offset(i, j);
+                let dir = camera
+                    .ray_direction((x as f64 + offset.x) as f32, (y as f64 + offset.y) as f32);
+                let piece = &mesh.pieces[piece_index as usize];
+                let Some(point) = piece.traced_point(camera.eye, dir) else {
+                    continue;
+                };
+                let key = PIXEL_KEY_BASE + (p as u64) * u64::from(n * n) + u64::from(j * n + i);
+                // L = Le + ρ·E/π at the front the sample shows.
+                let e = gather
+                    .gather(point, piece.normal, piece.patch, key)
+                    .irradiance;
+                sum += mesh.patches[piece.patch as usize].radiance(e);
             }
             sum / (n * n) as f32
         })
         .collect()
-}
-
-/// L = Le + ρ·E/π at the first surface along the ray, if its front faces the
-/// ray; else 0.
-fn sample_radiance(
-    mesh: &Mesh,
-    caster: &RayCaster,
-    gather: &FinalGather,
-    eye: Vec3,
-    dir: Vec3,
-    key: u64,
-) -> Vec3 {
-    let Some(hit) = caster.closest_hit(eye, dir, 0.0, f32::INFINITY) else {
-        return Vec3::ZERO;
-    };
-    if !hit.front {
-        return Vec3::ZERO;
-    }
-    let piece = &mesh.pieces[hit.piece as usize];
-    let patch = &mesh.patches[hit.patch as usize];
-    let e = gather
-        .gather(hit.point, piece.normal, hit.patch, key)
-        .irradiance;
-    patch.radiance(e)
 }
 
 #[cfg(test)]

@@ -112,7 +112,16 @@ pub struct RadianceImage {
     /// a point at infinity) where nothing was drawn. Surfaces are clipped at a
     /// near plane z > 0, so every value is finite and ≥ 0.
     pub depth: Vec<f32>,
+    /// The mesh piece whose front is drawn at each sample, laid out as
+    /// `depth`; [`NO_FRONT`] where a back face or nothing is. The views that
+    /// shade every pixel ([`super::pixel_direct`], [`super::pixel_gather`])
+    /// take their primary visibility from it instead of casting camera rays,
+    /// so their coverage is this image's, edge rule included.
+    pub front_pieces: Vec<u32>,
 }
+
+/// [`RadianceImage::front_pieces`] where no front face is drawn.
+pub const NO_FRONT: u32 = u32::MAX;
 
 /// The share of the surface samples showing back faces of one-sided surfaces
 /// above which the view warns. A correctly wound model shows none from inside
@@ -217,6 +226,8 @@ struct ScreenTriangle {
     front: bool,
     /// The scene object it belongs to (for counting back faces).
     object: u32,
+    /// The mesh piece it belongs to.
+    piece: u32,
 }
 
 impl ScreenTriangle {
@@ -241,6 +252,7 @@ impl ScreenTriangle {
             max,
             front,
             object: u32::MAX,
+            piece: NO_FRONT,
         })
     }
 
@@ -294,6 +306,7 @@ pub fn rasterize(
         }
         for t in &mut triangles[first..] {
             t.object = object;
+            t.piece = e.piece;
         }
     }
     rasterize_triangles(camera.width, camera.height, &triangles, samples)
@@ -314,11 +327,13 @@ fn rasterize_triangles(
     // The z-buffer is kept for depth-tested overlays: each band scans into its own
     // rows of it, as of the pixels.
     let mut depth = vec![0.0f32; w * h * n * n];
+    let mut front_pieces = vec![NO_FRONT; w * h * n * n];
     let (covered, front_samples, back) = pixels
         .par_chunks_mut(BAND_ROWS * w)
         .zip(depth.par_chunks_mut(BAND_ROWS * w * n * n))
+        .zip(front_pieces.par_chunks_mut(BAND_ROWS * w * n * n))
         .enumerate()
-        .map(|(band, (chunk, depth))| {
+        .map(|(band, ((chunk, depth), front_pieces))| {
             let y0 = band * BAND_ROWS;
             let rows = chunk.len() / w;
             let mut radiance = vec![Vec3::ZERO; depth.len()];
@@ -334,6 +349,7 @@ fn rasterize_triangles(
                 depth,
                 front: &mut front,
                 object: &mut object,
+                front_pieces,
             };
             for t in triangles {
                 if t.max.y < y0 as f32 || t.min.y > (y0 + rows) as f32 {
@@ -368,6 +384,7 @@ fn rasterize_triangles(
         back_samples: back.into_iter().collect(),
         samples,
         depth,
+        front_pieces,
     }
 }
 
@@ -416,6 +433,8 @@ struct Band<'a> {
     front: &'a mut [bool],
     /// Scene object of the surface drawn at each sample (`u32::MAX`: none).
     object: &'a mut [u32],
+    /// Piece of the front face drawn at each sample ([`NO_FRONT`]: none).
+    front_pieces: &'a mut [u32],
 }
 
 impl Band<'_> {
@@ -447,6 +466,7 @@ impl Band<'_> {
                     self.depth[s] = inv_z;
                     self.front[s] = t.front;
                     self.object[s] = t.object;
+                    self.front_pieces[s] = if t.front { t.piece } else { NO_FRONT };
                     self.radiance[s] = if t.front {
                         (w[0] * t.attr_over_z[0]
                             + w[1] * t.attr_over_z[1]

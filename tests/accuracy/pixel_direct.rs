@@ -262,3 +262,77 @@ fn a_silhouettes_pixels_keep_their_samples_coverage() {
     }
     assert!(edges > 8, "only {edges} pixels on the tile's edges");
 }
+
+/// The shaded views take each sample's surface from the rasterizer's
+/// z-buffer and its point from the camera ray's crossing of that piece
+/// (`RadianceImage::front_pieces`, `Piece::traced_point`), where they once
+/// cast a camera ray per sample. On the Cornell box at 48 × 48 pixels of
+/// 4 × 4 samples (36 864 samples, two blocks' silhouettes, every wall's
+/// corners) the two must agree: the same piece (or nothing / a back face)
+/// at every sample except where the rasterizer's top-left rule and the
+/// ray caster's edge slack split a sample lying on an edge between two
+/// pieces, which is at most one sample in a thousand here (an edge crosses
+/// ~ 4·48 samples per silhouette row, and a tie needs the sample on the
+/// edge to f32 rounding); and the same point, to 1e-5 of the scene's size.
+#[test]
+fn the_rasterizers_samples_show_what_camera_rays_hit() {
+    use diffusor::mesh::Mesh;
+    use diffusor::ray_caster::RayCaster;
+    use diffusor::view::{NO_FRONT, rasterize};
+    let mut scene = support::scene_file("scenes/cornell-box.ron");
+    scene.meshing.mode = diffusor::scene::MeshingMode::Uniform;
+    scene.camera.width = 48;
+    scene.camera.height = 48;
+    let mesh = Mesh::build(&scene, 0.1).unwrap();
+    let caster = RayCaster::new(&mesh);
+    let camera = &scene.camera;
+    let samples = Samples::new(4).unwrap();
+    let image = rasterize(
+        camera,
+        &mesh,
+        &vec![Vec3::ONE; mesh.vertices.len()],
+        samples,
+    );
+    let n = 4usize;
+    let row_len = 48 * n;
+    let (mut disagree, mut worst_point, mut shown) = (0usize, 0.0f32, 0usize);
+    for y in 0..48usize {
+        for x in 0..48usize {
+            for j in 0..n {
+                for i in 0..n {
+                    let offset = samples.offset(i as u32, j as u32);
+                    let dir = camera
+                        .ray_direction((x as f64 + offset.x) as f32, (y as f64 + offset.y) as f32);
+                    let hit = caster
+                        .closest_hit(camera.eye, dir, 0.0, f32::INFINITY)
+                        .filter(|h| h.front);
+                    let drawn = image.front_pieces[(y * n + j) * row_len + x * n + i];
+                    match hit {
+                        Some(h) if h.piece == drawn => {
+                            shown += 1;
+                            let p = mesh.pieces[drawn as usize]
+                                .traced_point(camera.eye, dir)
+                                .unwrap();
+                            worst_point = worst_point.max(p.distance(h.point));
+                        }
+                        None if drawn == NO_FRONT => {}
+                        _ => disagree += 1,
+                    }
+                }
+            }
+        }
+    }
+    let total = 48 * 48 * n * n;
+    assert!(
+        shown > total / 2,
+        "{shown} of {total} samples show a front face"
+    );
+    assert!(
+        disagree * 1000 <= total,
+        "{disagree} of {total} samples show another surface than their camera ray hits"
+    );
+    assert!(
+        worst_point <= 1e-5 * mesh.scene_diagonal,
+        "traced points {worst_point} m from the ray's hits"
+    );
+}
