@@ -159,8 +159,27 @@ impl Reception<'_> {
     ) -> (Vec3, Outcome) {
         let (x, n) = (self.x, self.n);
         let source_normal = self.mesh.pieces[cell.piece as usize].normal;
-        // Lambertian surfaces radiate from their front side only.
-        if source_normal.dot(x - cell.corners[0]) <= 0.0 {
+        // Lambertian surfaces radiate from their front side only. A bilinear
+        // piece may leave its mean plane by up to the planarity tolerance
+        // (1 % of its diagonal), far more than a receiver on its edge is
+        // inset: by the piece's plane, the cells along a twisted edge read
+        // as behind the receivers on it (a third of the light lost along
+        // the Cornell box's red wall). So a cell is behind only when the
+        // receiver is behind its own plane (its diagonals' normal, through
+        // its centre) by more than the cell's corners leave that plane;
+        // nearer, the cell is kept, and split if near, for its sub-cells
+        // (a quarter of the twist each) to decide.
+        let c = &cell.corners;
+        let centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+        let cell_normal = (c[2] - c[0]).cross(c[3] - c[1]).normalize_or_zero();
+        let cell_normal = if cell_normal.dot(source_normal) < 0.0 {
+            -cell_normal
+        } else {
+            cell_normal
+        };
+        let twist = cell_normal.dot(c[0] - centre).abs();
+        let height = cell_normal.dot(x - centre);
+        if height <= -twist || (height <= 0.0 && twist == 0.0) {
             return (Vec3::ZERO, Outcome::NoContribution);
         }
         // Heights of the corners above the receiver's tangent plane, as the
@@ -1249,6 +1268,45 @@ mod tests {
             }
         }
         assert_eq!(checked, 100);
+    }
+
+    /// A lamp standing on the floor's edge, twisted out of its plane by 4 mm
+    /// at one corner (0.28 % of its diagonal: one bilinear piece, as the
+    /// planarity tolerance keeps a wall that is not quite flat, like the
+    /// Cornell box's red wall), lights the floor vertices on that edge, a
+    /// hair (the receiver inset) in front of it. A cell is in front of a
+    /// receiver by its own plane: by the piece's mean plane, which the
+    /// twisted edge leaves, the cells along it read as behind the receivers
+    /// on it and a third of the light was lost there. Every floor vertex
+    /// receives πLe·F, F the f64 contour integral of the twisted quad
+    /// (exact for any surface it bounds that the receiver sees whole), for
+    /// both senses of the twist. Tolerance as in
+    /// `unoccluded_vertices_receive_pi_le_times_the_exact_factor`, 5e-4·π.
+    #[test]
+    fn a_twisted_lamp_lights_the_receivers_on_its_edge_fully() {
+        let mut on_edge = 0;
+        for top in ["1.004", "0.996"] {
+            let lamp_text = format!("[(1, 0, 0), (1, 0, 1), ({top}, 1, 1), (1, 1, 0)]");
+            let (mesh, caster, lamp) = lamp_and_floor_at(0.0, &lamp_text, "");
+            let shot = emission_shot(&mesh, lamp);
+            let corners = mesh.pieces[mesh.patches[lamp as usize].pieces.start as usize].corners;
+            let mut out = vec![Vec3::splat(-1.0); mesh.vertices.len()];
+            EXACT.distribute(&shot, &mesh, &caster, &mut out);
+            for v in floor_vertices(&mesh) {
+                let (x, n) = receiver_point(&mesh, v);
+                let expected = PI as f64 * reference_factor(x, n, &corners);
+                for c in out[v].to_array() {
+                    assert!(
+                        (c as f64 - expected).abs() < 5e-4 * PI as f64,
+                        "top corner x = {top}: vertex {v} at {x} received {c}, expected {expected}"
+                    );
+                }
+                if mesh.vertices[v].position.x == 1.0 {
+                    on_edge += 1;
+                }
+            }
+        }
+        assert_eq!(on_edge, 10, "five vertices on the edge, two twists");
     }
 
     /// Far from the lamp (1.5 m, cells 0.25 m: no split, one shadow ray per
