@@ -166,6 +166,13 @@ impl<'a> FinalGather<'a> {
             let occluders = self
                 .caster
                 .occluders_in_pyramid(x, &piece.corners, [own, piece.patch]);
+            if occluders.as_ref().is_some_and(|list| list.ids().is_empty()) {
+                // Nothing can meet a segment from x to the piece: every
+                // sample would be visible, v̂ = 1 with no spread, so the
+                // exact unoccluded value needs no sample at all.
+                sum += PI * patch.emission * f;
+                continue;
+            }
             // Σw, Σw over visible samples, Σw² over visible and hidden samples:
             // all the visible fraction and its spread need, without a buffer.
             let (mut wsum, mut wv) = (0.0f32, 0.0f32);
@@ -369,46 +376,56 @@ mod tests {
     }
 
     /// Nothing in the way: every shadow sample is visible, v̂ = 1, and the
-    /// direct light is π·Le·F exactly, with no spread; the shadow rays are
-    /// the documented count, ⌈√⌈16·min(1 + Ω/0.1π, 16)⌉⌉² with
-    /// Ω = min(4πF, 2π), and the indirect rays ⌈√256⌉² = 256. Tolerance:
-    /// f32 rounding of one Lambert factor, 1e-5 relative.
+    /// direct light is π·Le·F exactly, with no spread. Through the BVH the
+    /// shadow rays are the documented count, ⌈√⌈16·min(1 + Ω/0.1π, 16)⌉⌉²
+    /// with Ω = min(4πF, 2π); where the occluder list shows that nothing can
+    /// meet the pyramid to the lamp there are none, and the value is the
+    /// same. The indirect rays are ⌈√256⌉² = 256 either way. Tolerance: f32
+    /// rounding of one Lambert factor, 1e-5 relative.
     #[test]
     fn an_unblocked_lamp_gives_pi_le_f_with_no_spread_and_the_documented_rays() {
-        let (mesh, caster) = built(&format!("{FLOOR} {LAMP}"), "");
-        let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
-        let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
         let mut checked = 0;
-        for p in [
-            Vec3::new(0.5, 0.5, 0.0),
-            Vec3::new(0.1, 0.2, 0.0),
-            Vec3::new(1.0, 1.0, 0.0),
-        ] {
-            caster.take_ray_count();
-            let g = gather.gather(p, Vec3::Z, 0, 17);
-            let rays = caster.take_ray_count();
-            let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
-            let f = analytic::form_factor(x, Vec3::Z, &lamp_corners());
-            let expected = 2.0 * PI * f as f32;
-            assert!(
-                (g.direct - Vec3::splat(expected)).abs().max_element() < 1e-5 * expected,
-                "{p}: {} against {expected}",
-                g.direct
-            );
-            assert_eq!(
-                g.indirect,
-                Vec3::ZERO,
-                "{p}: a black floor and lamp reflect nothing"
-            );
-            assert_eq!(g.irradiance, g.direct + g.indirect);
-            assert_eq!(g.standard_error, Vec3::ZERO, "{p}");
-            let solid_angle = (4.0 * PI * f as f32).min(2.0 * PI);
-            let count = (16.0 * (1.0 + solid_angle / (0.1 * PI)).min(16.0)).ceil();
-            let side = count.sqrt().ceil() as u64;
-            assert_eq!(rays, side * side + 256, "{p}");
-            checked += 1;
+        for lists in [false, true] {
+            let (mesh, caster) = built(&format!("{FLOOR} {LAMP}"), "");
+            let caster = if lists {
+                caster
+            } else {
+                caster.without_occluder_lists()
+            };
+            let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+            let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+            for p in [
+                Vec3::new(0.5, 0.5, 0.0),
+                Vec3::new(0.1, 0.2, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+            ] {
+                caster.take_ray_count();
+                let g = gather.gather(p, Vec3::Z, 0, 17);
+                let rays = caster.take_ray_count();
+                let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
+                let f = analytic::form_factor(x, Vec3::Z, &lamp_corners());
+                let expected = 2.0 * PI * f as f32;
+                assert!(
+                    (g.direct - Vec3::splat(expected)).abs().max_element() < 1e-5 * expected,
+                    "{p}: {} against {expected}",
+                    g.direct
+                );
+                assert_eq!(
+                    g.indirect,
+                    Vec3::ZERO,
+                    "{p}: a black floor and lamp reflect nothing"
+                );
+                assert_eq!(g.irradiance, g.direct + g.indirect);
+                assert_eq!(g.standard_error, Vec3::ZERO, "{p}");
+                let solid_angle = (4.0 * PI * f as f32).min(2.0 * PI);
+                let count = (16.0 * (1.0 + solid_angle / (0.1 * PI)).min(16.0)).ceil();
+                let side = count.sqrt().ceil() as u64;
+                let shadow = if lists { 0 } else { side * side };
+                assert_eq!(rays, shadow + 256, "{p}, lists {lists}");
+                checked += 1;
+            }
         }
-        assert_eq!(checked, 3);
+        assert_eq!(checked, 6);
     }
 
     /// A blocker halfway: the direct light reads the closed form
