@@ -150,7 +150,15 @@ impl<'a> FinalGather<'a> {
         for &pi in &self.emitters {
             let piece = &self.mesh.pieces[pi as usize];
             let patch = &self.mesh.patches[piece.patch as usize];
-            if piece.patch == own || piece.normal.dot(x - piece.corners[0]) <= 0.0 {
+            // Behind the emitter only by more than its corners leave its
+            // mean plane: a twisted (bilinear) lamp's edge leaves that plane
+            // by more than a receiver on the edge is inset (the solver's
+            // cells are tested alike, `form_factor::vertex`).
+            let c = &piece.corners;
+            let centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+            let twist = piece.normal.dot(c[0] - centre).abs();
+            let height = piece.normal.dot(x - centre);
+            if piece.patch == own || height <= -twist || (height <= 0.0 && twist == 0.0) {
                 continue;
             }
             let f = lambert::point_to_polygon(x, n, &piece.corners);
@@ -426,6 +434,38 @@ mod tests {
             }
         }
         assert_eq!(checked, 6);
+    }
+
+    /// A lamp standing on the floor's edge and twisted 4 mm out of its
+    /// plane at one corner (one bilinear piece) lights the floor points on
+    /// that edge, a hair in front of it, with π·Le·F, F the f64 contour
+    /// integral of the twisted quad (exact for the surface it bounds, seen
+    /// whole from there), for both senses of the twist: by the piece's mean
+    /// plane those points were behind the lamp and read nothing. Tolerance:
+    /// 1e-3 relative, the mean normal's cosine at the lamp's samples against
+    /// the surface's (the visible fraction is their ratio, 1 here) and f32
+    /// rounding.
+    #[test]
+    fn a_twisted_lamp_lights_the_floor_along_its_edge() {
+        for top in ["1.004", "0.996"] {
+            let lamp = format!(
+                r#"(name: "lamp", shape: Quad([(1, 0, 0), (1, 0, 1), ({top}, 1, 1), (1, 1, 0)]), material: "lamp"),"#
+            );
+            let (mesh, caster) = built(&format!("{FLOOR} {lamp}"), "");
+            let solution = uniform(&mesh, Vec3::ZERO, Vec3::ZERO);
+            let gather = FinalGather::new(&mesh, &caster, &solution, GatherSettings::default(), 3);
+            let corners = mesh.pieces[mesh.patches[1].pieces.start as usize].corners;
+            for y in [0.1f32, 0.5, 0.9] {
+                let p = Vec3::new(1.0, y, 0.0);
+                let x = mesh.evaluation_point(mesh.piece_of_patch_near(0, p), p);
+                let expected = 2.0 * PI * analytic::form_factor(x, Vec3::Z, &corners) as f32;
+                let got = gather.direct_irradiance_at(x, Vec3::Z, 0, 5).x;
+                assert!(
+                    (got - expected).abs() <= 1e-3 * expected,
+                    "top corner x = {top}, y = {y}: {got} against {expected}"
+                );
+            }
+        }
     }
 
     /// A blocker halfway: the direct light reads the closed form
