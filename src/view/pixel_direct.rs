@@ -7,9 +7,9 @@
 //! irradiance is split, E = D + I, with D the direct irradiance from the
 //! emitters and point lights, estimated at the vertex by
 //! [`FinalGather::direct_irradiance_at`], and I = E − D the rest. Every pixel
-//! sample's surface is the rasterized view's (its z-buffer's piece), its
-//! point the camera ray's on that piece; the samples on one piece
-//! are shaded once, at their mean point x, with radiance
+//! sample's surface is the rasterized view's (its z-buffer's piece); the
+//! samples on one piece are shaded once, at the point x of the piece that
+//! their mean image position shows (a camera ray's crossing), with radiance
 //! L = Le + ρ·(D(x) + I(x))/π, D(x) the same estimator at the point
 //! (Lambert's exact unoccluded factor times a visible fraction from
 //! stratified shadow rays: exact wherever the light is wholly seen or wholly
@@ -47,7 +47,7 @@ use crate::mesh::{Mesh, projection};
 use crate::ray_caster::RayCaster;
 use crate::scene::GatherSettings;
 use crate::solve::{Solution, hidden};
-use glam::Vec3;
+use glam::{DVec2, Vec3};
 use rayon::prelude::*;
 
 /// Shadow rays per emitter (before the gather's growth with solid angle)
@@ -94,8 +94,8 @@ pub fn vertex_indirect(
 /// the same camera: its samples say which piece's front each one shows.
 ///
 /// A pixel's samples only find what it covers: the samples that show the
-/// front of one piece are shaded once, at their mean point (each sample's
-/// point is its camera ray's on the piece), with the pixel's rays in
+/// front of one piece are shaded once, at the point of the piece their mean
+/// image position shows, with the pixel's rays in
 /// proportion to their share (at least one), weighted by that share. Within
 /// a pixel the direct light varies smoothly (a penumbra is many pixels wide)
 /// and the interpolated indirect light is linear across an element, so one
@@ -139,29 +139,31 @@ pub fn direct_pixels(
         .into_par_iter()
         .map(|p| {
             let (x, y) = (p % w, p / w);
-            // (piece, samples, sum of their points, first sample's index):
-            // a pixel meets few pieces, so a short list searched in order.
-            let mut groups: Vec<(u32, u32, Vec3, u32)> = Vec::new();
+            // (piece, samples, sum of their image positions, first sample's
+            // index): a pixel meets few pieces, so a short list searched in
+            // order.
+            let mut groups: Vec<(u32, u32, DVec2, u32)> = Vec::new();
             for (j, i, piece_index) in front_pieces_of(image, x, y) {
-                let offset = samples.offset(i, j);
-                let dir = camera
-                    .ray_direction((x as f64 + offset.x) as f32, (y as f64 + offset.y) as f32);
-                let Some(point) = mesh.pieces[piece_index as usize].traced_point(camera.eye, dir)
-                else {
-                    continue;
-                };
+                let at = samples.offset(i, j);
                 match groups.iter_mut().find(|g| g.0 == piece_index) {
                     Some(g) => {
                         g.1 += 1;
-                        g.2 += point;
+                        g.2 += at;
                     }
-                    None => groups.push((piece_index, 1, point, j * n + i)),
+                    None => groups.push((piece_index, 1, at, j * n + i)),
                 }
             }
             let mut sum = Vec3::ZERO;
-            for (piece_index, covered, point_sum, first) in groups {
+            for (piece_index, covered, at_sum, first) in groups {
                 let piece = &mesh.pieces[piece_index as usize];
-                let point = point_sum / covered as f32;
+                // The point the samples' mean image position shows: inside
+                // the piece (a convex polygon's image is convex), and within
+                // the perspective's second order of their points' mean.
+                let at = at_sum / f64::from(covered);
+                let dir = camera.ray_direction((x as f64 + at.x) as f32, (y as f64 + at.y) as f32);
+                let Some(point) = piece.traced_point(camera.eye, dir) else {
+                    continue;
+                };
                 let key = PIXEL_KEY_BASE + (p as u64) * u64::from(n2) + u64::from(first);
                 let origin = mesh.evaluation_point(piece_index, point);
                 let rays = rays_for(covered);
