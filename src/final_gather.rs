@@ -150,15 +150,10 @@ impl<'a> FinalGather<'a> {
         for &pi in &self.emitters {
             let piece = &self.mesh.pieces[pi as usize];
             let patch = &self.mesh.patches[piece.patch as usize];
-            // Behind the emitter only by more than its corners leave its
-            // mean plane: a twisted (bilinear) lamp's edge leaves that plane
-            // by more than a receiver on the edge is inset (the solver's
-            // cells are tested alike, `form_factor::vertex`).
-            let c = &piece.corners;
-            let centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
-            let twist = piece.normal.dot(c[0] - centre).abs();
-            let height = piece.normal.dot(x - centre);
-            if piece.patch == own || height <= -twist || (height <= 0.0 && twist == 0.0) {
+            // By the emitter's own plane beyond its twist, as the solver's
+            // cells are (a twisted lamp's edge leaves its mean plane by more
+            // than a receiver on the edge is inset).
+            if piece.patch == own || !lambert::radiates_towards(&piece.corners, piece.normal, x) {
                 continue;
             }
             let f = lambert::point_to_polygon(x, n, &piece.corners);

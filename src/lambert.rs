@@ -37,6 +37,32 @@ pub fn clip_to_hemisphere(
     count
 }
 
+/// Whether a one-sided quad (corners p00, p10, p11, p01; p11 = p01 for a
+/// triangle) whose front faces along `front` can radiate towards `x`.
+///
+/// A bilinear piece may leave its mean plane by up to the planarity
+/// tolerance (1 % of its diagonal), far more than a receiver on its edge is
+/// inset: by a mean plane, the parts along a twisted edge read as behind the
+/// receivers on it. So the quad is behind `x` only when `x` is behind its
+/// own plane (its diagonals' normal, turned to `front`, through its centre)
+/// by more than its corners leave that plane; a planar quad, exactly when
+/// `x` is on or behind it. A caller that keeps a quad near `x` lets the
+/// factor's clipping, or a finer split, sort out its parts.
+#[inline]
+pub fn radiates_towards(corners: &[Vec3; 4], front: Vec3, x: Vec3) -> bool {
+    let c = corners;
+    let centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+    let normal = (c[2] - c[0]).cross(c[3] - c[1]).normalize_or_zero();
+    let normal = if normal.dot(front) < 0.0 {
+        -normal
+    } else {
+        normal
+    };
+    let twist = normal.dot(c[0] - centre).abs();
+    let height = normal.dot(x - centre);
+    height > -twist && !(height <= 0.0 && twist == 0.0)
+}
+
 /// Exact unoccluded form factor from a differential area at `x` with unit normal
 /// `n` to a planar convex `polygon` (any winding), counting only the part above the
 /// tangent plane. Dimensionless, in [0, 1].
@@ -96,6 +122,42 @@ pub fn factor_from_sum(sum: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A flat quad radiates only to points strictly in front of it, whatever
+    /// its winding (`front` decides); a quad twisted by t (its corners ±t/4
+    /// off its own plane) still radiates to points up to that far behind its
+    /// plane, where its edges are, and not beyond.
+    #[test]
+    fn a_quad_radiates_in_front_of_itself_and_a_twisted_one_within_its_twist() {
+        let flat = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
+        for (front, sign) in [(Vec3::Z, 1.0f32), (-Vec3::Z, -1.0)] {
+            let at = |z: f32| Vec3::new(0.3, 0.6, sign * z);
+            assert!(radiates_towards(&flat, front, at(1e-6)));
+            assert!(!radiates_towards(&flat, front, at(0.0)));
+            assert!(!radiates_towards(&flat, front, at(-1e-6)));
+        }
+        // One corner raised by t: the diagonals' normal is (−t/2, −t/2, 1)
+        // (unnormalized) and the corners sit ±t/4 off the plane through the
+        // centre (0.5, 0.5, t/4). Points at height h along that normal:
+        // radiated to for h > −t/4, not below.
+        let t = 0.01f32;
+        let mut twisted = flat;
+        twisted[2].z = t;
+        let centre = Vec3::new(0.5, 0.5, t / 4.0);
+        let normal = Vec3::new(-t / 2.0, -t / 2.0, 1.0).normalize();
+        let at = |h: f32| {
+            centre + Vec3::new(0.3, -0.2, 0.0) + normal * h
+                - normal * normal.dot(Vec3::new(0.3, -0.2, 0.0))
+        };
+        assert!(radiates_towards(&twisted, Vec3::Z, at(-0.2 * t)));
+        assert!(!radiates_towards(&twisted, Vec3::Z, at(-0.3 * t)));
+        assert!(radiates_towards(&twisted, Vec3::Z, at(0.1 * t)));
+    }
 
     /// Square of side `a` × `b` with one corner straight above x at height h.
     fn corner_rect(a: f32, b: f32, h: f32) -> [Vec3; 4] {

@@ -159,27 +159,10 @@ impl Reception<'_> {
     ) -> (Vec3, Outcome) {
         let (x, n) = (self.x, self.n);
         let source_normal = self.mesh.pieces[cell.piece as usize].normal;
-        // Lambertian surfaces radiate from their front side only. A bilinear
-        // piece may leave its mean plane by up to the planarity tolerance
-        // (1 % of its diagonal), far more than a receiver on its edge is
-        // inset: by the piece's plane, the cells along a twisted edge read
-        // as behind the receivers on it (a third of the light lost along
-        // the Cornell box's red wall). So a cell is behind only when the
-        // receiver is behind its own plane (its diagonals' normal, through
-        // its centre) by more than the cell's corners leave that plane;
-        // nearer, the cell is kept, and split if near, for its sub-cells
-        // (a quarter of the twist each) to decide.
-        let c = &cell.corners;
-        let centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
-        let cell_normal = (c[2] - c[0]).cross(c[3] - c[1]).normalize_or_zero();
-        let cell_normal = if cell_normal.dot(source_normal) < 0.0 {
-            -cell_normal
-        } else {
-            cell_normal
-        };
-        let twist = cell_normal.dot(c[0] - centre).abs();
-        let height = cell_normal.dot(x - centre);
-        if height <= -twist || (height <= 0.0 && twist == 0.0) {
+        // Lambertian surfaces radiate from their front side only: the
+        // cell's own, beyond its twist (by the piece's mean plane a third of
+        // the Cornell box's red light was lost along its twisted edge).
+        if !lambert::radiates_towards(&cell.corners, source_normal, x) {
             return (Vec3::ZERO, Outcome::NoContribution);
         }
         // Heights of the corners above the receiver's tangent plane, as the
@@ -1169,6 +1152,26 @@ mod tests {
             .collect()
     }
 
+    /// Asserts that vertex `v` received π·Le·F (Le = 1) from the lamp with
+    /// `corners`, F the f64 reference factor, within 5e-4·π per channel
+    /// (the exact rule's rounding bound, derived where it is used).
+    fn assert_receives_exact_factor(
+        mesh: &Mesh,
+        out: &[Vec3],
+        v: usize,
+        corners: &[Vec3; 4],
+        lamp: &str,
+    ) {
+        let (x, n) = receiver_point(mesh, v);
+        let expected = PI as f64 * reference_factor(x, n, corners);
+        for c in out[v].to_array() {
+            assert!(
+                (c as f64 - expected).abs() < 5e-4 * PI as f64,
+                "{lamp}: vertex {v} at {x} received {c}, expected {expected}"
+            );
+        }
+    }
+
     const EXACT: SourceToVertex = SourceToVertex {
         far_field: FarFieldRule::Exact,
         visibility_stride: 1,
@@ -1234,14 +1237,7 @@ mod tests {
             assert_eq!(floor.len(), 25);
             let mut split = 0;
             for &v in &floor {
-                let (x, n) = receiver_point(&mesh, v);
-                let expected = PI as f64 * reference_factor(x, n, &corners);
-                for c in out[v].to_array() {
-                    assert!(
-                        (c as f64 - expected).abs() < 5e-4 * PI as f64,
-                        "{lamp_text}: vertex {v} at {x} received {c}, expected {expected}"
-                    );
-                }
+                assert_receives_exact_factor(&mesh, &out, v, &corners, lamp_text);
                 // The near-field split casts a ray per sub-cell; a vertex
                 // within 2√ΔA = 0.5 m of a cell's sample must have split it.
                 let reachable = SourceToVertex::reachable(&shot, &mesh);
@@ -1293,14 +1289,7 @@ mod tests {
             let mut out = vec![Vec3::splat(-1.0); mesh.vertices.len()];
             EXACT.distribute(&shot, &mesh, &caster, &mut out);
             for v in floor_vertices(&mesh) {
-                let (x, n) = receiver_point(&mesh, v);
-                let expected = PI as f64 * reference_factor(x, n, &corners);
-                for c in out[v].to_array() {
-                    assert!(
-                        (c as f64 - expected).abs() < 5e-4 * PI as f64,
-                        "top corner x = {top}: vertex {v} at {x} received {c}, expected {expected}"
-                    );
-                }
+                assert_receives_exact_factor(&mesh, &out, v, &corners, &lamp_text);
                 if mesh.vertices[v].position.x == 1.0 {
                     on_edge += 1;
                 }
