@@ -88,7 +88,7 @@ pub fn unclipped_point_to_polygon(x: Vec3, n: Vec3, polygon: &[Vec3]) -> f32 {
         let c = r_prev.cross(r);
         let s = c.length();
         if s > 0.0 {
-            let gamma = s.atan2(r_prev.dot(r));
+            let gamma = edge_angle(s, r_prev.dot(r));
             sum += gamma * n.dot(c) / s;
         }
         r_prev = r;
@@ -105,11 +105,54 @@ pub fn edge_term(n: Vec3, a: Vec3, b: Vec3) -> f32 {
     let c = a.cross(b);
     let s = c.length();
     if s > 0.0 {
-        let gamma = s.atan2(a.dot(b));
+        let gamma = edge_angle(s, a.dot(b));
         gamma * n.dot(c) / s
     } else {
         0.0
     }
+}
+
+/// The angle, in [0, π], between two directions whose cross product has
+/// length `s` ≥ 0 and whose dot product is `d` (both of unit vectors, or
+/// scaled alike): atan2(s, d), to 3.5·10⁻⁷ rad (about an ulp of π).
+///
+/// The exact factors spend most of their time on this angle (one per edge
+/// of every near cell), and libm's `atan2f` is a general function of two
+/// signed arguments. Here the octant is reduced by hand (s ≥ 0) and the
+/// arctangent on [0, 1] is an odd polynomial of degree 15, fitted by us to
+/// the minimax error 3.7·10⁻⁸ in f64 (Lawson's iteration on 4 000 Chebyshev
+/// nodes); its f32 evaluation errs by at most 1.4·10⁻⁷, within a few ulp of
+/// π as `atan2f` is, so the factors keep their stated rounding bounds.
+/// Only multiplications and additions, in a fixed order: the same bits on
+/// every machine.
+#[inline]
+pub fn edge_angle(s: f32, d: f32) -> f32 {
+    const C: [f32; 8] = [
+        0.999_999_34,
+        -0.333_298_6,
+        0.199_465_65,
+        -0.139_086_28,
+        0.096_421_93,
+        -0.055_912_256,
+        0.021_862_905,
+        -0.004_054_552,
+    ];
+    let ad = d.abs();
+    let (num, den) = if s <= ad { (s, ad) } else { (ad, s) };
+    let t = if den > 0.0 { num / den } else { 0.0 };
+    let u = t * t;
+    let mut p = C[7];
+    for &c in C[..7].iter().rev() {
+        p = p * u + c;
+    }
+    let mut angle = p * t;
+    if s > ad {
+        angle = std::f32::consts::FRAC_PI_2 - angle;
+    }
+    if d < 0.0 {
+        angle = PI - angle;
+    }
+    angle
 }
 
 /// The form factor from a sum of edge terms, as [`unclipped_point_to_polygon`]
@@ -122,6 +165,38 @@ pub fn factor_from_sum(sum: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `edge_angle` against f64 `atan2` over the whole half-plane, exact at
+    /// the axes (0, π/2, π), and monotone along the unit half-circle. Bound
+    /// 3.5·10⁻⁷ rad: the fit's 1.4·10⁻⁷ in f32, plus f32 π's own error
+    /// (8.7·10⁻⁸) and the rounding of π − angle (half an ulp of π, 1.2·10⁻⁷)
+    /// on the obtuse side; the f32 spacing there is 2.4·10⁻⁷, so this is
+    /// about an ulp, as `atan2f` is.
+    #[test]
+    fn the_edge_angle_is_atan2_to_a_few_ulp() {
+        let mut worst = 0.0f64;
+        let mut previous = -1.0f32;
+        let steps = 200_000;
+        for k in 0..=steps {
+            let theta = std::f64::consts::PI * k as f64 / steps as f64;
+            let (s, d) = (theta.sin().max(0.0) as f32, theta.cos() as f32);
+            let got = edge_angle(s, d);
+            let want = (s as f64).atan2(d as f64);
+            worst = worst.max((got as f64 - want).abs());
+            assert!(got >= previous, "not monotone at θ = {theta}");
+            previous = got;
+        }
+        assert!(worst < 3.5e-7, "worst {worst}");
+        // Scaled alike: the same angle.
+        for (s, d) in [(0.3f32, 0.4f32), (2.0, -1.0), (1e-6, 1.0)] {
+            let ratio = (edge_angle(s, d) - edge_angle(4.0 * s, 4.0 * d)).abs();
+            assert!(ratio <= 2.0 * f32::EPSILON * PI, "({s}, {d})");
+        }
+        assert_eq!(edge_angle(0.0, 1.0), 0.0);
+        assert_eq!(edge_angle(1.0, 0.0), std::f32::consts::FRAC_PI_2);
+        assert_eq!(edge_angle(0.0, -1.0), PI);
+        assert_eq!(edge_angle(0.0, 0.0), 0.0);
+    }
 
     /// A flat quad radiates only to points strictly in front of it, whatever
     /// its winding (`front` decides); a quad twisted by t (its corners ±t/4
