@@ -24,7 +24,7 @@ use diffusor::scene::{GatherSettings, MeshingMode, SourceRadiosity};
 use diffusor::solve::solve;
 use diffusor::view::pixel_direct::direct_pixels;
 use diffusor::view::pixel_gather::gather_pixels;
-use diffusor::view::{Samples, rasterize};
+use diffusor::view::{Samples, rasterize, rasterize_keeping_pieces};
 use std::time::Duration;
 
 fn pixel_view(c: &mut Criterion) {
@@ -55,13 +55,13 @@ fn pixel_view(c: &mut Criterion) {
     });
     g.bench_function("pixel_direct_16", |b| {
         b.iter(|| {
-            let image = rasterize(camera, &mesh, &radiance, samples);
+            let image = rasterize_keeping_pieces(camera, &mesh, &radiance, samples);
             direct_pixels(camera, &mesh, &caster, &solution, 16, &image, seed).len()
         })
     });
     g.bench_function("pixel_gather_256", |b| {
         b.iter(|| {
-            let image = rasterize(camera, &mesh, &radiance, samples);
+            let image = rasterize_keeping_pieces(camera, &mesh, &radiance, samples);
             gather_pixels(
                 camera,
                 &mesh,

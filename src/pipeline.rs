@@ -394,7 +394,11 @@ impl Solved {
         let mut metering = self.meter_through(settings, scene, camera)?;
         let meter_seconds = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let mut image = rasterize(camera, &self.mesh, radiance, samples);
+        let mut image = if shading == PixelShading::Interpolated {
+            rasterize(camera, &self.mesh, radiance, samples)
+        } else {
+            crate::view::rasterize_keeping_pieces(camera, &self.mesh, radiance, samples)
+        };
         match shading {
             PixelShading::Interpolated => {}
             PixelShading::Gather(per_pixel) => {

@@ -22,7 +22,7 @@ use crate::color::srgb_u8;
 use crate::display_mapping::Mapping;
 use crate::error::{Error, Result};
 use crate::output_file;
-pub use raster::{NO_FRONT, RadianceImage, Samples, rasterize};
+pub use raster::{NO_FRONT, RadianceImage, Samples, rasterize, rasterize_keeping_pieces};
 use std::io::Cursor;
 use std::path::Path;
 
@@ -126,7 +126,7 @@ mod tests {
             back_samples: Vec::new(),
             samples: Samples::ONE,
             depth: vec![0.0; 12],
-            front_pieces: vec![raster::NO_FRONT; 12],
+            front_pieces: Vec::new(),
         }
     }
 

@@ -186,6 +186,11 @@ pub(super) fn front_pieces_of(
 ) -> impl Iterator<Item = (u32, u32, u32)> + '_ {
     let n = image.samples.per_axis() as usize;
     let row_len = image.width as usize * n;
+    assert_eq!(
+        image.front_pieces.len(),
+        row_len * image.height as usize * n,
+        "the image must keep its pieces (view::rasterize_keeping_pieces)"
+    );
     (0..n).flat_map(move |j| {
         let row = (y * n + j) * row_len + x * n;
         image.front_pieces[row..row + n]

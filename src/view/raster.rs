@@ -113,10 +113,13 @@ pub struct RadianceImage {
     /// near plane z > 0, so every value is finite and ≥ 0.
     pub depth: Vec<f32>,
     /// The mesh piece whose front is drawn at each sample, laid out as
-    /// `depth`; [`NO_FRONT`] where a back face or nothing is. The views that
-    /// shade every pixel ([`super::pixel_direct`], [`super::pixel_gather`])
-    /// take their primary visibility from it instead of casting camera rays,
-    /// so their coverage is this image's, edge rule included.
+    /// `depth`; [`NO_FRONT`] where a back face or nothing is. Kept only by
+    /// [`rasterize_keeping_pieces`] (empty otherwise: as large as the
+    /// z-buffer, it is not paid for by views that do not read it). The views
+    /// that shade every pixel ([`super::pixel_direct`],
+    /// [`super::pixel_gather`]) take their primary visibility from it instead
+    /// of casting camera rays, so their coverage is this image's, edge rule
+    /// included.
     pub front_pieces: Vec<u32>,
 }
 
@@ -285,6 +288,27 @@ pub fn rasterize(
     vertex_radiance: &[Vec3],
     samples: Samples,
 ) -> RadianceImage {
+    rasterize_with(camera, mesh, vertex_radiance, samples, false)
+}
+
+/// [`rasterize`], keeping [`RadianceImage::front_pieces`]: for the views
+/// that shade every pixel sample.
+pub fn rasterize_keeping_pieces(
+    camera: &Camera,
+    mesh: &Mesh,
+    vertex_radiance: &[Vec3],
+    samples: Samples,
+) -> RadianceImage {
+    rasterize_with(camera, mesh, vertex_radiance, samples, true)
+}
+
+fn rasterize_with(
+    camera: &Camera,
+    mesh: &Mesh,
+    vertex_radiance: &[Vec3],
+    samples: Samples,
+    keep_pieces: bool,
+) -> RadianceImage {
     let near = near_plane(mesh);
     let cam: Vec<Vec3> = mesh
         .vertices
@@ -309,7 +333,13 @@ pub fn rasterize(
             t.piece = e.piece;
         }
     }
-    rasterize_triangles(camera.width, camera.height, &triangles, samples)
+    rasterize_triangles(
+        camera.width,
+        camera.height,
+        &triangles,
+        samples,
+        keep_pieces,
+    )
 }
 
 fn rasterize_triangles(
@@ -317,6 +347,7 @@ fn rasterize_triangles(
     height: u32,
     triangles: &[ScreenTriangle],
     samples: Samples,
+    keep_pieces: bool,
 ) -> RadianceImage {
     let n = samples.per_axis() as usize;
     let (w, h) = (width as usize, height as usize);
@@ -327,18 +358,17 @@ fn rasterize_triangles(
     // The z-buffer is kept for depth-tested overlays: each band scans into its own
     // rows of it, as of the pixels.
     let mut depth = vec![0.0f32; w * h * n * n];
-    let mut front_pieces = vec![NO_FRONT; w * h * n * n];
-    let (covered, front_samples, back) = pixels
+    let bands: Vec<_> = pixels
         .par_chunks_mut(BAND_ROWS * w)
         .zip(depth.par_chunks_mut(BAND_ROWS * w * n * n))
-        .zip(front_pieces.par_chunks_mut(BAND_ROWS * w * n * n))
         .enumerate()
-        .map(|(band, ((chunk, depth), front_pieces))| {
+        .map(|(band, (chunk, depth))| {
             let y0 = band * BAND_ROWS;
             let rows = chunk.len() / w;
             let mut radiance = vec![Vec3::ZERO; depth.len()];
             let mut front = vec![false; depth.len()];
             let mut object = vec![u32::MAX; depth.len()];
+            let mut front_pieces = vec![NO_FRONT; depth.len()];
             let mut target = Band {
                 y0,
                 rows,
@@ -349,7 +379,7 @@ fn rasterize_triangles(
                 depth,
                 front: &mut front,
                 object: &mut object,
-                front_pieces,
+                front_pieces: &mut front_pieces,
             };
             for t in triangles {
                 if t.max.y < y0 as f32 || t.min.y > (y0 + rows) as f32 {
@@ -364,17 +394,24 @@ fn rasterize_triangles(
                     *back.entry(o).or_insert(0usize) += 1;
                 }
             }
-            (covered, front_samples, back)
+            if !keep_pieces {
+                front_pieces = Vec::new();
+            }
+            (covered, front_samples, back, front_pieces)
         })
-        .reduce(
-            || (0, 0, BTreeMap::new()),
-            |mut a, b| {
-                for (o, count) in b.2 {
-                    *a.2.entry(o).or_insert(0) += count;
-                }
-                (a.0 + b.0, a.1 + b.1, a.2)
-            },
-        );
+        .collect();
+    // In band order: the same image for any thread count.
+    let (mut covered, mut front_samples) = (0, 0);
+    let mut back = BTreeMap::new();
+    let mut front_pieces = Vec::with_capacity(if keep_pieces { w * h * n * n } else { 0 });
+    for (band_covered, band_front, band_back, band_pieces) in bands {
+        covered += band_covered;
+        front_samples += band_front;
+        for (o, count) in band_back {
+            *back.entry(o).or_insert(0usize) += count;
+        }
+        front_pieces.extend(band_pieces);
+    }
     RadianceImage {
         width,
         height,
@@ -748,7 +785,7 @@ mod tests {
                     [[p[0], p[1], p[3]], [p[1], p[2], p[3]]]
                 };
                 let triangles: Vec<_> = tris.iter().filter_map(|&t| flat(t)).collect();
-                let img = rasterize_triangles(size, size, &triangles, samples);
+                let img = rasterize_triangles(size, size, &triangles, samples, false);
                 let poly: Vec<DVec2> = p.iter().map(|c| c.as_dvec2()).collect();
                 for y in 0..size as usize {
                     for x in 0..size as usize {

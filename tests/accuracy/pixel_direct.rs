@@ -278,7 +278,7 @@ fn a_silhouettes_pixels_keep_their_samples_coverage() {
 fn the_rasterizers_samples_show_what_camera_rays_hit() {
     use diffusor::mesh::Mesh;
     use diffusor::ray_caster::RayCaster;
-    use diffusor::view::{NO_FRONT, rasterize};
+    use diffusor::view::{NO_FRONT, rasterize_keeping_pieces};
     let mut scene = support::scene_file("scenes/cornell-box.ron");
     scene.meshing.mode = diffusor::scene::MeshingMode::Uniform;
     scene.camera.width = 48;
@@ -287,7 +287,7 @@ fn the_rasterizers_samples_show_what_camera_rays_hit() {
     let caster = RayCaster::new(&mesh);
     let camera = &scene.camera;
     let samples = Samples::new(4).unwrap();
-    let image = rasterize(
+    let image = rasterize_keeping_pieces(
         camera,
         &mesh,
         &vec![Vec3::ONE; mesh.vertices.len()],
