@@ -60,7 +60,8 @@ pub fn radiates_towards(corners: &[Vec3; 4], front: Vec3, x: Vec3) -> bool {
     };
     let twist = normal.dot(c[0] - centre).abs();
     let height = normal.dot(x - centre);
-    height > -twist && !(height <= 0.0 && twist == 0.0)
+    // A flat quad's twist is 0: then exactly when x is strictly in front.
+    height > -twist
 }
 
 /// Exact unoccluded form factor from a differential area at `x` with unit normal
