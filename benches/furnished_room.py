@@ -107,8 +107,14 @@ def write_ron(path):
         lines.append(f'        (name: "{name}", material: "{mat}", shape: Quad([{", ".join(fmt(p) for p in q)}])),')
     lines += ["    ],",
               "    camera: (eye: (4.6, 1.6, 3.8), target: (1.5, 0.9, 0.6), fov_y_degrees: 60, width: 512, height: 384),",
-              "    mesh: (element_size: 0.2),",
-              "    solver: (residual: 0.001, seed: 0),",
+              "    // The solve serves only the indirect light: views compute the direct",
+              "    // light in every pixel and probe points gather it (docs/performance.md,",
+              "    // \"The bundled scene's route\"). `--solver-defaults --element-size 0.2`",
+              "    // gives the adaptive solver's own defaults instead.",
+              "    mesh: (element_size: 0.2, meshing: Uniform),",
+              "    solver: (residual: 0.001, seed: 0, shooter_cells: 32, source_radiosity: Projected,",
+              "             fill_hidden: true),",
+              "    shading: (view: PixelDirect(32), points: Gather(1024)),",
               "    metering: (grid: (10, 10)),",
               ")", ""]
     open(path, "w").write("\n".join(lines))

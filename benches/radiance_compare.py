@@ -61,9 +61,15 @@ RTRACE_OPTS = ["-h", "-I", "-ab", "16", "-aa", "0", "-as", "0", "-lr", "0", "-lw
 # points lie exactly on their surface).
 LIFT_M = 1e-5
 
+# The label of the row that runs the scene file's own settings. The bundled
+# scenes' files ask for a coarse route of their own, so their other rows run
+# `--solver-defaults` plus their flags: each row means what its flags say.
+AS_SHIPPED = "scene file's route"
+
 SCENES = {
     "cornell": {
         "ron": "scenes/cornell-box.ron",
+        "solver_defaults": True,
         "points": "docs/meshing-cornell-points.csv",
         "reference": "docs/meshing-cornell-reference.csv",
         "rtrace_ad": [16, 32, 64, 128, 256, 512, 1024, 2048],
@@ -73,9 +79,9 @@ SCENES = {
             ("uniform h=0.05", ["--meshing", "uniform", "--element-size", "0.05"]),
             ("uniform h=0.025", ["--meshing", "uniform", "--element-size", "0.025"]),
             ("uniform h=0.0125", ["--meshing", "uniform", "--element-size", "0.0125"]),
-            ("adaptive tol=0.1", ["--meshing", "adaptive", "--mesh-tolerance", "0.1"]),
-            ("adaptive tol=0.05 (default)", ["--meshing", "adaptive", "--mesh-tolerance", "0.05"]),
-            ("adaptive tol=0.02", ["--meshing", "adaptive", "--mesh-tolerance", "0.02"]),
+            ("adaptive tol=0.1", ["--meshing", "adaptive", "--element-size", "0.025", "--mesh-tolerance", "0.1"]),
+            ("adaptive tol=0.05 (default)", ["--meshing", "adaptive", "--element-size", "0.025", "--mesh-tolerance", "0.05"]),
+            ("adaptive tol=0.02", ["--meshing", "adaptive", "--element-size", "0.025", "--mesh-tolerance", "0.02"]),
             # A final gather at the points from a coarse solution: exact
             # direct light, the indirect read from the solution.
             ("uniform h=0.1 + gather 256", ["--meshing", "uniform", "--element-size", "0.1", "--gather", "256"]),
@@ -91,6 +97,9 @@ SCENES = {
             ("uniform h=0.025 + proj/fill, 32 cells + gather 4096",
              ["--meshing", "uniform", "--element-size", "0.025", "--source-radiosity", "projected",
               "--fill-hidden", "--shooter-cells", "32", "--gather", "4096"]),
+            # The scene file's own settings (h = 0.035 + proj/fill, 32 cells,
+            # its points gathered with 1024 rays): `probe` with no flags.
+            (AS_SHIPPED, []),
         ],
         "diffusor_quick": [
             ("uniform h=0.1", ["--meshing", "uniform", "--element-size", "0.1"]),
@@ -99,6 +108,7 @@ SCENES = {
     },
     "room": {
         "ron": "scenes/furnished-room.ron",
+        "solver_defaults": True,
         "points": "docs/furnished-room-points.csv",
         "reference": "docs/furnished-room-reference.csv",
         "rtrace_ad": [16, 32, 64, 128, 256, 512],
@@ -107,8 +117,8 @@ SCENES = {
             ("uniform h=0.4", ["--meshing", "uniform", "--element-size", "0.4"]),
             ("uniform h=0.2", ["--meshing", "uniform", "--element-size", "0.2"]),
             ("uniform h=0.1", ["--meshing", "uniform", "--element-size", "0.1"]),
-            ("adaptive tol=0.1", ["--meshing", "adaptive", "--mesh-tolerance", "0.1"]),
-            ("adaptive tol=0.05 (default)", ["--meshing", "adaptive", "--mesh-tolerance", "0.05"]),
+            ("adaptive tol=0.1", ["--meshing", "adaptive", "--element-size", "0.2", "--mesh-tolerance", "0.1"]),
+            ("adaptive tol=0.05 (default)", ["--meshing", "adaptive", "--element-size", "0.2", "--mesh-tolerance", "0.05"]),
             ("uniform h=0.4 + gather 256", ["--meshing", "uniform", "--element-size", "0.4", "--gather", "256"]),
             ("uniform h=0.2 + gather 256", ["--meshing", "uniform", "--element-size", "0.2", "--gather", "256"]),
             ("uniform h=0.2 + gather 1024", ["--meshing", "uniform", "--element-size", "0.2", "--gather", "1024"]),
@@ -119,6 +129,9 @@ SCENES = {
             ("uniform h=0.1 + proj/fill, 32 cells + gather 4096",
              ["--meshing", "uniform", "--element-size", "0.1", "--source-radiosity", "projected",
               "--fill-hidden", "--shooter-cells", "32", "--gather", "4096"]),
+            # The scene file's own settings (h = 0.2 + proj/fill, 32 cells,
+            # its points gathered with 1024 rays).
+            (AS_SHIPPED, []),
         ],
         "diffusor_quick": [
             ("uniform h=0.4", ["--meshing", "uniform", "--element-size", "0.4"]),
@@ -325,10 +338,12 @@ def run_rtrace(octree, points, ad, extra=(), seed_opts=()):
     return vals, cpu, wall, "rtrace " + " ".join(opts)
 
 
-def run_diffusor(exe, scene, args, workdir):
+def run_diffusor(exe, scene, label, args, workdir):
     out_csv = os.path.join(workdir, "probe.csv")
     report = os.path.join(workdir, "probe.json")
     sc = SCENES[scene]
+    if sc.get("solver_defaults") and label != AS_SHIPPED:
+        args = ["--solver-defaults"] + args
     cmd = [exe, "probe", os.path.join(ROOT, sc["ron"]), "--points", os.path.join(ROOT, sc["points"]),
            "-o", out_csv, "--threads", "1", "-q", "--report", report] + args
     _, cpu, wall = timed(cmd)
@@ -374,7 +389,7 @@ def compare(scene, quick, exe, rows, workdir):
               f"rel RMS {100 * e['rel_rms']:.3f} % (raw {100 * e['rel_rms_raw']:.3f} %, "
               f"ref noise {100 * e['ref_noise']:.3f} %)", flush=True)
     for label, args in sc["diffusor_quick" if quick else "diffusor"]:
-        vals, cpu, wall, rep, cmd = run_diffusor(exe, scene, args, workdir)
+        vals, cpu, wall, rep, cmd = run_diffusor(exe, scene, label, args, workdir)
         e = error(vals, reference, points)
         rep_s = sum(v for v in rep.get("seconds", {}).values() if isinstance(v, (int, float)))
         rows.append(dict(scene=scene, tool="diffusor", settings=label, cpu_s=cpu, wall_s=wall,
@@ -417,6 +432,11 @@ def chart(rows, scenes, path):
             for t, e, s in df:
                 ax.annotate(s.split(" ", 1)[1], (t, 100 * e), fontsize=7, xytext=(3, -9),
                             textcoords="offset points", color=color)
+        shipped = [(r["cpu_s"], r["rel_rms"]) for r in rows
+                   if r["scene"] == scene and r["tool"] == "diffusor" and r["settings"] == AS_SHIPPED]
+        if shipped:
+            ax.plot([t for t, _ in shipped], [100 * e for _, e in shipped], "*", ms=14,
+                    color="tab:purple", label="diffusor probe, the scene file's own settings")
         noise = max(r["ref_noise"] for r in rows if r["scene"] == scene)
         ax.axhline(100 * noise, color="grey", lw=0.8, ls=":", label=f"reference noise {100 * noise:.3f} %")
         ax.set_xscale("log")

@@ -335,12 +335,12 @@ fn cornell_uniform(
 
 fn cornell_tables(size: Size, s: &mut String) -> Result<(), String> {
     let rows = analytic::cornell_probe_rows(size);
-    let base = Scene::load(Path::new("scenes/cornell-box.ron")).map_err(|e| e.to_string())?;
+    let base = support::cornell_at_solver_defaults();
     let h0 = base.element_size * if size == Size::Quick { 4.0 } else { 1.0 };
     *s += "\n## Cornell box: reference against the solver at 20 points\n\n";
     writeln!(
         s,
-        "`analytic::cornell_probe_rows`, asserted by `reference_and_solver_agree_in_the_cornell_box`: `scenes/cornell-box.ron` on a uniform mesh at h = {} mm (the scene's element size, × 4 in quick mode; the test allows 4 σ + 2.5 % of the reference per channel), points `docs/cornell-probe-points.csv`, reference {} paths per point. Red channel:\n",
+        "`analytic::cornell_probe_rows`, asserted by `reference_and_solver_agree_in_the_cornell_box`: `scenes/cornell-box.ron` at the solver's defaults on a uniform mesh at h = {} mm (`--solver-defaults --element-size 0.025`, × 4 in quick mode; the test allows 4 σ + 2.5 % of the reference per channel), points `docs/cornell-probe-points.csv`, reference {} paths per point. Red channel:\n",
         1000.0 * h0,
         analytic::paths(size, 16384)
     )
@@ -530,7 +530,7 @@ fn chart_table(csv: &str, path: &Path, s: &mut String) -> Result<(), String> {
     *s += "\n## Speed against accuracy: `diffusor chart`\n\n";
     writeln!(
         s,
-        "Read from `{}`, which `diffusor chart scenes/cornell-box.ron -o docs/speed-vs-accuracy.png --csv docs/speed-vs-accuracy.csv --points docs/cornell-probe-points.csv` wrote (`.ci/docs-figures`, just before this).\n",
+        "Read from `{}`, which `diffusor chart scenes/cornell-box.ron --solver-defaults --element-size 0.025 -o docs/speed-vs-accuracy.png --csv docs/speed-vs-accuracy.csv --points docs/cornell-probe-points.csv` wrote (`.ci/docs-figures`, just before this).\n",
         path.display()
     )
     .unwrap();
@@ -613,7 +613,7 @@ fn metering_table(size: Size, s: &mut String) -> Result<(), String> {
 }
 
 fn ceiling_table(size: Size, s: &mut String) -> Result<(), String> {
-    let mut scene = Scene::load(Path::new("scenes/cornell-box.ron")).map_err(|e| e.to_string())?;
+    let mut scene = support::cornell_at_solver_defaults();
     if size == Size::Quick {
         scene.element_size *= 4.0;
         scene.meshing.mode = MeshingMode::Uniform;
@@ -656,7 +656,7 @@ fn ceiling_table(size: Size, s: &mut String) -> Result<(), String> {
         if size == Size::Quick {
             "on a uniform mesh (quick)"
         } else {
-            "as shipped (adaptive meshing, the pipeline's default)"
+            "at the solver's defaults from 25 mm (adaptive meshing; `--solver-defaults --element-size 0.025`)"
         }
     )
     .unwrap();

@@ -22,7 +22,7 @@ use diffusor::random;
 use diffusor::ray_caster::RayCaster;
 use diffusor::reference::Reference;
 use diffusor::scene::GatherSettings;
-use diffusor::scene::Scene;
+use diffusor::scene::{Overrides, Scene};
 use diffusor::solve::{Solution, solve};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -130,8 +130,11 @@ fn main() {
             &[(4, 16), (16, 64), (16, 256), (32, 1024), (64, 4096)],
         )
     };
-    let scene =
-        Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron")).unwrap();
+    let scene = Scene::load_with(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"),
+        &Overrides::solver_defaults_at(0.025),
+    )
+    .unwrap();
     let geometry = Mesh::build(&scene, 0.05).unwrap();
     let points = probe_points(&geometry, count);
     let t = Instant::now();

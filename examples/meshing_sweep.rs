@@ -67,6 +67,17 @@ const SHADOW_SIZES: [f32; 4] = [0.1, 0.05, 0.025, 0.0125];
 /// irradiance, in reflected luminance).
 const TOLERANCES: [f32; 5] = [0.1, 0.05, 0.02, 0.01, 0.005];
 
+/// The Cornell box at the solver's defaults from 25 mm (what
+/// `scenes/cornell-box.ron` held when these sweeps were measured; the file
+/// now asks for a coarse route with per-pixel direct light).
+fn cornell_at_solver_defaults() -> Scene {
+    Scene::load_with(
+        &root().join("scenes/cornell-box.ron"),
+        &diffusor::scene::Overrides::solver_defaults_at(0.025),
+    )
+    .unwrap()
+}
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -513,7 +524,7 @@ const SEED_RUNS: [(&str, &[Setting]); 2] = [
 
 /// Prints one CSV row per scene, run and solver seed in `0..seeds`.
 fn seed_study(seeds: u64) {
-    let cornell = Scene::load(&root().join("scenes/cornell-box.ron")).unwrap();
+    let cornell = cornell_at_solver_defaults();
     let reference = cornell_reference();
     let shadow = Scene::load(&root().join("scenes/sharp-shadow.ron")).unwrap();
     let (points, exact) = floor_grid(&shadow);
@@ -571,7 +582,7 @@ fn main() {
     };
     let mut runs = Vec::new();
 
-    let cornell = Scene::load(&root().join("scenes/cornell-box.ron")).unwrap();
+    let cornell = cornell_at_solver_defaults();
     let reference = cornell_reference();
     sweep(
         "cornell-box",

@@ -19,7 +19,9 @@ use diffusor::color::{luminance, srgb_u8};
 use diffusor::display_mapping::Mapping;
 use diffusor::meter::{self, Metering};
 use diffusor::pipeline::{self, Rendered};
-use diffusor::scene::{Clip, MeterScalar, MeteringMode, MeteringSettings, Scene, parse_ron};
+use diffusor::scene::{
+    Clip, MeterScalar, MeteringMode, MeteringSettings, Overrides, Scene, parse_ron,
+};
 use glam::Vec3;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -66,8 +68,10 @@ const SEEDS: u64 = 16;
 /// jittered rays; each divided by its median over the seeds at 64².
 fn samples(dir: &Path) -> Result<(), diffusor::Error> {
     let size = 256u32;
-    let mut scene =
-        Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"))?;
+    let mut scene = Scene::load_with(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"),
+        &Overrides::solver_defaults_at(0.025),
+    )?;
     scene.element_size = 0.1;
     scene.camera.width = size;
     scene.camera.height = size;

@@ -12,7 +12,7 @@
 //! luminance (`.ci/docs-figures` writes it to docs/metering-montage.md).
 
 use diffusor::color::srgb_u8;
-use diffusor::scene::MeteringMode;
+use diffusor::scene::{MeteringMode, Overrides};
 use diffusor::{pipeline, scene::Scene};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -33,7 +33,10 @@ fn main() -> Result<(), diffusor::Error> {
             .cloned()
             .unwrap_or_else(|| "docs/metering.png".into()),
     );
-    let base = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"))?;
+    let base = Scene::load_with(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"),
+        &Overrides::solver_defaults_at(0.025),
+    )?;
     let rooms = [
         ("coal", "coal (ρ × 0.2)", 0.2f32),
         ("as is", "as is", 1.0),

@@ -10,7 +10,7 @@
 use diffusor::mesh::Mesh;
 use diffusor::ray_caster::RayCaster;
 use diffusor::report::peak_memory_bytes;
-use diffusor::scene::Scene;
+use diffusor::scene::{Overrides, Scene};
 use diffusor::solve::ProgressiveSolver;
 use std::path::Path;
 use std::time::Instant;
@@ -33,7 +33,7 @@ fn main() {
     );
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for size in sizes {
-        let mut scene = Scene::load(&path).unwrap();
+        let mut scene = Scene::load_with(&path, &Overrides::solver_defaults_at(0.025)).unwrap();
         scene.element_size = size;
         let mesh = Mesh::build(&scene, size).unwrap();
         let caster = RayCaster::new(&mesh);

@@ -12,7 +12,7 @@ use diffusor::color::luminance;
 use diffusor::mesh::Mesh;
 use diffusor::meter::irradiance_at;
 use diffusor::ray_caster::RayCaster;
-use diffusor::scene::{Scene, SourceRadiosity};
+use diffusor::scene::{Overrides, Scene, SourceRadiosity};
 use diffusor::solve::{Solution, solve};
 use std::path::Path;
 use std::time::Instant;
@@ -36,8 +36,11 @@ fn run(
 }
 
 fn main() {
-    let scene =
-        Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron")).unwrap();
+    let scene = Scene::load_with(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"),
+        &Overrides::solver_defaults_at(0.025),
+    )
+    .unwrap();
     let (ref_mesh, reference, t) = run(&scene, 0.0125, 128, 1e-4, SourceRadiosity::Interpolated);
     println!(
         "reference: {} elements, {} shots, {:.1} s",

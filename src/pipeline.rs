@@ -12,7 +12,9 @@ use crate::meter::{Metering, meter};
 use crate::ray_caster::RayCaster;
 use crate::refine::{self, RefinementStats};
 use crate::report::{PhaseTimes, Report};
-use crate::scene::{GatherSettings, MeshingMode, MeteringMode, MeteringSettings, Mix, Scene};
+use crate::scene::{
+    GatherSettings, MeshingMode, MeteringMode, MeteringSettings, Mix, Scene, ViewShading,
+};
 use crate::solve::groups::{self, MeshLights};
 use crate::solve::{Progress, ProgressiveSolver, Solution, StopReason};
 use crate::view::{RadianceImage, Samples, rasterize};
@@ -297,9 +299,10 @@ impl Solved {
         .map_err(|e| e.in_file(&scene.source))
     }
 
-    /// Meters and rasterizes the scene's view of this solution.
+    /// Meters and rasterizes the scene's view of this solution, shaded as
+    /// its `shading.view` says ([`RenderOptions::for_scene`]).
     pub fn render(self, scene: &Scene) -> Result<Rendered> {
-        self.render_with(scene, &RenderOptions::default())
+        self.render_with(scene, &RenderOptions::for_scene(scene))
     }
 
     /// [`Solved::render`] with options.
@@ -498,6 +501,23 @@ pub enum PixelShading {
 }
 
 impl RenderOptions {
+    /// The options the scene's `shading.view` asks for, with 4 × 4 samples:
+    /// `PixelDirect(n)` is `pixel_direct: Some(n)`, `PixelGather(n)` a
+    /// `pixel_gather` of n indirect rays split as `render --pixel-gather n`
+    /// splits them ([`GatherSettings::with_indirect`]).
+    pub fn for_scene(scene: &Scene) -> Self {
+        let (pixel_direct, pixel_gather) = match scene.shading.view {
+            ViewShading::Interpolated => (None, None),
+            ViewShading::PixelDirect(rays) => (Some(rays), None),
+            ViewShading::PixelGather(rays) => (None, Some(GatherSettings::with_indirect(rays))),
+        };
+        Self {
+            pixel_direct,
+            pixel_gather,
+            ..Self::default()
+        }
+    }
+
     /// How these options shade the view's pixels.
     pub fn shading(&self) -> PixelShading {
         match (self.pixel_gather, self.pixel_direct) {

@@ -171,6 +171,7 @@ pub fn big_room(wall_cuts: u32, objects: u32) -> Scene {
             .expect("default meshing settings are valid"),
         solver: SolverSettings::default(),
         metering: MeteringSettings::default(),
+        shading: Default::default(),
         warnings: Vec::new(),
         punctual_lights: Vec::new(),
         point_lights: Vec::new(),

@@ -67,6 +67,10 @@ pub struct SolveArgs {
     /// Seed of the sample jitter (overrides solver.seed).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Ignore the scene file's mesh, solver and shading sections: the
+    /// built-in defaults, then the flags given here.
+    #[arg(long)]
+    pub solver_defaults: bool,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -102,9 +106,11 @@ pub struct SolveArgs {
     #[arg(long, value_enum, value_name = "RULE")]
     pub source_radiosity: Option<SourceRadiosity>,
     /// Receivers a surface covers from every side take their visible
-    /// neighbours' mean (sets solver.fill_hidden).
-    #[arg(long)]
-    pub fill_hidden: bool,
+    /// neighbours' mean (overrides solver.fill_hidden; `--fill-hidden=false`
+    /// turns off a scene's).
+    #[arg(long, value_name = "BOOL", num_args = 0..=1, require_equals = true,
+          default_missing_value = "true")]
+    pub fill_hidden: Option<bool>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -132,6 +138,7 @@ impl SolveArgs {
     /// The mesh and solver flags as overrides of the scene file.
     pub fn overrides(&self) -> Overrides {
         Overrides {
+            solver_defaults: self.solver_defaults,
             seed: self.seed,
             residual: self.residual,
             max_shots: self.max_shots,
@@ -141,7 +148,7 @@ impl SolveArgs {
             sky_rays: self.sky_rays,
             shooter_cells: self.shooter_cells,
             source_radiosity: self.source_radiosity,
-            fill_hidden: self.fill_hidden.then_some(true),
+            fill_hidden: self.fill_hidden,
             ..self.mesh.overrides()
         }
     }

@@ -1,13 +1,13 @@
 //! `diffusor probe`: irradiance at given points, from the solution or the
 //! Monte Carlo reference.
 
-use super::{MixArgs, SolveArgs, load};
+use super::{MixArgs, SolveArgs, load_with};
 use clap::Args;
 use diffusor::final_gather::FinalGather;
 use diffusor::probe::{self, Status};
 use diffusor::reference::Reference;
 use diffusor::report::SolveRecord;
-use diffusor::scene::GatherSettings;
+use diffusor::scene::{GatherSettings, Overrides, PointShading};
 use diffusor::{Error, error_metrics, output_file, pipeline};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -33,9 +33,14 @@ pub struct ProbeArgs {
     #[arg(long, value_name = "SAMPLES", conflicts_with = "gather")]
     pub reference: Option<u32>,
     /// Read each point by a final gather from the solution with this many
-    /// indirect rays (direct light exact with shadow rays), with standard errors.
+    /// indirect rays (direct light exact with shadow rays), with standard
+    /// errors (overrides shading.points).
     #[arg(long, value_name = "SAMPLES")]
     pub gather: Option<u32>,
+    /// Read each point from the solution's vertices, interpolated (overrides
+    /// a scene's shading.points of Gather).
+    #[arg(long, conflicts_with_all = ["gather", "reference"])]
+    pub interpolated: bool,
     /// Largest distance from a point to its surface, metres (default: 1e-3 of
     /// the scene's diagonal).
     #[arg(long)]
@@ -107,7 +112,15 @@ struct Probed {
 pub fn run(args: ProbeArgs) -> Result<(), Error> {
     let mut secs = Seconds::default();
     let t = Instant::now();
-    let scene = load(&args.solve)?;
+    let point_shading = match args.gather {
+        Some(rays) => Some(PointShading::Gather(rays)),
+        None => args.interpolated.then_some(PointShading::Interpolated),
+    };
+    let overrides = Overrides {
+        point_shading,
+        ..args.solve.overrides()
+    };
+    let scene = load_with(&args.solve, &overrides)?;
     let points = probe::read_points(&args.points)?;
     let mix = args.mix.checked(&scene)?;
     secs.load = t.elapsed().as_secs_f64();
@@ -141,7 +154,11 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
             let (solved, line) = super::mixed(solved, mix.as_ref())?;
             light_scene = line;
             let t = Instant::now();
-            let probed = read_solution(&solved, &scene, &points, tolerance, args.gather);
+            let gather = match scene.shading.points {
+                PointShading::Interpolated => None,
+                PointShading::Gather(rays) => Some(rays),
+            };
+            let probed = read_solution(&solved, &scene, &points, tolerance, gather);
             secs.probe = t.elapsed().as_secs_f64();
             (probed, solved.mesh)
         }

@@ -3,7 +3,7 @@
 use super::progress::Verbosity;
 use super::{CameraArgs, FalseColorArgs, MeterArgs, MixArgs, SolveArgs, load_with};
 use clap::Args;
-use diffusor::scene::{MeteringMode, Overrides};
+use diffusor::scene::{MeteringMode, Overrides, ViewShading};
 use diffusor::view::false_color::QuantityImage;
 use diffusor::{Error, pipeline, scene::GatherSettings, view};
 use std::path::PathBuf;
@@ -34,14 +34,15 @@ pub struct RenderArgs {
     pub solution: Option<PathBuf>,
     /// Show a final gather at every vertex with this many indirect rays (direct
     /// light exact with shadow rays) instead of the solution's own values, and
-    /// measure the diffusors by the same gather (overrides metering.gather).
+    /// measure the diffusors by the same gather (overrides metering.gather,
+    /// and shading.view with Interpolated).
     #[arg(long, value_name = "SAMPLES")]
     pub gather: Option<u32>,
     /// Shade every pixel by a final gather with this many indirect rays per
     /// pixel (spread over its --samples; direct light exact with shadow rays)
     /// instead of interpolating the solution: sharp shadows from a coarse
     /// mesh, at a cost per pixel. The diffusors are measured by the same
-    /// gather.
+    /// gather (overrides shading.view).
     #[arg(long, value_name = "RAYS", conflicts_with = "gather",
           value_parser = clap::value_parser!(u32).range(1..))]
     pub pixel_gather: Option<u32>,
@@ -50,10 +51,14 @@ pub struct RenderArgs {
     /// --samples on each surface they meet) and the indirect light
     /// interpolated from the solution: sharp shadows from a coarse mesh for
     /// a few rays per pixel.
-    /// The diffusors are measured as without it.
+    /// The diffusors are measured as without it (overrides shading.view).
     #[arg(long, value_name = "RAYS", conflicts_with_all = ["gather", "pixel_gather"],
           value_parser = clap::value_parser!(u32).range(1..))]
     pub pixel_direct: Option<u32>,
+    /// Shade the view from the solution's vertices, interpolated (overrides
+    /// a scene's shading.view of PixelDirect or PixelGather).
+    #[arg(long, conflicts_with_all = ["pixel_gather", "pixel_direct"])]
+    pub interpolated: bool,
     #[command(flatten)]
     pub meter: MeterArgs,
     #[command(flatten)]
@@ -97,9 +102,19 @@ pub struct RenderArgs {
 /// Runs `diffusor render`.
 pub fn run(args: RenderArgs) -> Result<(), Error> {
     let t = Instant::now();
+    // Every shading flag replaces the scene's shading.view: --gather shades
+    // the vertices, which the raster then interpolates.
+    let view_shading = match (args.pixel_direct, args.pixel_gather) {
+        (Some(rays), _) => Some(ViewShading::PixelDirect(rays)),
+        (None, Some(rays)) => Some(ViewShading::PixelGather(rays)),
+        (None, None) => {
+            (args.interpolated || args.gather.is_some()).then_some(ViewShading::Interpolated)
+        }
+    };
     let overrides = Overrides {
         metering: args.metering,
         gather: args.gather.map(GatherSettings::with_indirect),
+        view_shading,
         ..args
             .meter
             .add_to(args.camera.add_to(args.solve.overrides()))
@@ -156,12 +171,15 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     // Printed and reported with the run's notes.
     let (solved, mix_line) = super::mixed(solved, mix.as_ref())?;
     // --gather is metering.gather (set in the overrides above): the view and
-    // the diffusors gather alike.
+    // the diffusors gather alike. False colour shows the solution's own values, whatever the scene's
+    // shading.view (a flag asking otherwise was refused above).
+    let shading = match args.false_color.false_color {
+        None => pipeline::RenderOptions::for_scene(&scene),
+        Some(_) => pipeline::RenderOptions::default(),
+    };
     let options = pipeline::RenderOptions {
-        view_gather: None,
         samples: view::Samples::new(args.samples)?,
-        pixel_gather: args.pixel_gather.map(GatherSettings::with_indirect),
-        pixel_direct: args.pixel_direct,
+        ..shading
     };
     if let Some(path) = &camera_path {
         if let Some(line) = &mix_line

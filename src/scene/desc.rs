@@ -9,7 +9,7 @@
 use super::grids::GridDesc;
 use super::settings::{
     Clip, EstimatorKind, Facing, FarFieldRule, GatherSettings, MeshingMode, MeterScalar,
-    MeterStatistic, MeteringMode, SourceRadiosity,
+    MeterStatistic, MeteringMode, PointShading, SourceRadiosity, ViewShading,
 };
 use crate::units::Units;
 use serde::Deserialize;
@@ -36,6 +36,9 @@ pub struct SceneDesc {
     /// Incident light metering settings.
     #[serde(default)]
     pub metering: MeteringDesc,
+    /// How views and probe points read the solution.
+    #[serde(default)]
+    pub shading: ShadingDesc,
     /// Point and spot lights (besides emitting materials).
     #[serde(default)]
     pub lights: Vec<LightDesc>,
@@ -481,4 +484,16 @@ impl Default for MeteringDesc {
             clip: Default::default(),
         }
     }
+}
+
+/// How the solution is read where it is shown (`shading`).
+#[derive(Clone, Copy, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShadingDesc {
+    /// How `render` shades its pixels.
+    #[serde(default)]
+    pub view: ViewShading,
+    /// How `probe` reads its points.
+    #[serde(default)]
+    pub points: PointShading,
 }

@@ -37,8 +37,9 @@ pub use luminaire::{
 pub use overrides::Overrides;
 pub use settings::{
     Clip, DiffusorMount, EstimatorKind, Facing, FarFieldRule, GatherSettings, MAX_ELEMENTS,
-    Meshing, MeshingMode, MeterScalar, MeterStatistic, MeteringMode, MeteringSettings,
-    PlacedDiffusor, SOFT_CLIP_KNEE, SolverSettings, SourceRadiosity,
+    MAX_SHADING_RAYS, Meshing, MeshingMode, MeterScalar, MeterStatistic, MeteringMode,
+    MeteringSettings, PlacedDiffusor, PointShading, SOFT_CLIP_KNEE, Shading, SolverSettings,
+    SourceRadiosity, ViewShading,
 };
 pub use sky::Sky;
 
@@ -192,6 +193,8 @@ pub struct Scene {
     pub solver: SolverSettings,
     /// Metering settings.
     pub metering: MeteringSettings,
+    /// How `render` and `probe` read the solution where they show it.
+    pub shading: Shading,
     /// What a forgiving import of an OBJ/MTL or glTF model assumed, in file
     /// order (empty for a scene of built-in shapes).
     pub warnings: Vec<ImportWarning>,
@@ -394,6 +397,7 @@ impl Scene {
             meshing,
             solver,
             metering: MeteringSettings::checked(&desc.metering)?,
+            shading: Shading::checked(&desc.shading)?,
             warnings,
             punctual_lights,
             point_lights,
@@ -533,6 +537,7 @@ fn bare_model() -> SceneDesc {
         mesh: Default::default(),
         solver: Default::default(),
         metering: Default::default(),
+        shading: Default::default(),
         lights: Vec::new(),
         units: Units::default(),
         grids: Vec::new(),

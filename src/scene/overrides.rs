@@ -7,7 +7,7 @@
 use super::desc::{CameraDesc, SceneDesc};
 use super::settings::{
     Clip, EstimatorKind, GatherSettings, MeshingMode, MeterScalar, MeterStatistic, MeteringMode,
-    SourceRadiosity,
+    PointShading, SourceRadiosity, ViewShading,
 };
 use crate::error::Error;
 
@@ -15,6 +15,11 @@ use crate::error::Error;
 /// Each field's doc names its flag and the setting it replaces.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Overrides {
+    /// `--solver-defaults`: the file's `mesh`, `solver` and `shading`
+    /// sections are replaced by the built-in defaults before the other
+    /// values here are written (a scene's geometry, materials, camera and
+    /// metering at the solver's defaults).
+    pub solver_defaults: bool,
     /// `--element-size`: `mesh.element_size`, metres.
     pub element_size: Option<f32>,
     /// `--meshing`: `mesh.meshing`.
@@ -43,8 +48,13 @@ pub struct Overrides {
     pub shooter_cells: Option<usize>,
     /// `--source-radiosity`: `solver.source_radiosity`.
     pub source_radiosity: Option<SourceRadiosity>,
-    /// `--fill-hidden`: `solver.fill_hidden` (the flag can only turn it on).
+    /// `--fill-hidden[=true|false]`: `solver.fill_hidden`.
     pub fill_hidden: Option<bool>,
+    /// `render --pixel-direct`, `--pixel-gather`, `--gather` or
+    /// `--interpolated`: `shading.view`.
+    pub view_shading: Option<ViewShading>,
+    /// `probe --gather` or `--interpolated`: `shading.points`.
+    pub point_shading: Option<PointShading>,
     /// `--metering`: `metering.mode`.
     pub metering: Option<MeteringMode>,
     /// `--exposure EV`: `metering.exposure_bias` = 2^EV.
@@ -72,10 +82,26 @@ pub struct Overrides {
 }
 
 impl Overrides {
+    /// `--solver-defaults --element-size h`: a scene's geometry, materials,
+    /// camera and metering with the built-in mesh, solver and shading
+    /// settings, meshed from `element_size` metres.
+    pub fn solver_defaults_at(element_size: f32) -> Self {
+        Self {
+            solver_defaults: true,
+            element_size: Some(element_size),
+            ..Self::default()
+        }
+    }
+
     /// Writes the mesh, solver and metering values into `desc` (the camera's
     /// are applied by [`Overrides::apply_to_camera`], as a scene without a
     /// camera gets its framing camera only once its bounds are known).
     pub(super) fn apply(&self, desc: &mut SceneDesc) {
+        if self.solver_defaults {
+            desc.mesh = Default::default();
+            desc.solver = Default::default();
+            desc.shading = Default::default();
+        }
         let mesh = &mut desc.mesh;
         set_some(&mut mesh.element_size, self.element_size);
         set(&mut mesh.meshing, self.meshing);
@@ -101,6 +127,8 @@ impl Overrides {
         set(&mut metering.statistic, self.meter_statistic);
         set(&mut metering.clip, self.clip);
         set_some(&mut metering.gather, self.gather);
+        set(&mut desc.shading.view, self.view_shading);
+        set(&mut desc.shading.points, self.point_shading);
     }
 
     /// Writes the camera values into `camera`.
@@ -171,6 +199,16 @@ impl Overrides {
                 self.fill_hidden.is_some(),
                 "solver.fill_hidden",
                 "--fill-hidden",
+            ),
+            (
+                self.view_shading.is_some(),
+                "shading.view",
+                "--pixel-direct, --pixel-gather, --gather or --interpolated",
+            ),
+            (
+                self.point_shading.is_some(),
+                "shading.points",
+                "--gather or --interpolated",
             ),
             (self.metering.is_some(), "metering.mode", "--metering"),
             (

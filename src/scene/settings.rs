@@ -1,8 +1,8 @@
 //! The scene's settings as the stages read them: validated, defaults resolved.
 //!
-//! The scene file's `mesh`, `solver` and `metering` sections ([`super::desc`])
-//! are checked here, once, into [`Meshing`], [`SolverSettings`] and
-//! [`MeteringSettings`]; every range check of a setting lives in this file. The
+//! The scene file's `mesh`, `solver`, `metering` and `shading` sections
+//! ([`super::desc`]) are checked here, once, into [`Meshing`],
+//! [`SolverSettings`], [`MeteringSettings`] and [`Shading`]; every range check of a setting lives in this file. The
 //! enums are shared by the description (they parse from RON by their variant
 //! names) and the command line (they parse as `clap::ValueEnum`s, in kebab
 //! case), so that a setting has one type wherever it is written.
@@ -10,7 +10,7 @@
 //! Every error names the setting as the scene file spells it (`solver.residual`);
 //! [`super::Overrides`] adds the flag when a command-line value was at fault.
 
-use super::desc::{DiffusorDesc, MeshDesc, MeteringDesc, SolverDesc};
+use super::desc::{DiffusorDesc, MeshDesc, MeteringDesc, ShadingDesc, SolverDesc};
 use crate::error::{Error, Result};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -227,6 +227,81 @@ impl std::str::FromStr for MeteringMode {
                 )),
             },
         }
+    }
+}
+
+/// How `render` shades a view's pixels from the solution (`shading.view`).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum ViewShading {
+    /// The vertices' radiance, interpolated by the rasterizer: the solution
+    /// itself, as fine as its mesh.
+    #[default]
+    Interpolated,
+    /// The direct light computed in every pixel with this many shadow rays
+    /// per emitter per pixel, the indirect light interpolated from the
+    /// solution (`render --pixel-direct`).
+    PixelDirect(u32),
+    /// A final gather at every pixel sample with this many indirect rays
+    /// per pixel (`render --pixel-gather`).
+    PixelGather(u32),
+}
+
+/// How `probe` reads irradiance at its points (`shading.points`).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum PointShading {
+    /// Interpolated from the solution's vertices.
+    #[default]
+    Interpolated,
+    /// A final gather from the solution with this many indirect rays per
+    /// point: direct light exact with shadow rays (`probe --gather`).
+    Gather(u32),
+}
+
+/// The most rays a `shading` setting may ask for per pixel or point: a
+/// misplaced digit is refused rather than run for days.
+pub const MAX_SHADING_RAYS: u32 = 1 << 20;
+
+/// How the solution is read where it is shown: the final stage of `render`
+/// and `probe` (`shading` in the scene file). A scene whose solve serves only
+/// the indirect light (coarse, `fill_hidden`) states here that its views and
+/// points compute the direct light themselves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Shading {
+    /// How `render` shades its pixels.
+    pub view: ViewShading,
+    /// How `probe` reads its points.
+    pub points: PointShading,
+}
+
+impl Shading {
+    /// Checks a scene file's `shading` settings: every ray count in
+    /// 1 ..= [`MAX_SHADING_RAYS`].
+    pub fn checked(d: &ShadingDesc) -> Result<Self> {
+        let rays_ok = |n: u32| (1..=MAX_SHADING_RAYS).contains(&n);
+        match d.view {
+            ViewShading::PixelDirect(n) | ViewShading::PixelGather(n) if !rays_ok(n) => {
+                return Err(Error::invalid(
+                    "shading.view",
+                    format!(
+                        "{:?}: the rays per pixel must be 1 to {MAX_SHADING_RAYS}",
+                        d.view
+                    ),
+                ));
+            }
+            _ => {}
+        }
+        if let PointShading::Gather(n) = d.points
+            && !rays_ok(n)
+        {
+            return Err(Error::invalid(
+                "shading.points",
+                format!("Gather({n}): the rays per point must be 1 to {MAX_SHADING_RAYS}"),
+            ));
+        }
+        Ok(Self {
+            view: d.view,
+            points: d.points,
+        })
     }
 }
 
@@ -644,6 +719,30 @@ mod tests {
     fn defaults_are_valid() {
         assert_eq!(SolverSettings::default().residual, 1e-3);
         assert_eq!(MeteringSettings::default().grid, [10, 10]);
+    }
+
+    #[test]
+    fn shading_ray_counts_are_checked() {
+        let ok = ShadingDesc {
+            view: ViewShading::PixelDirect(32),
+            points: PointShading::Gather(1024),
+        };
+        assert_eq!(
+            Shading::checked(&ok).unwrap().view,
+            ViewShading::PixelDirect(32)
+        );
+        let zero = ShadingDesc {
+            view: ViewShading::PixelGather(0),
+            ..ok
+        };
+        let err = Shading::checked(&zero).unwrap_err().to_string();
+        assert!(err.starts_with("shading.view: PixelGather(0)"), "{err}");
+        let huge = ShadingDesc {
+            points: PointShading::Gather(MAX_SHADING_RAYS + 1),
+            ..ok
+        };
+        let err = Shading::checked(&huge).unwrap_err().to_string();
+        assert!(err.starts_with("shading.points: Gather("), "{err}");
     }
 
     #[test]

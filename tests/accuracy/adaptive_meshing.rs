@@ -12,7 +12,7 @@ use glam::{Vec2, Vec3};
 
 /// The Cornell box, adaptive from 50 mm elements.
 fn adaptive_cornell() -> Scene {
-    let mut scene = support::scene_file("scenes/cornell-box.ron");
+    let mut scene = support::cornell_at_solver_defaults();
     scene.element_size = 0.05;
     scene.meshing.mode = MeshingMode::Adaptive;
     scene.camera.width = 96;

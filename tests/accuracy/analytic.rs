@@ -606,12 +606,13 @@ pub struct ProbeRow {
     pub se: Vec3,
 }
 
-/// `scenes/cornell-box.ron` on its uniform mesh at the scene's element size
-/// (×4 in [`Size::Quick`]) against the reference at the 20 points of
+/// The Cornell box at the solver's defaults
+/// ([`crate::support::cornell_at_solver_defaults`]) on a uniform mesh at its
+/// 25 mm element size (×4 in [`Size::Quick`]) against the reference at the 20 points of
 /// `docs/cornell-probe-points.csv`.
 pub fn cornell_probe_rows(size: Size) -> Vec<ProbeRow> {
     use diffusor::probe::{Status, probe_reference, probe_solution, read_points};
-    let mut s = Scene::load(Path::new("scenes/cornell-box.ron")).unwrap();
+    let mut s = crate::support::cornell_at_solver_defaults();
     if size == Size::Quick {
         s.element_size *= 4.0;
     }

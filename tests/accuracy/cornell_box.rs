@@ -1,12 +1,12 @@
 //! The bundled Cornell box: renders, looks like a Cornell box, and does not leak.
 
-use crate::support::{irradiance, scene_file};
+use crate::support::{cornell_at_solver_defaults, irradiance};
 use diffusor::{color::luminance, pipeline};
 use glam::Vec3;
 
 #[test]
 fn cornell_box_renders_plausibly_without_leaks() {
-    let scene = scene_file("scenes/cornell-box.ron");
+    let scene = cornell_at_solver_defaults();
     let r = pipeline::render(&scene, |_| true).unwrap();
     let (w, h) = (r.image.width as usize, r.image.height as usize);
 

@@ -79,16 +79,30 @@ fn columns<const N: usize>(path: &Path, names: [&str; N]) -> Vec<[String; N]> {
         .collect()
 }
 
-/// The reference (E and its standard error per channel) at each point, None
-/// where it has no value, and each point's area weight.
+/// The Cornell box's reference (E and its standard error per channel) at
+/// each point, None where it has no value, and each point's area weight.
 fn stored_reference(points: &[ProbePoint]) -> (Vec<Option<(Vec3, Vec3)>>, Vec<f64>) {
-    let points_path = root().join("docs/meshing-cornell-points.csv");
+    stored_reference_in(
+        "docs/meshing-cornell-points.csv",
+        "docs/meshing-cornell-reference.csv",
+        points,
+    )
+}
+
+/// [`stored_reference`] from a points file (with `area_m2`) and its
+/// reference CSV, both relative to the repository.
+fn stored_reference_in(
+    points_file: &str,
+    reference_file: &str,
+    points: &[ProbePoint],
+) -> (Vec<Option<(Vec3, Vec3)>>, Vec<f64>) {
+    let points_path = root().join(points_file);
     let areas: Vec<f64> = columns(&points_path, ["area_m2"])
         .iter()
         .map(|[a]| a.parse().unwrap())
         .collect();
     let rows = columns(
-        &root().join("docs/meshing-cornell-reference.csv"),
+        &root().join(reference_file),
         [
             "x", "y", "z", "E_r", "E_g", "E_b", "se_r", "se_g", "se_b", "status",
         ],
@@ -170,7 +184,7 @@ fn distance_to_other_patches(mesh: &Mesh, patch: u32, p: Vec3) -> f32 {
 /// with each point's bound; and the count of points left out at contact
 /// lines.
 fn compare() -> (Vec<Compared>, usize) {
-    let scene = support::scene_file("scenes/cornell-box.ron");
+    let scene = support::cornell_at_solver_defaults();
     assert_eq!(scene.meshing.mode, MeshingMode::Adaptive, "the default");
     let solved = pipeline::solve(&scene, |_| true).unwrap();
     let (mesh, solution) = (&solved.mesh, &solved.solution);
@@ -355,7 +369,7 @@ fn default_pipeline_matches_the_reference_in_light_penumbra_and_umbra() {
 #[test]
 fn stored_reference_is_reproduced_by_the_current_reference() {
     use diffusor::reference::Reference;
-    let scene = support::scene_file("scenes/cornell-box.ron");
+    let scene = support::cornell_at_solver_defaults();
     let (mesh, _) = support::prepare(&scene);
     let points = probe::read_points(&root().join("docs/meshing-cornell-points.csv")).unwrap();
     let (stored, _) = stored_reference(&points);
@@ -385,4 +399,94 @@ fn stored_reference_is_reproduced_by_the_current_reference() {
         compared += 1;
     }
     assert!(compared >= 8, "{compared} points compared");
+}
+
+/// Area-weighted relative RMS of luminance of the points `scene_file` reads
+/// as it ships (its coarse uniform solve, read by the final gather its
+/// `shading.points` asks for, as `diffusor probe SCENE` reads them) against
+/// the stored reference, and the reference's own noise on the same measure.
+/// The noise is subtracted as benches/radiance_compare.py subtracts it; a
+/// point the gather does not read counts as 0 so that it cannot hide an
+/// error.
+fn shipped_route_error(scene_file: &str, points_file: &str, reference_file: &str) -> (f64, f64) {
+    use diffusor::final_gather::FinalGather;
+    use diffusor::scene::{GatherSettings, PointShading};
+    let scene = support::scene_file(scene_file);
+    let PointShading::Gather(rays) = scene.shading.points else {
+        panic!("{scene_file} gathers its points: {:?}", scene.shading)
+    };
+    assert_eq!(
+        scene.meshing.mode,
+        MeshingMode::Uniform,
+        "{scene_file}'s route"
+    );
+    let solved = pipeline::solve(&scene, |_| true).unwrap();
+    let points = probe::read_points(&root().join(points_file)).unwrap();
+    let (reference, areas) = stored_reference_in(points_file, reference_file, &points);
+    let gather = FinalGather::new(
+        &solved.mesh,
+        &solved.caster,
+        &solved.solution,
+        GatherSettings::with_indirect(rays),
+        scene.solver.seed,
+    );
+    let tol = probe::DEFAULT_TOLERANCE * solved.mesh.scene_diagonal;
+    let got = probe::probe_gather(&gather, &solved.mesh, &points, tol);
+    let (mut num, mut den, mut noise, mut compared) = (0.0f64, 0.0f64, 0.0f64, 0);
+    for ((g, r), &w) in got.iter().zip(&reference).zip(&areas) {
+        let Some((e, se)) = *r else { continue };
+        let y = g.irradiance.map_or(0.0, |v| luminance(v) as f64);
+        let yr = luminance(e) as f64;
+        // The channels' errors come from one path set: their weighted sum
+        // bounds σ_Y for any correlation.
+        let sy = luminance(se) as f64;
+        num += w * (y - yr).powi(2);
+        den += w * yr * yr;
+        noise += w * sy * sy;
+        compared += 1;
+    }
+    assert!(compared > 400, "{scene_file}: {compared} points compared");
+    (
+        ((num - noise).max(0.0) / (den - noise)).sqrt(),
+        (noise / den).sqrt(),
+    )
+}
+
+/// The Cornell box as its scene file ships it (35 mm, projected source
+/// radiosity, hidden receivers filled, 32 source cells, points gathered
+/// with 1024 rays) at the 573 points. The bound is the issue's target for
+/// points, 1 % (measured 0.59 %, docs/performance.md "The bundled scene's
+/// route"; the reference's noise 0.08 %). Losing the gather's direct or
+/// indirect part, or reading the solution instead (1.97 %), fails.
+#[test]
+fn the_cornell_files_own_route_reads_the_points_within_one_percent() {
+    let (rms, noise) = shipped_route_error(
+        "scenes/cornell-box.ron",
+        "docs/meshing-cornell-points.csv",
+        "docs/meshing-cornell-reference.csv",
+    );
+    assert!(
+        rms < 0.01,
+        "{:.3} % RMS (reference noise {:.3} %)",
+        100.0 * rms,
+        100.0 * noise
+    );
+}
+
+/// The furnished room as its scene file ships it (0.2 m, the same options)
+/// at its 499 points (docs/radiance-comparison.md), against its stored
+/// reference: the same 1 % bound.
+#[test]
+fn the_furnished_rooms_own_route_reads_the_points_within_one_percent() {
+    let (rms, noise) = shipped_route_error(
+        "scenes/furnished-room.ron",
+        "docs/furnished-room-points.csv",
+        "docs/furnished-room-reference.csv",
+    );
+    assert!(
+        rms < 0.01,
+        "{:.3} % RMS (reference noise {:.3} %)",
+        100.0 * rms,
+        100.0 * noise
+    );
 }

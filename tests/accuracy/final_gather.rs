@@ -230,7 +230,7 @@ fn gather_agrees_with_the_reference_in_penumbrae() {
     use diffusor::color::luminance;
     use diffusor::lambert::point_to_polygon;
     use diffusor::reference::Reference;
-    let mut scene = support::scene_file("scenes/cornell-box.ron");
+    let mut scene = support::cornell_at_solver_defaults();
     scene.element_size = 0.05;
     let (mesh, caster) = prepare(&scene);
     let solution = ProgressiveSolver::new(&mesh, &caster, &scene.solver)

@@ -279,7 +279,7 @@ fn the_rasterizers_samples_show_what_camera_rays_hit() {
     use diffusor::mesh::Mesh;
     use diffusor::ray_caster::RayCaster;
     use diffusor::view::{NO_FRONT, rasterize_keeping_pieces};
-    let mut scene = support::scene_file("scenes/cornell-box.ron");
+    let mut scene = support::cornell_at_solver_defaults();
     scene.meshing.mode = diffusor::scene::MeshingMode::Uniform;
     scene.camera.width = 48;
     scene.camera.height = 48;

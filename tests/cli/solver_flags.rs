@@ -13,7 +13,9 @@ fn dir(name: &str) -> PathBuf {
 }
 
 /// `diffusor probe` of the Cornell box at three points (a floor point beside
-/// the short block, the ceiling, a wall), coarse and uniform, with `extra`.
+/// the short block, the ceiling, a wall), coarse and uniform, with `extra`
+/// (the scene file's own solver and shading settings unless `extra` starts
+/// from `--solver-defaults`).
 fn probe(d: &Path, name: &str, extra: &[&str]) -> (Output, String) {
     let points = d.join("points.csv");
     std::fs::write(
@@ -41,7 +43,7 @@ fn probe(d: &Path, name: &str, extra: &[&str]) -> (Output, String) {
 #[test]
 fn source_rule_cells_and_fill_flags_change_the_solve() {
     let d = dir("change");
-    let (base, plain) = probe(&d, "plain", &[]);
+    let (base, plain) = probe(&d, "plain", &["--solver-defaults"]);
     assert!(
         base.status.success(),
         "{}",
@@ -53,7 +55,7 @@ fn source_rule_cells_and_fill_flags_change_the_solve() {
         ("projected", &["--source-radiosity", "projected"][..]),
         ("fill", &["--fill-hidden"][..]),
     ] {
-        let (run, csv) = probe(&d, name, flags);
+        let (run, csv) = probe(&d, name, &[&["--solver-defaults"], flags].concat());
         assert!(
             run.status.success(),
             "{name}: {}",
@@ -63,6 +65,60 @@ fn source_rule_cells_and_fill_flags_change_the_solve() {
         // Each changes what the solver computes, so some value moves.
         assert_ne!(csv, plain, "{name} changed nothing");
     }
+}
+
+/// The scene file's solver and shading settings are what `--solver-defaults`
+/// and the flags naming them give, byte for byte; each can be turned back
+/// from the command line (`--fill-hidden=false`, `--interpolated`).
+#[test]
+fn the_scene_files_route_is_its_flags_and_each_can_be_turned_off() {
+    let d = dir("route");
+    let ok = |name: &str, flags: &[&str]| {
+        let (run, csv) = probe(&d, name, flags);
+        assert!(
+            run.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        assert_eq!(csv.lines().count(), 4, "{name}: {csv}");
+        csv
+    };
+    let file = ok("file", &[]);
+    let flags = ok(
+        "flags",
+        &[
+            "--solver-defaults",
+            "--source-radiosity",
+            "projected",
+            "--fill-hidden",
+            "--shooter-cells",
+            "32",
+            "--gather",
+            "1024",
+        ],
+    );
+    assert_eq!(file, flags, "the file's route against its flags");
+    let interpolated = ok("interpolated", &["--interpolated"]);
+    assert_ne!(interpolated, file, "--interpolated read the points alike");
+    let unfilled = ok("unfilled", &["--interpolated", "--fill-hidden=false"]);
+    assert_ne!(
+        unfilled, interpolated,
+        "--fill-hidden=false changed nothing"
+    );
+    let flags_unfilled = ok(
+        "flags-unfilled",
+        &[
+            "--solver-defaults",
+            "--source-radiosity",
+            "projected",
+            "--shooter-cells",
+            "32",
+        ],
+    );
+    assert_eq!(
+        unfilled, flags_unfilled,
+        "--fill-hidden=false against no fill"
+    );
 }
 
 #[test]
@@ -77,4 +133,11 @@ fn bad_solver_flags_are_refused_and_named() {
     );
     let (run, _) = probe(&d, "rule", &["--source-radiosity", "average"]);
     assert_eq!(run.status.code(), Some(2), "usage error");
+    let (run, _) = probe(&d, "gather", &["--gather", "0"]);
+    assert_eq!(run.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains("shading.points (--gather or --interpolated): Gather(0): the rays per point must be 1 to 1048576"),
+        "{err}"
+    );
 }

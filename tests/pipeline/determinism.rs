@@ -15,7 +15,11 @@ fn render(threads: &str, dir: &Path) -> (Vec<u8>, serde_json::Value) {
         .arg(&png)
         .arg("--report")
         .arg(&report)
-        .args(["--element-size", "0.1", "--threads", threads, "-q"])
+        // The scene's own route (per-pixel direct light, projected source
+        // radiosity, hidden receivers filled) on an adaptive mesh: every
+        // parallel stage the shipped render and the default solver run.
+        .args(["--element-size", "0.1", "--meshing", "adaptive"])
+        .args(["--threads", threads, "-q"])
         .output()
         .unwrap();
     assert!(
@@ -37,7 +41,7 @@ fn render(threads: &str, dir: &Path) -> (Vec<u8>, serde_json::Value) {
         .unwrap()
         .remove("seconds")
         .unwrap();
-    // The scene file meshes adaptively: its refinement's own wall time too.
+    // Meshed adaptively: its refinement's own wall time too.
     json["solve"]["refinement"]
         .as_object_mut()
         .expect("the Cornell box is meshed adaptively")

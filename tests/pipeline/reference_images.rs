@@ -44,15 +44,31 @@ fn images_dir() -> PathBuf {
 /// meshing at `element_size`, residual 0.01.
 fn small(rel: &str, size: u32, element_size: f32) -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
+    Scene::load_with(&path, &small_overrides(size, element_size)).expect("bundled scene loads")
+}
+
+fn small_overrides(size: u32, element_size: f32) -> Overrides {
+    Overrides {
+        width: Some(size),
+        height: Some(size),
+        element_size: Some(element_size),
+        meshing: Some(MeshingMode::Uniform),
+        residual: Some(0.01),
+        ..Overrides::default()
+    }
+}
+
+/// [`small`] with the file's mesh, solver and shading sections replaced by
+/// the built-in defaults (`--solver-defaults`): the stored pictures of the
+/// bundled Cornell box and furnished room show the solution itself, not the
+/// coarse route their files ask for (whose pixels the accuracy tests hold).
+fn small_at_solver_defaults(rel: &str, size: u32, element_size: f32) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
     Scene::load_with(
         &path,
         &Overrides {
-            width: Some(size),
-            height: Some(size),
-            element_size: Some(element_size),
-            meshing: Some(MeshingMode::Uniform),
-            residual: Some(0.01),
-            ..Overrides::default()
+            solver_defaults: true,
+            ..small_overrides(size, element_size)
         },
     )
     .expect("bundled scene loads")
@@ -161,7 +177,7 @@ fn check(name: &str, width: u32, height: u32, pixels: &[u8]) {
 
 #[test]
 fn cornell_box_and_its_wireframe_match_the_stored_images() {
-    let scene = small("scenes/cornell-box.ron", 96, 0.05);
+    let scene = small_at_solver_defaults("scenes/cornell-box.ron", 96, 0.05);
     let solved = solve(&scene);
     let (w, h) = (scene.camera.width, scene.camera.height);
     check("cornell-box", w, h, &display(&scene, &solved, false));
@@ -182,7 +198,7 @@ fn sharp_shadow_matches_the_stored_image() {
 
 #[test]
 fn furnished_room_matches_the_stored_image() {
-    let scene = small("scenes/furnished-room.ron", 96, 0.2);
+    let scene = small_at_solver_defaults("scenes/furnished-room.ron", 96, 0.2);
     let solved = solve(&scene);
     let (w, h) = (scene.camera.width, scene.camera.height);
     check("furnished-room", w, h, &display(&scene, &solved, false));

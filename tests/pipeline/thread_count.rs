@@ -6,7 +6,7 @@ use crate::support::bits;
 
 #[test]
 fn one_and_two_threads_give_identical_results() {
-    let mut scene = support::scene_file("scenes/cornell-box.ron");
+    let mut scene = support::cornell_at_solver_defaults();
     scene.element_size = 0.05;
     scene.camera.width = 96;
     scene.camera.height = 96;

@@ -25,6 +25,23 @@ pub fn scene_file(rel: &str) -> Scene {
     Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)).expect("scene loads")
 }
 
+/// The Cornell box as `scenes/cornell-box.ron` draws it (geometry,
+/// materials, camera, metering) at the solver's own defaults from a 25 mm
+/// starting element size: adaptive meshing, interpolated source radiosity,
+/// no hidden-receiver fill, 64 source cells, views and points read from the
+/// solution. The scene file itself asks for a coarse solve read by per-pixel
+/// direct light and gathered points (its `shading`); the tests that measure
+/// the default solver on the Cornell box read this instead, and it is what
+/// the file held before it chose that route (`--solver-defaults
+/// --element-size 0.025` on the command line).
+pub fn cornell_at_solver_defaults() -> Scene {
+    Scene::load_with(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"),
+        &diffusor::scene::Overrides::solver_defaults_at(0.025),
+    )
+    .expect("scene loads")
+}
+
 /// The piece whose surface holds `p` (within `tol` metres) and whose normal
 /// agrees with `n`, found as `diffusor probe` finds it.
 pub fn piece_at(mesh: &Mesh, p: Vec3, n: Vec3, tol: f32) -> u32 {
@@ -116,7 +133,7 @@ pub fn worst_pixel<'a>(pixels: impl IntoIterator<Item = &'a Vec3>, expected: f32
 /// The pixels of the Cornell box's view (0.1 m uniform mesh, 24 × 24)
 /// solved and rendered with `options` on a pool of `threads` threads.
 pub fn cornell_view_on(threads: usize, options: &diffusor::pipeline::RenderOptions) -> Vec<Vec3> {
-    let mut scene = scene_file("scenes/cornell-box.ron");
+    let mut scene = cornell_at_solver_defaults();
     scene.element_size = 0.1;
     scene.meshing.mode = diffusor::scene::MeshingMode::Uniform;
     scene.camera.width = 24;
