@@ -162,8 +162,20 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
     let v = &scene.solver;
     let _ = writeln!(
         s,
-        "solver:   residual {}, max_shots {}, shooter_cells {}, far_field {:?}, ambient {}, seed {}",
-        v.residual, v.max_shots, v.shooter_cells, v.far_field, v.ambient, v.seed
+        "solver:   residual {}, max_shots {}, shooter_cells {}, far_field {:?}, source_radiosity {:?}, fill_hidden {}, ambient {}, seed {}",
+        v.residual,
+        v.max_shots,
+        v.shooter_cells,
+        v.far_field,
+        v.source_radiosity,
+        v.fill_hidden,
+        v.ambient,
+        v.seed
+    );
+    let _ = writeln!(
+        s,
+        "shading:  view {:?}, points {:?}",
+        scene.shading.view, scene.shading.points
     );
     let _ = writeln!(
         s,

@@ -112,6 +112,15 @@ fn info_describes_the_cornell_box() {
         out.contains(&format!("emitted power: {expected:.4}")),
         "{expected:.6}\n{out}"
     );
+    // The file's own route, as it states it.
+    assert!(
+        out.contains("source_radiosity Projected, fill_hidden true"),
+        "{out}"
+    );
+    assert!(
+        out.contains("shading:  view PixelDirect(32), points Gather(1024)"),
+        "{out}"
+    );
 }
 
 #[test]
