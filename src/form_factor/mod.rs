@@ -20,7 +20,9 @@ use crate::random;
 use crate::ray_caster::RayCaster;
 use crate::scene::SourceRadiosity;
 use glam::{Vec2, Vec3};
+use std::borrow::Cow;
 use std::f32::consts::PI;
+use std::sync::OnceLock;
 
 /// Distributes one shot: the irradiance ΔE (W·m⁻², RGB) it delivers to each vertex.
 pub trait FormFactorEstimator: Send + Sync {
@@ -53,9 +55,33 @@ pub struct SourceCell {
     pub longest_edge2: f32,
     /// The cell's far-field quadrature ([`vertex::gauss_rule`]), made once
     /// per shot for its top-level cells; `None` for near-field sub-cells,
-    /// made per receiver and almost never far enough to use it.
+    /// almost never far enough from a receiver to use it.
     pub gauss: Option<vertex::GaussRule>,
+    /// Where it sits in its shot's near-field tree.
+    pub node: CellNode,
 }
+
+/// Where a source cell sits in its shot's near-field tree: the index of its
+/// top-level cell in [`Shot::cells`], and its place below that cell (0 the
+/// top-level cell itself; the quarters of place `i` are places `4i + 1` …
+/// `4i + 4`, in [`Shot::quarters`] order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CellNode {
+    /// Index in [`Shot::cells`], or [`CellNode::LOOSE`].
+    pub top: u32,
+    /// Place below the top-level cell.
+    pub place: u32,
+}
+
+impl CellNode {
+    /// `top` of a cell made outside a shot's grid ([`Shot::cell`] on its
+    /// own): its quarters are made afresh each time.
+    pub const LOOSE: u32 = u32::MAX;
+}
+
+/// Places below a top-level cell that have quarters of their own: those above
+/// the near-field depth limit, 1 + 4 + 16 for [`vertex::MAX_DEPTH`] = 3.
+const PLACES_WITH_QUARTERS: usize = (4usize.pow(vertex::MAX_DEPTH) - 1) / 3;
 
 /// The source cells of one piece: a `cu × cv` grid of parameter rectangles,
 /// stored row by row (cell (i, j) at `first_cell + j·cu + i`). Neighbouring cells
@@ -86,6 +112,12 @@ pub struct Shot {
     pub vertex_radiosity: Vec<Vec3>,
     /// Index of the patch's first vertex.
     pub first_vertex: u32,
+    /// Per top-level cell, its near-field sub-cells (places 1 … in
+    /// [`CellNode`] order), made by the first receiver that needs them:
+    /// every receiver near a cell would otherwise cut the same quarters.
+    /// Empty unless [`Shot::keeping_near_field`] asked for it, so that shots
+    /// kept for replay hold no more than their cells.
+    near_field: Vec<OnceLock<Box<[SourceCell]>>>,
 }
 
 impl Shot {
@@ -145,6 +177,7 @@ impl Shot {
             grids: Vec::new(),
             vertex_radiosity,
             first_vertex,
+            near_field: Vec::new(),
         };
         for (k, piece) in pieces.iter().enumerate() {
             let piece_index = p.pieces.start + k as u32;
@@ -178,6 +211,10 @@ impl Shot {
                     let key = random::hash(piece_index as u64, &[i as u64, j as u64]);
                     let mut cell = shot.cell(mesh, piece_index, uv_min, uv_max, key);
                     cell.gauss = Some(vertex::gauss_rule(&cell.corners));
+                    cell.node = CellNode {
+                        top: shot.cells.len() as u32,
+                        place: 0,
+                    };
                     shot.cells.push(cell);
                 }
             }
@@ -220,7 +257,72 @@ impl Shot {
                 .map(|k| corners[k].distance_squared(corners[(k + 1) % 4]))
                 .fold(0.0, f32::max),
             gauss: None,
+            node: CellNode {
+                top: CellNode::LOOSE,
+                place: 0,
+            },
         }
+    }
+
+    /// This shot with its near-field sub-cells kept once made (see
+    /// `near_field`): for a shot evaluated at every receiver and then
+    /// dropped. At most 84 cells per top-level cell.
+    pub fn keeping_near_field(mut self) -> Self {
+        self.near_field = (0..self.cells.len()).map(|_| OnceLock::new()).collect();
+        self
+    }
+
+    /// The four quarters of `cell`'s parameter rectangle as source cells,
+    /// for a receiver in its near field: (lo, mid), then the (+u), (+u +v)
+    /// and (+v) quarters, each jittered by its own key. From the shot's
+    /// near-field tree when it keeps one, else made here; the same cells
+    /// either way.
+    pub fn quarters<'a>(&'a self, mesh: &Mesh, cell: &SourceCell) -> Cow<'a, [SourceCell]> {
+        let place = cell.node.place as usize;
+        match self.near_field.get(cell.node.top as usize) {
+            Some(lock) if place < PLACES_WITH_QUARTERS => {
+                let tree = lock.get_or_init(|| self.near_field_tree(mesh, cell.node.top));
+                Cow::Borrowed(&tree[4 * place..4 * place + 4])
+            }
+            _ => Cow::Owned(self.cut_quarters(mesh, cell).to_vec()),
+        }
+    }
+
+    /// Every sub-cell of top-level cell `top` down to [`vertex::MAX_DEPTH`],
+    /// place `p` at index `p − 1`: breadth first, so the quarters of place
+    /// `p` are pushed when the tree holds `4p` cells.
+    fn near_field_tree(&self, mesh: &Mesh, top: u32) -> Box<[SourceCell]> {
+        let mut tree: Vec<SourceCell> = Vec::with_capacity(4 * PLACES_WITH_QUARTERS);
+        for place in 0..PLACES_WITH_QUARTERS {
+            let parent = match place {
+                0 => self.cells[top as usize],
+                p => tree[p - 1],
+            };
+            tree.extend(self.cut_quarters(mesh, &parent));
+        }
+        tree.into_boxed_slice()
+    }
+
+    /// [`Shot::quarters`] made afresh.
+    fn cut_quarters(&self, mesh: &Mesh, cell: &SourceCell) -> [SourceCell; 4] {
+        let mid = 0.5 * (cell.uv_min + cell.uv_max);
+        let (lo, hi) = (cell.uv_min, cell.uv_max);
+        let quads = [
+            (lo, mid),
+            (Vec2::new(mid.x, lo.y), Vec2::new(hi.x, mid.y)),
+            (mid, hi),
+            (Vec2::new(lo.x, mid.y), Vec2::new(mid.x, hi.y)),
+        ];
+        std::array::from_fn(|k| {
+            let (a, b) = quads[k];
+            let key = random::hash(cell.key, &[k as u64]);
+            let mut sub = self.cell(mesh, cell.piece, a, b, key);
+            sub.node = CellNode {
+                top: cell.node.top,
+                place: (4 * cell.node.place).saturating_add(1 + k as u32),
+            };
+            sub
+        })
     }
 
     /// The shot's unshot radiosity at parameters `uv` of `piece`, read as every
@@ -272,5 +374,99 @@ mod tests {
                 0.5 * f(p)
             );
         }
+    }
+
+    /// A floor meeting a wall, lit unevenly: the wall's receivers along the
+    /// edge are in every depth of the floor cells' near field.
+    fn corner_shot(keep: bool) -> (Mesh, Shot) {
+        let mesh = Mesh::build(
+            &scene(
+                r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [
+                (name: "floor", shape: Quad([(0,0,0), (0,0,1), (1,0,1), (1,0,0)]), material: "m"),
+                (name: "wall", shape: Quad([(0,0,0), (1,0,0), (1,1,0), (0,1,0)]), material: "m"),
+            ],
+        )"#,
+            ),
+            0.125,
+        )
+        .unwrap();
+        let unshot: Vec<Vec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| Vec3::new(1.0 + v.position.x, 2.0 - v.position.z, 0.5))
+            .collect();
+        let shot = Shot::new(&mesh, 0, &unshot, &[], false, 16, Default::default(), 1);
+        let shot = if keep {
+            shot.keeping_near_field()
+        } else {
+            shot
+        };
+        (mesh, shot)
+    }
+
+    #[test]
+    fn the_kept_near_field_tree_holds_the_quarters_made_afresh() {
+        let (mesh, kept) = corner_shot(true);
+        let (_, loose) = corner_shot(false);
+        let same = |a: &SourceCell, b: &SourceCell| {
+            let bits = |c: &SourceCell| {
+                let mut v: Vec<f32> = c.corners.iter().flat_map(|p| p.to_array()).collect();
+                v.extend(c.sample.to_array().iter().chain(&c.radiosity.to_array()));
+                v.push(c.area);
+                v.into_iter().map(f32::to_bits).collect::<Vec<u32>>()
+            };
+            assert_eq!((a.key, a.node), (b.key, b.node));
+            assert_eq!(bits(a), bits(b), "cell {:?}", a.node);
+        };
+        // Every place down to the depth limit, kept and made afresh alike,
+        // and the places numbered as CellNode says.
+        let mut stack: Vec<(SourceCell, SourceCell, u32)> = kept
+            .cells
+            .iter()
+            .zip(&loose.cells)
+            .map(|(a, b)| (*a, *b, 0))
+            .collect();
+        let mut compared = 0;
+        while let Some((a, b, depth)) = stack.pop() {
+            same(&a, &b);
+            compared += 1;
+            if depth == vertex::MAX_DEPTH {
+                continue;
+            }
+            let (qa, qb) = (kept.quarters(&mesh, &a), loose.quarters(&mesh, &b));
+            assert!(matches!(qa, Cow::Borrowed(_)), "kept quarters are borrowed");
+            assert!(matches!(qb, Cow::Owned(_)), "loose quarters are made");
+            for (k, (x, y)) in qa.iter().zip(qb.iter()).enumerate() {
+                assert_eq!(x.node.top, a.node.top);
+                assert_eq!(x.node.place, 4 * a.node.place + 1 + k as u32);
+                stack.push((*x, *y, depth + 1));
+            }
+        }
+        assert_eq!(compared, kept.cells.len() * (1 + 4 + 16 + 64));
+    }
+
+    #[test]
+    fn a_shot_keeping_its_near_field_delivers_the_same_irradiance_bit_for_bit() {
+        let (mesh, kept) = corner_shot(true);
+        let (_, loose) = corner_shot(false);
+        let caster = RayCaster::new(&mesh);
+        let deliver = |shot: &Shot| {
+            let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
+            let estimator = SourceToVertex {
+                far_field: crate::scene::FarFieldRule::Gauss,
+                visibility_stride: 1,
+            };
+            estimator.distribute(shot, &mesh, &caster, &mut out);
+            out.iter()
+                .flat_map(|e| e.to_array().map(f32::to_bits))
+                .collect::<Vec<_>>()
+        };
+        let (a, b) = (deliver(&kept), deliver(&loose));
+        assert!(a.iter().any(|&bits| bits != 0), "the wall is lit");
+        assert_eq!(a, b);
+        // Some receivers were in a cell's near field, so the tree was used.
+        assert!(kept.near_field.iter().any(|t| t.get().is_some()));
     }
 }

@@ -28,7 +28,6 @@
 use super::{FormFactorEstimator, Shot, SourceCell};
 use crate::lambert;
 use crate::mesh::{BilinearJacobian, Mesh};
-use crate::random;
 use crate::ray_caster::{OccluderList, RayCaster};
 use crate::scene::FarFieldRule;
 use glam::{Vec2, Vec3};
@@ -174,22 +173,11 @@ impl Reception<'_> {
         let d = cell.sample - x;
         let r2 = d.length_squared();
         if depth < MAX_DEPTH && r2 < SUBDIVIDE_RATIO * SUBDIVIDE_RATIO * cell.area {
-            let mid = 0.5 * (cell.uv_min + cell.uv_max);
-            let (lo, hi) = (cell.uv_min, cell.uv_max);
-            let quads = [
-                (lo, mid),
-                (Vec2::new(mid.x, lo.y), Vec2::new(hi.x, mid.y)),
-                (mid, hi),
-                (Vec2::new(lo.x, mid.y), Vec2::new(mid.x, hi.y)),
-            ];
-            let e = quads
+            let e = self
+                .shot
+                .quarters(self.mesh, cell)
                 .iter()
-                .enumerate()
-                .map(|(k, &(a, b))| {
-                    let key = random::hash(cell.key, &[k as u64]);
-                    let sub = self.shot.cell(self.mesh, cell.piece, a, b, key);
-                    self.cell_irradiance(&sub, depth + 1, tally, None)
-                })
+                .map(|sub| self.cell_irradiance(sub, depth + 1, tally, None))
                 .sum();
             return (e, Outcome::Subdivided);
         }
@@ -762,6 +750,7 @@ impl SourceToVertex {
 mod tests {
     use super::*;
     use crate::mesh::tests_support::two_quads;
+    use crate::random;
 
     #[test]
     fn shared_edge_terms_give_the_per_cell_factor_bit_for_bit() {

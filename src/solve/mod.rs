@@ -433,7 +433,8 @@ impl<'a> ProgressiveSolver<'a> {
             self.settings.shooter_cells,
             self.settings.source_radiosity_used(),
             seed,
-        );
+        )
+        .keeping_near_field();
         let removed = self.patch_power[j] + over_power;
         self.patch_power[j] = -over_power;
         self.patch_magnitude[j] = over_power.abs();
