@@ -2,10 +2,11 @@
 //!
 //! The scene file's `mesh`, `solver`, `metering` and `shading` sections
 //! ([`super::desc`]) are checked here, once, into [`Meshing`],
-//! [`SolverSettings`], [`MeteringSettings`] and [`Shading`]; every range check of a setting lives in this file. The
-//! enums are shared by the description (they parse from RON by their variant
-//! names) and the command line (they parse as `clap::ValueEnum`s, in kebab
-//! case), so that a setting has one type wherever it is written.
+//! [`SolverSettings`], [`MeteringSettings`] and [`Shading`]; every range
+//! check of a setting lives in this file. The enums are shared by the
+//! description (they parse from RON by their variant names) and the command
+//! line (they parse as `clap::ValueEnum`s, in kebab case), so that a setting
+//! has one type wherever it is written.
 //!
 //! Every error names the setting as the scene file spells it (`solver.residual`);
 //! [`super::Overrides`] adds the flag when a command-line value was at fault.

@@ -1,6 +1,8 @@
-//! The shipped default pipeline (adaptive meshing, the Cornell box's own
-//! settings) against the stored Monte Carlo reference, at points in light, in
-//! penumbra and in umbra.
+//! The solver's default pipeline (adaptive meshing from 25 mm, what
+//! `scenes/cornell-box.ron` held before it chose its own route:
+//! `--solver-defaults --element-size 0.025`) against the stored Monte Carlo
+//! reference, at points in light, in penumbra and in umbra; and, at the end,
+//! the bundled scene files' own routes against theirs.
 //!
 //! Reference: `docs/meshing-cornell-reference.csv`, 2²⁰ paths at each of the
 //! 573 points of `docs/meshing-cornell-points.csv` (stratified over every
