@@ -83,6 +83,11 @@ impl CellNode {
 /// the near-field depth limit, 1 + 4 + 16 for [`vertex::MAX_DEPTH`] = 3.
 const PLACES_WITH_QUARTERS: usize = (4usize.pow(vertex::MAX_DEPTH) - 1) / 3;
 
+/// The most memory a shot's near-field trees may take were every top-level
+/// cell to need one: a shot of more cells (`shooter_cells` goes to 65 536)
+/// cuts its quarters afresh instead, as before the trees.
+const NEAR_FIELD_BUDGET_BYTES: usize = 64 << 20;
+
 /// The source cells of one piece: a `cu × cv` grid of parameter rectangles,
 /// stored row by row (cell (i, j) at `first_cell + j·cu + i`). Neighbouring cells
 /// share their corner points exactly.
@@ -266,9 +271,13 @@ impl Shot {
 
     /// This shot with its near-field sub-cells kept once made (see
     /// `near_field`): for a shot evaluated at every receiver and then
-    /// dropped. At most 84 cells per top-level cell.
+    /// dropped. At most 84 cells per top-level cell, and only while all of
+    /// them would fit in [`NEAR_FIELD_BUDGET_BYTES`].
     pub fn keeping_near_field(mut self) -> Self {
-        self.near_field = (0..self.cells.len()).map(|_| OnceLock::new()).collect();
+        let most = self.cells.len() * 4 * PLACES_WITH_QUARTERS * size_of::<SourceCell>();
+        if most <= NEAR_FIELD_BUDGET_BYTES {
+            self.near_field = (0..self.cells.len()).map(|_| OnceLock::new()).collect();
+        }
         self
     }
 
@@ -468,5 +477,29 @@ mod tests {
         assert_eq!(a, b);
         // Some receivers were in a cell's near field, so the tree was used.
         assert!(kept.near_field.iter().any(|t| t.get().is_some()));
+    }
+
+    #[test]
+    fn a_shot_too_fine_for_the_budget_keeps_no_near_field_and_cuts_alike() {
+        let (mesh, mut kept) = corner_shot(false);
+        // As many cells as would overflow the budget (copies of the first:
+        // only their count matters to the budget).
+        let per_cell = 4 * PLACES_WITH_QUARTERS * size_of::<SourceCell>();
+        let first = kept.cells[0];
+        kept.cells
+            .resize(NEAR_FIELD_BUDGET_BYTES / per_cell + 1, first);
+        let kept = kept.keeping_near_field();
+        assert!(kept.near_field.is_empty());
+        let quarters = kept.quarters(&mesh, &first);
+        assert!(matches!(quarters, Cow::Owned(_)));
+        let (_, loose) = corner_shot(false);
+        assert_eq!(
+            quarters.iter().map(|c| c.key).collect::<Vec<_>>(),
+            loose
+                .quarters(&mesh, &first)
+                .iter()
+                .map(|c| c.key)
+                .collect::<Vec<_>>()
+        );
     }
 }
