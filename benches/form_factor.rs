@@ -4,7 +4,10 @@
 //! and with the visibility of coarse nodes reused (`visibility_stride` 4);
 //! the floor's shot again with the exact factor for every cell
 //! (`far_field: Exact`, against the default Gauss rule beyond 6 edges) and
-//! with every shadow ray through the BVH (no occluder lists).
+//! with every shadow ray through the BVH (no occluder lists); and the
+//! floor's shot keeping its near-field sub-cells as the solver's shots do
+//! (`Shot::keeping_near_field`: quarters cut once per shot, not per
+//! receiver; the same answers bit for bit).
 //!
 //! `cargo bench --bench form_factor`; uses the global rayon pool (set
 //! RAYON_NUM_THREADS=1 for the single-thread figure).
@@ -103,6 +106,26 @@ fn reflector_shot(c: &mut Criterion) {
     };
     g.bench_function("cornell_floor_shot_bvh_only", |b| {
         b.iter(|| default.distribute(&shot, &mesh, &bvh_only, &mut out))
+    });
+    // A fresh shot per iteration, so every iteration builds its trees as a
+    // solver shot does (built once, they would be free after the first).
+    let fresh = || {
+        Shot::new(
+            &mesh,
+            floor,
+            &unshot,
+            &[],
+            false,
+            scene.solver.shooter_cells,
+            scene.solver.source_radiosity,
+            7,
+        )
+    };
+    g.bench_function("cornell_floor_shot_fresh", |b| {
+        b.iter(|| default.distribute(&fresh(), &mesh, &caster, &mut out))
+    });
+    g.bench_function("cornell_floor_shot_fresh_keeping_near_field", |b| {
+        b.iter(|| default.distribute(&fresh().keeping_near_field(), &mesh, &caster, &mut out))
     });
     g.finish();
 }

@@ -20,13 +20,12 @@ pub fn cornell_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron")
 }
 
-/// The Cornell box with element size `size` (metres).
+/// The Cornell box at the solver's defaults (`--solver-defaults`, not the
+/// scene file's own route) with element size `size` (metres; default the
+/// 25 mm the file held when the benches' figures were first measured).
 pub fn cornell(size: Option<f32>) -> Scene {
-    let mut scene = Scene::load(&cornell_path()).expect("scenes/cornell-box.ron loads");
-    if let Some(s) = size {
-        scene.element_size = s;
-    }
-    scene
+    let overrides = diffusor::scene::Overrides::solver_defaults_at(size.unwrap_or(0.025));
+    Scene::load_with(&cornell_path(), &overrides).expect("scenes/cornell-box.ron loads")
 }
 
 /// A quad `[p00, p10, p11, p01]` cut into `n × n` quads with the same winding.
