@@ -66,16 +66,19 @@ fn reflector_shot(c: &mut Criterion) {
         .max_by(|&a, &b| mesh.patches[a].area.total_cmp(&mesh.patches[b].area))
         .unwrap() as u32;
     let unshot = vec![Vec3::ONE; mesh.vertices.len()];
-    let shot = Shot::new(
-        &mesh,
-        floor,
-        &unshot,
-        &[],
-        false,
-        scene.solver.shooter_cells,
-        scene.solver.source_radiosity,
-        7,
-    );
+    let fresh = || {
+        Shot::new(
+            &mesh,
+            floor,
+            &unshot,
+            &[],
+            false,
+            scene.solver.shooter_cells,
+            scene.solver.source_radiosity,
+            7,
+        )
+    };
+    let shot = fresh();
     let mut out = vec![Vec3::ZERO; mesh.vertices.len()];
     let mut g = c.benchmark_group("form_factor");
     g.throughput(Throughput::Elements(mesh.vertices.len() as u64))
@@ -109,18 +112,6 @@ fn reflector_shot(c: &mut Criterion) {
     });
     // A fresh shot per iteration, so every iteration builds its trees as a
     // solver shot does (built once, they would be free after the first).
-    let fresh = || {
-        Shot::new(
-            &mesh,
-            floor,
-            &unshot,
-            &[],
-            false,
-            scene.solver.shooter_cells,
-            scene.solver.source_radiosity,
-            7,
-        )
-    };
     g.bench_function("cornell_floor_shot_fresh", |b| {
         b.iter(|| default.distribute(&fresh(), &mesh, &caster, &mut out))
     });

@@ -33,6 +33,11 @@
 //! runs from the second-coarsest size) under solver seeds 0 … n − 1: the
 //! errors above are one seed's, and the sampling's share of them moves with it.
 
+// The Cornell box at the solver's defaults (what `scenes/cornell-box.ron`
+// held when these sweeps were measured), as the tests load it.
+#[path = "../tests/support/mod.rs"]
+mod support;
+
 use diffusor::analytic::LampAndOccluder;
 use diffusor::chart::{self, LabelledPoint, Panel, Series};
 use diffusor::color::luminance;
@@ -66,17 +71,6 @@ const SHADOW_SIZES: [f32; 4] = [0.1, 0.05, 0.025, 0.0125];
 /// Adaptive split tolerances (`mesh.tolerance`: fractions of the scene's mean
 /// irradiance, in reflected luminance).
 const TOLERANCES: [f32; 5] = [0.1, 0.05, 0.02, 0.01, 0.005];
-
-/// The Cornell box at the solver's defaults from 25 mm (what
-/// `scenes/cornell-box.ron` held when these sweeps were measured; the file
-/// now asks for a coarse route with per-pixel direct light).
-fn cornell_at_solver_defaults() -> Scene {
-    Scene::load_with(
-        &root().join("scenes/cornell-box.ron"),
-        &diffusor::scene::Overrides::solver_defaults_at(0.025),
-    )
-    .unwrap()
-}
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -524,7 +518,7 @@ const SEED_RUNS: [(&str, &[Setting]); 2] = [
 
 /// Prints one CSV row per scene, run and solver seed in `0..seeds`.
 fn seed_study(seeds: u64) {
-    let cornell = cornell_at_solver_defaults();
+    let cornell = support::cornell_at_solver_defaults();
     let reference = cornell_reference();
     let shadow = Scene::load(&root().join("scenes/sharp-shadow.ron")).unwrap();
     let (points, exact) = floor_grid(&shadow);
@@ -582,7 +576,7 @@ fn main() {
     };
     let mut runs = Vec::new();
 
-    let cornell = cornell_at_solver_defaults();
+    let cornell = support::cornell_at_solver_defaults();
     let reference = cornell_reference();
     sweep(
         "cornell-box",
