@@ -162,10 +162,11 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
     let v = &scene.solver;
     let _ = writeln!(
         s,
-        "solver:   residual {}, max_shots {}, shooter_cells {}, far_field {:?}, source_radiosity {:?}, fill_hidden {}, ambient {}, seed {}",
+        "solver:   residual {}, max_shots {}, shooter_cells {} (full below {} of the power), far_field {:?}, source_radiosity {:?}, fill_hidden {}, ambient {}, seed {}",
         v.residual,
         v.max_shots,
         v.shooter_cells,
+        v.full_cells_share,
         v.far_field,
         v.source_radiosity,
         v.fill_hidden,

@@ -101,6 +101,12 @@ pub struct SolveArgs {
     /// Source cells per shooter piece (overrides solver.shooter_cells).
     #[arg(long, value_name = "N")]
     pub shooter_cells: Option<usize>,
+    /// A reflector shot carrying less than this share of the emitted power
+    /// casts fewer source cells, in proportion to the root of its power (at
+    /// least 4); 0, the default: every shot casts them all (overrides
+    /// solver.full_cells_share).
+    #[arg(long, value_name = "SHARE")]
+    pub full_cells_share: Option<f64>,
     /// The unshot radiosity a shot's source samples carry: interpolated,
     /// projected or patch-average (overrides solver.source_radiosity).
     #[arg(long, value_enum, value_name = "RULE")]
@@ -147,6 +153,7 @@ impl SolveArgs {
             visibility_stride: self.visibility_stride,
             sky_rays: self.sky_rays,
             shooter_cells: self.shooter_cells,
+            full_cells_share: self.full_cells_share,
             source_radiosity: self.source_radiosity,
             fill_hidden: self.fill_hidden,
             ..self.mesh.overrides()

@@ -255,11 +255,9 @@ impl Rounds<'_> {
         solver: &mut ProgressiveSolver,
         observer: impl FnMut(&Progress) -> bool,
     ) -> StopReason {
-        let shots_before = solver.state().shots;
         let stop = solver.run_until(observer);
         self.stats.rounds += 1;
-        self.shot_cells +=
-            (solver.state().shots - shots_before) as u64 * self.settings.shooter_cells as u64;
+        self.shot_cells = solver.state().cells_shot;
         stop
     }
 

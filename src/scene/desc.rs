@@ -322,6 +322,13 @@ pub struct SolverDesc {
     /// Source cells (shadow-ray targets) per shot, before near-field subdivision.
     #[serde(default = "default_shooter_cells")]
     pub shooter_cells: usize,
+    /// Importance per shot: a reflector shot whose unshot power P is below
+    /// this share of the emitted power Φ casts `shooter_cells`·√(P / (share·Φ))
+    /// source cells, at least 4, instead of all of them; 0 (the default)
+    /// gives every shot all its cells. An emitter's emission shot always has
+    /// all of them.
+    #[serde(default = "default_full_cells_share")]
+    pub full_cells_share: f64,
     /// Rule for far source cells.
     #[serde(default)]
     pub far_field: FarFieldRule,
@@ -383,6 +390,9 @@ fn default_max_shots() -> usize {
 fn default_shooter_cells() -> usize {
     64
 }
+fn default_full_cells_share() -> f64 {
+    0.0
+}
 fn yes() -> bool {
     true
 }
@@ -393,6 +403,7 @@ impl Default for SolverDesc {
             residual: default_residual(),
             max_shots: default_max_shots(),
             shooter_cells: default_shooter_cells(),
+            full_cells_share: default_full_cells_share(),
             far_field: FarFieldRule::default(),
             source_radiosity: SourceRadiosity::default(),
             ambient: true,

@@ -46,6 +46,8 @@ pub struct Overrides {
     pub sky_rays: Option<usize>,
     /// `--shooter-cells`: `solver.shooter_cells`.
     pub shooter_cells: Option<usize>,
+    /// `--full-cells-share`: `solver.full_cells_share`.
+    pub full_cells_share: Option<f64>,
     /// `--source-radiosity`: `solver.source_radiosity`.
     pub source_radiosity: Option<SourceRadiosity>,
     /// `--fill-hidden[=true|false]`: `solver.fill_hidden`.
@@ -117,6 +119,7 @@ impl Overrides {
         set(&mut solver.visibility_stride, self.visibility_stride);
         set(&mut solver.sky_rays, self.sky_rays);
         set(&mut solver.shooter_cells, self.shooter_cells);
+        set(&mut solver.full_cells_share, self.full_cells_share);
         set(&mut solver.source_radiosity, self.source_radiosity);
         set(&mut solver.fill_hidden, self.fill_hidden);
         let metering = &mut desc.metering;
@@ -189,6 +192,11 @@ impl Overrides {
                 self.shooter_cells.is_some(),
                 "solver.shooter_cells",
                 "--shooter-cells",
+            ),
+            (
+                self.full_cells_share.is_some(),
+                "solver.full_cells_share",
+                "--full-cells-share",
             ),
             (
                 self.source_radiosity.is_some(),

@@ -432,6 +432,10 @@ pub struct SolverSettings {
     /// Source cells (shadow-ray targets) per shot before near-field
     /// subdivision, 1 … 65 536.
     pub shooter_cells: usize,
+    /// A reflector shot carrying less than this share of the emitted power
+    /// casts fewer cells ([`crate::solve::importance_cells`]), in [0, 1]; 0:
+    /// every shot casts `shooter_cells`.
+    pub full_cells_share: f64,
     /// Rule for far source cells.
     pub far_field: FarFieldRule,
     /// What unshot radiosity a source sample carries.
@@ -478,6 +482,15 @@ impl SolverSettings {
                 format!("{} must be between 1 and 65536", s.shooter_cells),
             ));
         }
+        if !(s.full_cells_share.is_finite() && (0.0..=1.0).contains(&s.full_cells_share)) {
+            return Err(Error::invalid(
+                "solver.full_cells_share",
+                format!(
+                    "{} must be a share of the emitted power in [0, 1] (0: every shot casts all its cells)",
+                    s.full_cells_share
+                ),
+            ));
+        }
         if s.shooting_rays == 0 || s.shooting_rays > 1 << 26 {
             return Err(Error::invalid(
                 "solver.shooting_rays",
@@ -500,6 +513,7 @@ impl SolverSettings {
             residual: s.residual,
             max_shots: s.max_shots,
             shooter_cells: s.shooter_cells,
+            full_cells_share: s.full_cells_share,
             far_field: s.far_field,
             source_radiosity: s.source_radiosity,
             ambient: s.ambient,

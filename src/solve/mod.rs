@@ -158,6 +158,9 @@ pub struct SolverState {
     pub sky_shot: bool,
     /// The power the sky delivered when it shot, W per channel.
     pub sky_power: DVec3,
+    /// Top-level source cells over every patch shot so far (what replaying
+    /// the shots at one point would cost, in cells).
+    pub cells_shot: u64,
 }
 
 /// The progressive refinement solver.
@@ -240,6 +243,7 @@ impl<'a> ProgressiveSolver<'a> {
                 point_lights_shot: 0,
                 sky_shot: false,
                 sky_power: DVec3::ZERO,
+                cells_shot: 0,
             },
             total_area: mesh.patches.iter().map(|p| p.area as f64).sum(),
             patch_magnitude: patch_power.clone(),
@@ -395,13 +399,7 @@ impl<'a> ProgressiveSolver<'a> {
             self.state.shots += 1;
             return;
         }
-        let (j, _) = self.selection_power().iter().enumerate().fold(
-            (0, f64::NEG_INFINITY),
-            |best, (i, p)| {
-                let s = p.abs().element_sum();
-                if s > best.1 { (i, s) } else { best }
-            },
-        );
+        let j = self.next_shooter();
         let patch = &mesh.patches[j];
         let first = mesh.pieces[patch.pieces.start as usize].first_vertex as usize;
         let last = &mesh.pieces[patch.pieces.end as usize - 1];
@@ -424,17 +422,19 @@ impl<'a> ProgressiveSolver<'a> {
         }
         let seed = random::hash(self.settings.seed, &[self.state.shots as u64]);
         self.state.first_shot_seeds[j].get_or_insert(seed);
+        let cells = self.shot_cells(j);
         let shot = Shot::new(
             mesh,
             j as u32,
             &self.state.unshot,
             &self.hidden,
             self.state.emission_pending[j],
-            self.settings.shooter_cells,
+            cells,
             self.settings.source_radiosity_used(),
             seed,
         )
         .keeping_near_field();
+        self.state.cells_shot += shot.cells.len() as u64;
         let removed = self.patch_power[j] + over_power;
         self.patch_power[j] = -over_power;
         self.patch_magnitude[j] = over_power.abs();
@@ -445,6 +445,35 @@ impl<'a> ProgressiveSolver<'a> {
         let received = self.receive(delta);
         self.state.lost += removed - received;
         self.state.shots += 1;
+    }
+
+    /// The patch that shoots next: the one with the most unshot power (in
+    /// magnitude, channels summed; the first of equals).
+    fn next_shooter(&self) -> usize {
+        let (j, _) = self.selection_power().iter().enumerate().fold(
+            (0, f64::NEG_INFINITY),
+            |best, (i, p)| {
+                let s = p.abs().element_sum();
+                if s > best.1 { (i, s) } else { best }
+            },
+        );
+        j
+    }
+
+    /// Top-level source cells asked of patch `j`'s shot now. An emission
+    /// shot draws every shadow its light casts, penumbrae included, so it
+    /// keeps all `shooter_cells`; a reflector's shot is sized by its power
+    /// ([`importance_cells`]).
+    fn shot_cells(&self, j: usize) -> usize {
+        if self.state.emission_pending[j] {
+            return self.settings.shooter_cells;
+        }
+        importance_cells(
+            self.settings.shooter_cells,
+            self.selection_power()[j].abs().element_sum()
+                / self.emitted().element_sum().max(f64::MIN_POSITIVE),
+            self.settings.full_cells_share,
+        )
     }
 
     /// Adds what a shot delivered (`delta`, per vertex) to E and ΔE and to the
@@ -555,6 +584,28 @@ impl<'a> ProgressiveSolver<'a> {
             },
         }
     }
+}
+
+/// The fewest top-level source cells an importance-sized shot casts: one
+/// per quadrant, so that its samples still span the shooter.
+pub const MIN_SHOT_CELLS: usize = 4;
+
+/// Source cells for a reflector shot that carries `share` of the emitted
+/// power (unshot power / Φ, ≥ 0), at most `shooter_cells`.
+///
+/// Importance per shot: a shot's sampling error at a receiver (the
+/// visibility and radiosity its cells stand for) is about c·P/n for a shot
+/// of power P in n cells, so a fixed sum of the shots' errors costs the
+/// fewest cells when n ∝ √P (minimise Σn subject to Σ c·P/n = const). A
+/// shot carrying at least `full_share` of Φ keeps all `shooter_cells`;
+/// weaker shots get `shooter_cells`·√(share / full_share), rounded up, and
+/// never fewer than [`MIN_SHOT_CELLS`]. `full_share` = 0 turns it off.
+pub fn importance_cells(shooter_cells: usize, share: f64, full_share: f64) -> usize {
+    if full_share <= 0.0 || share >= full_share {
+        return shooter_cells;
+    }
+    let scaled = (shooter_cells as f64 * (share.max(0.0) / full_share).sqrt()).ceil() as usize;
+    scaled.clamp(MIN_SHOT_CELLS.min(shooter_cells), shooter_cells)
 }
 
 /// Per-vertex values as the books read them: the projection a shooter
@@ -884,6 +935,88 @@ mod tests {
             "then the dim lamp (3× less power than the bright one, more than any reflection)"
         );
         assert_eq!(solver.state().shots, 2);
+    }
+
+    /// The rule's shape: all cells at and above the full share, √ of the
+    /// share below it (a quarter of the share, half the cells), never fewer
+    /// than four nor more than asked, and off at a full share of 0.
+    #[test]
+    fn a_shots_cells_grow_as_the_root_of_its_share_of_the_power() {
+        assert_eq!(importance_cells(64, 0.1, 0.1), 64);
+        assert_eq!(importance_cells(64, 0.7, 0.1), 64);
+        assert_eq!(importance_cells(64, 0.025, 0.1), 32);
+        assert_eq!(importance_cells(64, 0.1 / 16.0, 0.1), 16);
+        assert_eq!(importance_cells(64, 0.1 / 64.0, 0.1), 8);
+        assert_eq!(importance_cells(64, 1e-9, 0.1), MIN_SHOT_CELLS);
+        assert_eq!(importance_cells(64, 0.0, 0.1), MIN_SHOT_CELLS);
+        assert_eq!(
+            importance_cells(64, 1e-9, 0.0),
+            64,
+            "a full share of 0 is off"
+        );
+        assert_eq!(importance_cells(2, 1e-9, 0.1), 2, "never more than asked");
+        let mut last = 0;
+        for k in 0..=200 {
+            let n = importance_cells(64, k as f64 * 1e-3, 0.1);
+            assert!(
+                n >= last && n <= 64,
+                "share {}: {n} after {last}",
+                k as f64 * 1e-3
+            );
+            last = n;
+        }
+    }
+
+    /// Shot by shot through a solve: each lamp's emission shot casts every
+    /// cell; each reflector shot casts the cells its share of the power
+    /// asks (the cells of a shot built with that count), fewer once it is
+    /// weak; `cells_shot` adds them up. With a full share of 0 every shot
+    /// casts all of them.
+    #[test]
+    fn emission_shots_keep_every_cell_and_weak_reflections_cast_fewer() {
+        for (share, fewer) in [(0.1, true), (0.0, false)] {
+            let mut s = room("");
+            s.solver.full_cells_share = share;
+            let (mesh, caster) = prepared(&s);
+            let mut solver = ProgressiveSolver::new(&mesh, &caster, &s.solver).unwrap();
+            let mut delta = vec![Vec3::ZERO; mesh.vertices.len()];
+            let (mut reflections, mut reduced) = (0, 0);
+            while solver.unshot_fraction() >= s.solver.residual {
+                let j = solver.next_shooter();
+                let pending = solver.state.emission_pending[j];
+                let asked = if pending || share == 0.0 {
+                    16
+                } else {
+                    let p = solver.patch_power[j].element_sum() / solver.emitted().element_sum();
+                    importance_cells(16, p, share)
+                };
+                let expected = Shot::new(
+                    &mesh,
+                    j as u32,
+                    &solver.state.unshot,
+                    &solver.hidden,
+                    pending,
+                    asked,
+                    s.solver.source_radiosity_used(),
+                    0,
+                )
+                .cells
+                .len() as u64;
+                let before = solver.state.cells_shot;
+                solver.shoot_once(&mut delta);
+                assert_eq!(solver.state.cells_shot - before, expected, "shot {j}");
+                if !pending {
+                    reflections += 1;
+                    reduced += usize::from(asked < 16);
+                }
+            }
+            assert!(reflections > 2);
+            assert_eq!(
+                reduced > 0,
+                fewer,
+                "{reduced} of {reflections} reflections reduced"
+            );
+        }
     }
 
     #[test]

@@ -41,7 +41,7 @@ fn probe(d: &Path, name: &str, extra: &[&str]) -> (Output, String) {
 }
 
 #[test]
-fn source_rule_cells_and_fill_flags_change_the_solve() {
+fn source_rule_cells_share_and_fill_flags_change_the_solve() {
     let d = dir("change");
     let (base, plain) = probe(&d, "plain", &["--solver-defaults"]);
     assert!(
@@ -52,6 +52,7 @@ fn source_rule_cells_and_fill_flags_change_the_solve() {
     assert_eq!(plain.lines().count(), 4, "{plain}");
     for (name, flags) in [
         ("cells", &["--shooter-cells", "16"][..]),
+        ("share", &["--full-cells-share", "0.5"][..]),
         ("projected", &["--source-radiosity", "projected"][..]),
         ("fill", &["--fill-hidden"][..]),
     ] {
@@ -88,11 +89,15 @@ fn the_scene_files_route_is_its_flags_and_each_can_be_turned_off() {
         "flags",
         &[
             "--solver-defaults",
+            "--residual",
+            "0.01",
             "--source-radiosity",
             "projected",
             "--fill-hidden",
             "--shooter-cells",
             "32",
+            "--full-cells-share",
+            "0.1",
             "--gather",
             "1024",
         ],
@@ -109,10 +114,14 @@ fn the_scene_files_route_is_its_flags_and_each_can_be_turned_off() {
         "flags-unfilled",
         &[
             "--solver-defaults",
+            "--residual",
+            "0.01",
             "--source-radiosity",
             "projected",
             "--shooter-cells",
             "32",
+            "--full-cells-share",
+            "0.1",
         ],
     );
     assert_eq!(
@@ -129,6 +138,13 @@ fn bad_solver_flags_are_refused_and_named() {
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(
         err.contains("solver.shooter_cells (--shooter-cells): 0 must be between 1 and 65536"),
+        "{err}"
+    );
+    let (run, _) = probe(&d, "share", &["--full-cells-share", "1.5"]);
+    assert_eq!(run.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains("solver.full_cells_share (--full-cells-share): 1.5 must be a share of the emitted power in [0, 1]"),
         "{err}"
     );
     let (run, _) = probe(&d, "rule", &["--source-radiosity", "average"]);
