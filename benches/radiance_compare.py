@@ -98,7 +98,7 @@ SCENES = {
              ["--meshing", "uniform", "--element-size", "0.025", "--source-radiosity", "projected",
               "--fill-hidden", "--shooter-cells", "32", "--gather", "4096"]),
             # The scene file's own settings (h = 0.035 + proj/fill, 32 cells,
-            # residual 0.01, its points gathered with 1024 rays): `probe`
+            # residual 0.005, its points gathered with 1024 rays): `probe`
             # with no flags.
             (AS_SHIPPED, []),
         ],
@@ -131,7 +131,7 @@ SCENES = {
              ["--meshing", "uniform", "--element-size", "0.1", "--source-radiosity", "projected",
               "--fill-hidden", "--shooter-cells", "32", "--gather", "4096"]),
             # The scene file's own settings (h = 0.2 + proj/fill, 32 cells,
-            # residual 0.01, its points gathered with 1024 rays).
+            # residual 0.005, its points gathered with 1024 rays).
             (AS_SHIPPED, []),
         ],
         "diffusor_quick": [

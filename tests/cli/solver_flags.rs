@@ -90,7 +90,7 @@ fn the_scene_files_route_is_its_flags_and_each_can_be_turned_off() {
         &[
             "--solver-defaults",
             "--residual",
-            "0.01",
+            "0.005",
             "--source-radiosity",
             "projected",
             "--fill-hidden",
@@ -115,7 +115,7 @@ fn the_scene_files_route_is_its_flags_and_each_can_be_turned_off() {
         &[
             "--solver-defaults",
             "--residual",
-            "0.01",
+            "0.005",
             "--source-radiosity",
             "projected",
             "--shooter-cells",
