@@ -160,18 +160,18 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
         c.width, c.height, c.fov_y_degrees, c.eye.x, c.eye.y, c.eye.z
     );
     let v = &scene.solver;
+    let cells = if v.full_cells_share > 0.0 {
+        format!(
+            "{} (fewer for reflector shots below {} of the emitted power)",
+            v.shooter_cells, v.full_cells_share
+        )
+    } else {
+        format!("{} (every shot)", v.shooter_cells)
+    };
     let _ = writeln!(
         s,
-        "solver:   residual {}, max_shots {}, shooter_cells {} (full below {} of the power), far_field {:?}, source_radiosity {:?}, fill_hidden {}, ambient {}, seed {}",
-        v.residual,
-        v.max_shots,
-        v.shooter_cells,
-        v.full_cells_share,
-        v.far_field,
-        v.source_radiosity,
-        v.fill_hidden,
-        v.ambient,
-        v.seed
+        "solver:   residual {}, max_shots {}, shooter_cells {cells}, far_field {:?}, source_radiosity {:?}, fill_hidden {}, ambient {}, seed {}",
+        v.residual, v.max_shots, v.far_field, v.source_radiosity, v.fill_hidden, v.ambient, v.seed
     );
     let _ = writeln!(
         s,

@@ -118,6 +118,10 @@ fn info_describes_the_cornell_box() {
         "{out}"
     );
     assert!(
+        out.contains("residual 0.005, max_shots 10000, shooter_cells 32 (fewer for reflector shots below 0.1 of the emitted power)"),
+        "{out}"
+    );
+    assert!(
         out.contains("shading:  view PixelDirect(32), points Gather(1024)"),
         "{out}"
     );
