@@ -947,6 +947,8 @@ mod tests {
         assert_eq!(importance_cells(64, 0.025, 0.1), 32);
         assert_eq!(importance_cells(64, 0.1 / 16.0, 0.1), 16);
         assert_eq!(importance_cells(64, 0.1 / 64.0, 0.1), 8);
+        // √½ of 64 is 45.25: rounded up.
+        assert_eq!(importance_cells(64, 0.05, 0.1), 46);
         assert_eq!(importance_cells(64, 1e-9, 0.1), MIN_SHOT_CELLS);
         assert_eq!(importance_cells(64, 0.0, 0.1), MIN_SHOT_CELLS);
         assert_eq!(
@@ -970,11 +972,12 @@ mod tests {
     /// Shot by shot through a solve: each lamp's emission shot casts every
     /// cell; each reflector shot casts the cells its share of the power
     /// asks (the cells of a shot built with that count), fewer once it is
-    /// weak; `cells_shot` adds them up. With a full share of 0 every shot
-    /// casts all of them.
+    /// weak; `cells_shot` adds them up. At a full share of 0.5 the dim
+    /// lamp's emission (a quarter of Φ) still casts every cell. With a full
+    /// share of 0 every shot casts all of them.
     #[test]
     fn emission_shots_keep_every_cell_and_weak_reflections_cast_fewer() {
-        for (share, fewer) in [(0.1, true), (0.0, false)] {
+        for (share, fewer) in [(0.1, true), (0.5, true), (0.0, false)] {
             let mut s = room("");
             s.solver.full_cells_share = share;
             let (mesh, caster) = prepared(&s);
