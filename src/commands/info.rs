@@ -14,6 +14,11 @@ pub struct InfoArgs {
     pub scene: PathBuf,
     #[command(flatten)]
     pub mesh: super::MeshArgs,
+    /// Describe the scene with the built-in mesh, solver and shading
+    /// settings instead of the file's (what the solving commands'
+    /// `--solver-defaults` runs), then the mesh flags given here.
+    #[arg(long)]
+    pub solver_defaults: bool,
     /// List every object (by default the first 20) and every warning (by
     /// default summarised by kind).
     #[arg(short, long)]
@@ -29,7 +34,11 @@ const LISTED: usize = 20;
 
 /// Runs `diffusor info`: prints to stdout, so it can be piped.
 pub fn run(args: InfoArgs) -> Result<(), Error> {
-    let scene = Scene::load_with(&args.scene, &args.mesh.overrides())?;
+    let overrides = diffusor::scene::Overrides {
+        solver_defaults: args.solver_defaults,
+        ..args.mesh.overrides()
+    };
+    let scene = Scene::load_with(&args.scene, &overrides)?;
     let verbosity = if args.verbose {
         super::progress::Verbosity::Verbose
     } else {

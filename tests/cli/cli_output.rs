@@ -127,6 +127,36 @@ fn info_describes_the_cornell_box() {
     );
 }
 
+/// `info --solver-defaults` describes what the solving commands'
+/// `--solver-defaults` runs: the built-in mesh, solver and shading, then
+/// the mesh flags.
+#[test]
+fn info_with_solver_defaults_describes_the_built_in_route() {
+    let run = diffusor(&[
+        "info",
+        "scenes/cornell-box.ron",
+        "--solver-defaults",
+        "--element-size",
+        "0.1",
+    ]);
+    let out = String::from_utf8_lossy(&run.stdout);
+    assert_ok(&run);
+    assert!(out.contains("element size 0.1 m"), "{out}");
+    assert!(out.contains("meshing:  adaptive"), "{out}");
+    assert!(
+        out.contains("residual 0.001, max_shots 10000, shooter_cells 64 (every shot)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("source_radiosity Interpolated, fill_hidden false"),
+        "{out}"
+    );
+    assert!(
+        out.contains("shading:  view Interpolated, points Interpolated"),
+        "{out}"
+    );
+}
+
 #[test]
 fn flags_override_the_scene_file() {
     let dir = std::env::temp_dir().join(format!("diffusor-override-{}", std::process::id()));
