@@ -138,7 +138,6 @@ pub fn solve(
         meshing,
         limit,
         stats: RefinementStats::before(mesh.elements.len(), meshing, limit),
-        shot_cells: 0,
         assessed: HashSet::new(),
     };
     let mut mesh = mesh;
@@ -241,8 +240,6 @@ struct Rounds<'a> {
     /// The element limit.
     limit: usize,
     stats: RefinementStats,
-    /// Cells per shot, summed over the solve so far (for the replay comparison).
-    shot_cells: u64,
     /// Leaves probed and found within tolerance: not probed again.
     assessed: HashSet<LeafKey>,
 }
@@ -257,7 +254,6 @@ impl Rounds<'_> {
     ) -> StopReason {
         let stop = solver.run_until(observer);
         self.stats.rounds += 1;
-        self.shot_cells = solver.state().cells_shot;
         stop
     }
 
@@ -302,7 +298,9 @@ impl Rounds<'_> {
             self.meshing,
             &self.assessed,
         );
-        self.count_probes(&probed, &gatherer);
+        // What replaying every shot so far would cost per point, in cells.
+        let shot_cells = solver.state().cells_shot;
+        self.count_probes(&probed, &gatherer, shot_cells);
         for &e in &probed.within {
             let el = &mesh.elements[e as usize];
             self.assessed.insert((el.piece, el.level, el.cell));
@@ -316,7 +314,7 @@ impl Rounds<'_> {
             return Err(RefinementStop::ElementLimit);
         }
         let fresh = new_vertices(&refined, &old_to_new);
-        let values = self.gather_fresh(&refined, &fresh, &probed, &gatherer);
+        let values = self.gather_fresh(&refined, &fresh, &probed, &gatherer, shot_cells);
         self.stats.splits += splits;
         Ok(Split {
             mesh: refined,
@@ -328,7 +326,7 @@ impl Rounds<'_> {
     }
 
     /// Books what the probes did.
-    fn count_probes(&mut self, probed: &Probed, gatherer: &Gatherer) {
+    fn count_probes(&mut self, probed: &Probed, gatherer: &Gatherer, shot_cells: u64) {
         let stats = &mut self.stats;
         stats.probes += probed.probes;
         stats.shadow_marked += probed.shadow_marked;
@@ -340,7 +338,7 @@ impl Rounds<'_> {
         stats.regather_cells += gatherer.cells_per_point() * probed.probes as u64
             + gatherer.dominant_cells()
                 * (probed.visibility_points + probed.resampled_points) as u64;
-        stats.replay_cells += self.shot_cells * probed.probes as u64;
+        stats.replay_cells += shot_cells * probed.probes as u64;
         self.caster.count_rays(probed.rays);
     }
 
@@ -352,6 +350,7 @@ impl Rounds<'_> {
         fresh: &[u32],
         probed: &Probed,
         gatherer: &Gatherer,
+        shot_cells: u64,
     ) -> Vec<Vec3> {
         let gathered: Vec<Option<(Vec3, u64)>> = fresh
             .par_iter()
@@ -379,7 +378,7 @@ impl Rounds<'_> {
         self.stats.regather_rays += rays;
         self.stats.regathered_vertices += fresh.len();
         self.stats.regather_cells += gatherer.cells_per_point() * new_points;
-        self.stats.replay_cells += self.shot_cells * new_points;
+        self.stats.replay_cells += shot_cells * new_points;
         self.caster.count_rays(rays);
         values
     }
