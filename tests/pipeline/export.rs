@@ -666,12 +666,13 @@ fn glb_false_colours_are_the_map_of_each_vertex_quantity() {
     }
     let extras: serde_json::Value = serde_json::from_str(extras).unwrap();
     let range = &extras["false_color"];
-    assert_eq!(range["high"].as_f64(), Some(max as f64), "{extras}");
-    assert_eq!(
-        range["low"].as_f64(),
-        Some((max / 100.0) as f64),
-        "{extras}"
-    );
+    // The range is f32, written widened to f64; serde_json's default parser
+    // may read a 17-digit f64 back an ulp off (it is not correctly rounded
+    // without its `float_roundtrip` feature), so compare at f32, the
+    // precision the range has.
+    let as_f32 = |v: &serde_json::Value| v.as_f64().map(|x| x as f32);
+    assert_eq!(as_f32(&range["high"]), Some(max), "{extras}");
+    assert_eq!(as_f32(&range["low"]), Some(max / 100.0), "{extras}");
     assert_eq!(range["unit"], "W/m²", "{extras}");
     // OBJ and PLY take the same colours (sRGB-encoded in their files).
     for other in ["false.obj", "false.ply"] {
