@@ -27,7 +27,7 @@
 
 use super::{FormFactorEstimator, Shot, SourceCell};
 use crate::lambert;
-use crate::mesh::{BilinearJacobian, Mesh};
+use crate::mesh::{BilinearJacobian, Mesh, Piece};
 use crate::ray_caster::{OccluderList, RayCaster};
 use crate::scene::FarFieldRule;
 use glam::{Vec2, Vec3};
@@ -518,10 +518,20 @@ impl SourceToVertex {
             let Some(first) = shot.cells.get(g.first_cell as usize) else {
                 continue;
             };
-            let corners = &mesh.pieces[first.piece as usize].corners;
+            let source = &mesh.pieces[first.piece as usize];
+            let (cu, cv) = (g.cu as usize, g.cv as usize);
+            if on_or_behind_flat(source, reception.x) {
+                // Nothing to receive, and its cells, their corners rounded
+                // an ulp off the plane, would each read a rounding's worth
+                // of factor along rays grazing whatever else lies in it.
+                if let Some(o) = outcomes.as_deref_mut() {
+                    o.extend(std::iter::repeat_n(Outcome::NoContribution, cu * cv));
+                }
+                continue;
+            }
+            let corners = &source.corners;
             reception.occluders =
                 caster.occluders_in_pyramid(reception.x, corners, [piece.patch, shot.patch]);
-            let (cu, cv) = (g.cu as usize, g.cv as usize);
             cache.reset(cu, cv);
             for j in 0..cv {
                 for i in 0..cu {
@@ -538,6 +548,24 @@ impl SourceToVertex {
         }
         total
     }
+}
+
+/// Whether `x` lies on or behind the plane of `piece` (its Newell normal
+/// through its centre) and the piece is flat: its corners, and `x` if it is
+/// on the plane, within f32 rounding of it (four ulps of the largest
+/// coordinate involved). A receiver on an edge is moved square to the edge
+/// (`Mesh::evaluation_point`), so it can lie exactly in the plane of
+/// another face that ends on that line (a block's face in line with the
+/// wall vertex at its end). A twisted piece is left to its cells
+/// (`lambert::radiates_towards`).
+fn on_or_behind_flat(piece: &Piece, x: Vec3) -> bool {
+    let c = &piece.corners;
+    let centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+    let scale = c.iter().fold(x.abs(), |m, p| m.max(p.abs())).max_element();
+    let rounding = 4.0 * f32::EPSILON * scale;
+    let n = piece.normal;
+    let flat = c.iter().all(|&p| n.dot(p - centre).abs() <= rounding);
+    flat && n.dot(x - centre) <= rounding
 }
 
 /// Base-grid nodes at which a shot is evaluated with every shadow ray, along
@@ -819,6 +847,29 @@ mod tests {
         let unshot = vec![Vec3::ONE; mesh.vertices.len()];
         let shot = Shot::new(&mesh, floor, &unshot, &[], false, 64, Default::default(), 5);
         distributed(&shot, &mesh, &caster, stride)
+    }
+
+    /// A receiver in the plane of a flat source piece (a wall's edge vertex
+    /// in line with a block's face) or behind it receives nothing from it;
+    /// in front by more than rounding, it is left to the cells; a twisted
+    /// piece always is.
+    #[test]
+    fn a_receiver_on_a_flat_sources_plane_is_skipped() {
+        let (mesh, _, _) = room_and_floor(true);
+        let face = mesh
+            .pieces
+            .iter()
+            .find(|p| p.normal.z < -0.99 && p.corners.iter().all(|c| c.z == 0.8))
+            .expect("the block's face z = 0.8");
+        assert!(on_or_behind_flat(
+            face,
+            Vec3::new(3.774_917e-6, 1.999_898_1, 0.8)
+        ));
+        assert!(on_or_behind_flat(face, Vec3::new(0.3, 1.7, 0.9)));
+        assert!(!on_or_behind_flat(face, Vec3::new(0.3, 1.7, 0.8 - 1e-5)));
+        let mut twisted = face.clone();
+        twisted.corners[2].z += 0.01;
+        assert!(!on_or_behind_flat(&twisted, Vec3::new(0.3, 1.7, 0.8)));
     }
 
     /// Occluder lists change which code answers a shadow ray, never the

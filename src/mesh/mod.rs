@@ -173,6 +173,36 @@ pub struct Piece {
 }
 
 impl Piece {
+    /// The unit in-plane direction into the piece from a point `p` on its
+    /// outline: the inward normal of the edge `p` lies on, the normalised sum
+    /// of two at a corner; zero for a point on no edge. "On" is within 10⁻⁵
+    /// of the edge's length (plus the f32 rounding of `p`'s coordinates); a
+    /// triangle's collapsed edge counts for nothing.
+    pub fn inward_at_outline(&self, p: Vec3) -> Vec3 {
+        let centre = self.corners.iter().sum::<Vec3>() / 4.0;
+        let rounding = 8.0 * f32::EPSILON * p.abs().max_element();
+        let mut sum = Vec3::ZERO;
+        for k in 0..4 {
+            let (a, b) = (self.corners[k], self.corners[(k + 1) % 4]);
+            let d = b - a;
+            let len2 = d.length_squared();
+            if len2 <= f32::MIN_POSITIVE {
+                continue;
+            }
+            let tol = 1e-5 * len2.sqrt() + rounding;
+            let t = (p - a).dot(d) / len2;
+            if t * len2.sqrt() < -tol || (t - 1.0) * len2.sqrt() > tol {
+                continue;
+            }
+            if (p - (a + t * d)).length() > tol {
+                continue;
+            }
+            let n = self.normal.cross(d).normalize_or_zero();
+            sum += if n.dot(centre - a) >= 0.0 { n } else { -n };
+        }
+        sum.normalize_or_zero()
+    }
+
     /// Point at parameters (u, v) ∈ [0, 1]² (bilinear).
     #[inline]
     pub fn point(&self, u: f32, v: f32) -> Vec3 {
@@ -598,13 +628,32 @@ impl Mesh {
 
     /// Where a receiver at surface point `p` of `piece` is evaluated: lifted off
     /// the surface by [`RECEIVER_LIFT`] of the scene's diagonal and moved
-    /// [`RECEIVER_INSET`] of the way towards the piece's centre, so that a point on
-    /// an edge shared with another surface lies inside its own surface and off the
-    /// neighbour's plane (a ray from it cannot start *on* the neighbour).
+    /// [`RECEIVER_INSET`] of its distance to the piece's centre into the piece,
+    /// so that a point on an edge shared with another surface lies inside its
+    /// own surface and off the neighbour's plane (a ray from it cannot start
+    /// *on* the neighbour).
+    ///
+    /// A point on the piece's outline moves straight in, along the inward
+    /// normal of the edge it lies on (their bisector at a corner), not
+    /// towards the centre: where a neighbour's shot ends at that point (a
+    /// lamp, a patch or a tile ending at a crease), the irradiance along the
+    /// edge steps there, and only a point moved square to the edge reads the
+    /// mean of the two sides, the value the interpolant's integral needs. Moved
+    /// towards the centre it read one side's share of the step (65 % at a
+    /// 4 m wall's foot, 1 m from its corner: a tiled floor's edge tiles gained
+    /// and its corner tiles lost power on the walls). Points inside the piece
+    /// keep the move towards the centre: they are on no edge.
     pub fn evaluation_point(&self, piece: u32, p: Vec3) -> Vec3 {
         let pc = &self.pieces[piece as usize];
         let centre = pc.corners.iter().sum::<Vec3>() / 4.0;
-        p + (centre - p) * RECEIVER_INSET + pc.normal * (RECEIVER_LIFT * self.scene_diagonal)
+        let towards_centre = centre - p;
+        let inward = pc.inward_at_outline(p);
+        let inset = if inward == Vec3::ZERO {
+            towards_centre * RECEIVER_INSET
+        } else {
+            inward * (towards_centre.length() * RECEIVER_INSET)
+        };
+        p + inset + pc.normal * (RECEIVER_LIFT * self.scene_diagonal)
     }
 
     /// The piece of `patch` nearest to point `p`.
@@ -659,6 +708,61 @@ mod tests {
     use super::*;
 
     use super::tests_support::QUAD_AND_TRIANGLE as SCENE;
+
+    /// A point on a piece's outline moves straight in (the inward normal of
+    /// its edge, the bisector at a corner), one inside moves towards the
+    /// centre, and every evaluation point lies inside its piece: the 2 × 1
+    /// quad and the right triangle of [`SCENE`].
+    #[test]
+    fn receivers_on_an_outline_move_square_to_it() {
+        let mesh = Mesh::build(&scene(SCENE), 0.25).unwrap();
+        let quad = 0;
+        let pc = &mesh.pieces[quad];
+        assert!(pc.normal.z > 0.99);
+        let close = |a: Vec3, b: Vec3| (a - b).length() < 1e-6;
+        let s = std::f32::consts::FRAC_1_SQRT_2;
+        for (p, inward) in [
+            (Vec3::new(0.5, 0.0, 0.0), Vec3::Y),
+            (Vec3::new(2.0, 0.7, 0.0), -Vec3::X),
+            (Vec3::new(1.25, 1.0, 0.0), -Vec3::Y),
+            (Vec3::new(0.0, 0.0, 0.0), Vec3::new(s, s, 0.0)),
+            (Vec3::new(2.0, 1.0, 0.0), Vec3::new(-s, -s, 0.0)),
+            (Vec3::new(0.5, 0.5, 0.0), Vec3::ZERO),
+        ] {
+            let got = pc.inward_at_outline(p);
+            assert!(close(got, inward), "{p}: {got}, expected {inward}");
+            let x = mesh.evaluation_point(quad as u32, p);
+            let step = x - p;
+            assert!(step.z > 0.0, "{p} is lifted off the quad");
+            let along = step - step.z * Vec3::Z;
+            let expected = if inward == Vec3::ZERO {
+                (Vec3::new(1.0, 0.5, 0.0) - p).normalize()
+            } else {
+                inward
+            };
+            assert!(
+                close(along.normalize(), expected),
+                "{p} moves {along}, expected along {expected}"
+            );
+            let uv = pc.parameters(x);
+            assert!(
+                uv.min_element() > 0.0 && uv.max_element() < 1.0,
+                "{x} inside"
+            );
+        }
+        // The triangle (0,0,1), (1,0,1), (0,1,1): on its hypotenuse the
+        // move is along (−1, −1)/√2, and its collapsed edge counts for nothing.
+        let tri = mesh
+            .pieces
+            .iter()
+            .position(|p| p.triangle)
+            .expect("a triangle piece");
+        let got = mesh.pieces[tri].inward_at_outline(Vec3::new(0.5, 0.5, 1.0));
+        assert!(close(got, Vec3::new(-s, -s, 0.0)), "hypotenuse: {got}");
+        let apex = mesh.pieces[tri].corners[2];
+        let got = mesh.pieces[tri].inward_at_outline(apex);
+        assert!(got.length() > 0.99 && got.z.abs() < 1e-6, "apex: {got}");
+    }
 
     /// A two-sided quad and triangle each become a front and a back patch
     /// whose pieces are the same triangles in the opposite order (so every

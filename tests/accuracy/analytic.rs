@@ -272,8 +272,8 @@ pub fn parallel_plane(size: Size) -> ParallelPlane {
         worst = worst.max((got - exact).abs());
         count += 1;
     }
-    // Tolerance: f32 rounding and the receiver offset (≤ 1e-4 · 2.1 m toward the
-    // floor's centre, |∇E| ≤ π Le · 1 /m) give ≤ 2e-4 · π Le.
+    // Tolerance: f32 rounding and the receiver offset (≤ 1e-4 · 2.1 m into the
+    // floor, |∇E| ≤ π Le · 1 /m) give ≤ 2e-4 · π Le.
     let tolerance = 2e-4 * PI * le as f64;
     let r = Reference::new(&mesh, 3);
     let reference = [(0.2f32, 0.1f32), (0.9, 0.5), (-0.55, -0.6), (1.3, 1.3)]
@@ -315,6 +315,78 @@ fn direct_irradiance_on_a_parallel_plane() {
         println!("  reference at ({x}, {z}): {e:.4} ± {se:.4}, exact {exact:.4}");
         assert!((e - exact).abs() < 4.0 * se + 1e-9);
     }
+}
+
+/// A wall (x = 0, facing +x) stands on the edge of a floor lamp x ∈ [0, 1],
+/// z ∈ [1, 2] (Le = 1); nothing else. At the wall's foot the lamp fills the
+/// lower quarter-space beside z ∈ (1, 2): E → π·Le/2 there as the height
+/// goes to 0, 0 beside it, and at the lamp's ends z = 1, 2 — where the
+/// irradiance along the foot steps — the mean of the two, π·Le/4, the value
+/// the trapezoid rule of the interpolant needs for the step's integral.
+/// A receiver on the wall's outline moved towards the wall's centre read
+/// 65 % of π·Le/2 at z = 1 (`Mesh::evaluation_point`).
+///
+/// Tolerance 0.1 % of π·Le/2: the receiver sits δ ≈ 1e-4 m up (the inset),
+/// where the lamp misses the directions below atan(δ / 1 m) of the horizon,
+/// a relative 1e-4; its lift off the wall (5e-6 m) hides a fraction ~1e-3
+/// of that, and the near-field factors are exact.
+#[test]
+fn a_crease_vertex_where_a_lamp_ends_reads_the_mean_of_its_two_sides() {
+    let objects = quad(
+        "wall",
+        "black",
+        [
+            [0.0, 0.0, 0.0],
+            [0.0, 2.0, 0.0],
+            [0.0, 2.0, 3.0],
+            [0.0, 0.0, 3.0],
+        ],
+    ) + &quad(
+        "lamp",
+        "lamp",
+        [
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, 2.0],
+            [1.0, 0.0, 2.0],
+            [1.0, 0.0, 1.0],
+        ],
+    );
+    let text = format!(
+        "(materials: {{ \"black\": (reflectance: (0, 0, 0)),
+                        \"lamp\": (reflectance: (0, 0, 0), emission: (1, 1, 1)) }},
+          objects: [ {objects} ],
+          camera: (eye: (2, 1, 1.5), target: (0, 0.5, 1.5), fov_y_degrees: 60),
+          mesh: (element_size: 0.25, meshing: Uniform))"
+    );
+    let (mesh, _, sol) = solve(&scene(&text));
+    let wall = &mesh.pieces[0];
+    assert!(wall.normal.x > 0.99, "the wall faces the lamp");
+    let half = PI / 2.0;
+    let mut checked = 0;
+    for v in wall.first_vertex..wall.first_vertex + wall.vertex_count() {
+        let p = mesh.vertices[v as usize].position;
+        if p.y != 0.0 {
+            continue;
+        }
+        let expected = match p.z {
+            z if z == 1.0 || z == 2.0 => half / 2.0,
+            z if z > 1.0 && z < 2.0 => half,
+            _ => continue,
+        };
+        let got = sol.irradiance[v as usize].x as f64;
+        println!(
+            "wall foot z = {}: E = {got:.5}, expected {expected:.5}",
+            p.z
+        );
+        assert!(
+            (got - expected).abs() < 1e-3 * half,
+            "wall foot at z = {}: E = {got}, expected {expected}",
+            p.z
+        );
+        checked += 1;
+    }
+    // z = 1, 1.25, 1.5, 1.75, 2.
+    assert_eq!(checked, 5, "foot vertices checked");
 }
 
 // The CIE 171 TC 5.8 room (`cie_room`) is shared with the other CIE 171
