@@ -173,34 +173,48 @@ pub struct Piece {
 }
 
 impl Piece {
+    /// Edge k (corner k to corner k + 1) as its start, its vector and its unit
+    /// in-plane normal pointing into the piece; `None` for a triangle's
+    /// collapsed edge.
+    fn edge_inward(&self, k: usize) -> Option<(Vec3, Vec3, Vec3)> {
+        let (a, b) = (self.corners[k], self.corners[(k + 1) % 4]);
+        let d = b - a;
+        if d.length_squared() <= f32::MIN_POSITIVE {
+            return None;
+        }
+        let centre = self.corners.iter().sum::<Vec3>() / 4.0;
+        let n = self.normal.cross(d).normalize_or_zero();
+        Some((a, d, if n.dot(centre - a) >= 0.0 { n } else { -n }))
+    }
+
     /// The unit in-plane direction into the piece from a point `p` on its
     /// outline: the inward normal of the edge `p` lies on, the normalised sum
     /// of two at a corner; zero for a point on no edge. "On" is within 10⁻⁵
     /// of the edge's length (plus the f32 rounding of `p`'s coordinates); a
     /// triangle's collapsed edge counts for nothing.
     pub fn inward_at_outline(&self, p: Vec3) -> Vec3 {
-        let centre = self.corners.iter().sum::<Vec3>() / 4.0;
         let rounding = 8.0 * f32::EPSILON * p.abs().max_element();
         let mut sum = Vec3::ZERO;
         for k in 0..4 {
-            let (a, b) = (self.corners[k], self.corners[(k + 1) % 4]);
-            let d = b - a;
-            let len2 = d.length_squared();
-            if len2 <= f32::MIN_POSITIVE {
+            let Some((a, d, inward)) = self.edge_inward(k) else {
+                continue;
+            };
+            let len = d.length();
+            let tol = 1e-5 * len + rounding;
+            let t = (p - a).dot(d) / (len * len);
+            if t * len < -tol || (t - 1.0) * len > tol || (p - (a + t * d)).length() > tol {
                 continue;
             }
-            let tol = 1e-5 * len2.sqrt() + rounding;
-            let t = (p - a).dot(d) / len2;
-            if t * len2.sqrt() < -tol || (t - 1.0) * len2.sqrt() > tol {
-                continue;
-            }
-            if (p - (a + t * d)).length() > tol {
-                continue;
-            }
-            let n = self.normal.cross(d).normalize_or_zero();
-            sum += if n.dot(centre - a) >= 0.0 { n } else { -n };
+            sum += inward;
         }
         sum.normalize_or_zero()
+    }
+
+    /// Whether `q` (on the piece's plane) lies strictly inside every edge.
+    fn strictly_inside(&self, q: Vec3) -> bool {
+        (0..4)
+            .filter_map(|k| self.edge_inward(k))
+            .all(|(a, _, inward)| inward.dot(q - a) > 0.0)
     }
 
     /// Point at parameters (u, v) ∈ [0, 1]² (bilinear).
@@ -642,18 +656,22 @@ impl Mesh {
     /// towards the centre it read one side's share of the step (65 % at a
     /// 4 m wall's foot, 1 m from its corner: a tiled floor's edge tiles gained
     /// and its corner tiles lost power on the walls). Points inside the piece
-    /// keep the move towards the centre: they are on no edge.
+    /// keep the move towards the centre: they are on no edge; so do points on
+    /// the edge of a sliver thinner than the move, which it would cross.
     pub fn evaluation_point(&self, piece: u32, p: Vec3) -> Vec3 {
         let pc = &self.pieces[piece as usize];
         let centre = pc.corners.iter().sum::<Vec3>() / 4.0;
         let towards_centre = centre - p;
         let inward = pc.inward_at_outline(p);
-        let inset = if inward == Vec3::ZERO {
-            towards_centre * RECEIVER_INSET
+        let square = p + inward * (towards_centre.length() * RECEIVER_INSET);
+        // A sliver thinner than the move would be crossed: move towards the
+        // centre there, which stays inside any convex piece.
+        let moved = if inward != Vec3::ZERO && pc.strictly_inside(square) {
+            square
         } else {
-            inward * (towards_centre.length() * RECEIVER_INSET)
+            p + towards_centre * RECEIVER_INSET
         };
-        p + inset + pc.normal * (RECEIVER_LIFT * self.scene_diagonal)
+        moved + pc.normal * (RECEIVER_LIFT * self.scene_diagonal)
     }
 
     /// The piece of `patch` nearest to point `p`.
@@ -762,6 +780,23 @@ mod tests {
         let apex = mesh.pieces[tri].corners[2];
         let got = mesh.pieces[tri].inward_at_outline(apex);
         assert!(got.length() > 0.99 && got.z.abs() < 1e-6, "apex: {got}");
+        // A 2 m × 50 μm sliver: 1 mm from its corner, the square move
+        // (10⁻⁴ · 1 m) would cross it; the point moves towards the centre.
+        let mut sliver = mesh.clone();
+        sliver.pieces[quad].corners = [
+            Vec3::ZERO,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(2.0, 5e-5, 0.0),
+            Vec3::new(0.0, 5e-5, 0.0),
+        ];
+        let p = Vec3::new(1e-3, 0.0, 0.0);
+        assert!(close(sliver.pieces[quad].inward_at_outline(p), Vec3::Y));
+        let x = sliver.evaluation_point(quad as u32, p);
+        let flat = x - x.z * Vec3::Z;
+        assert!(
+            sliver.pieces[quad].strictly_inside(flat),
+            "{x} inside the sliver"
+        );
     }
 
     /// A two-sided quad and triangle each become a front and a back patch
