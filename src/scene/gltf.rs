@@ -20,7 +20,13 @@
 //!
 //! A model can come from anywhere: every accessor read is checked against its
 //! buffer before the crate reads it, and a texture that is missing or cannot
-//! be decoded (PNG and JPEG are read) is a warning, not an error.
+//! be decoded (PNG and JPEG are read) is a warning, not an error. Positions
+//! may be float or, as `KHR_mesh_quantization` allows (gltfpack writes it by
+//! default), 8- or 16-bit integers, normalised or not, which the node's
+//! transform scales back. A file that requires an extension changing what
+//! its geometry is (Draco or meshopt compression) is refused, naming it;
+//! `KHR_texture_transform` moves only texture coordinates, which a texture's
+//! mean does not read, so requiring it is no reason to refuse a file.
 
 use super::desc::{CameraDesc, DEFAULT_IMAGE_SIZE};
 use super::import_warnings::{ImportWarning, WarningKind};
@@ -100,6 +106,11 @@ fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// Required extensions read here rather than by the `gltf` crate:
+/// quantized positions ([`positions`]), and texture transforms, which move
+/// only texture coordinates that a texture's mean does not read.
+const READ_REQUIRED_EXTENSIONS: &[&str] = &["KHR_mesh_quantization", "KHR_texture_transform"];
+
 /// Reads a glTF or GLB file.
 pub(super) fn load(path: &Path) -> Result<Imported> {
     let fail = |message: String| Error::Obj {
@@ -117,7 +128,37 @@ pub(super) fn load(path: &Path) -> Result<Imported> {
     check_glb_header(&bytes).map_err(invalid)?;
     let gltf::Gltf { document, blob } =
         gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| invalid(e.to_string()))?;
-    let json = document.into_json();
+    let mut json = document.into_json();
+    // Required extensions this importer reads itself, or whose effect it
+    // does not need, leave the list before the crate's validation, which
+    // would refuse them; any other is refused here, by name.
+    let mut unread = Vec::new();
+    json.extensions_required.retain(|ext| {
+        let handled = READ_REQUIRED_EXTENSIONS.contains(&ext.as_str());
+        let crate_reads = gltf::json::extensions::ENABLED_EXTENSIONS.contains(&ext.as_str());
+        if !handled && !crate_reads {
+            unread.push(ext.clone());
+        }
+        !handled
+    });
+    if !unread.is_empty() {
+        return Err(fail(format!(
+            "it requires the glTF extension{} {}, which diffusor does not read (it reads {}); \
+             re-export the model without it (Blender's glTF exporter, or gltf-transform)",
+            if unread.len() > 1 { "s" } else { "" },
+            unread
+                .iter()
+                .map(|e| format!("'{e}'"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            READ_REQUIRED_EXTENSIONS
+                .iter()
+                .chain(gltf::json::extensions::ENABLED_EXTENSIONS)
+                .copied()
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
     // gltf-json's validation indexes the accessors with a primitive's POSITION
     // without a bounds check (a panic on a bad index): check every attribute
     // first.
@@ -314,10 +355,16 @@ impl Reader<'_> {
                 return Err(self.fail(format!("{what} has no POSITION attribute")));
             };
             self.check_accessor(&positions, &what, "POSITION")?;
-            if positions.dimensions() != Dimensions::Vec3 || positions.data_type() != DataType::F32
+            let quantized = matches!(
+                positions.data_type(),
+                DataType::I8 | DataType::U8 | DataType::I16 | DataType::U16
+            );
+            if positions.dimensions() != Dimensions::Vec3
+                || !(positions.data_type() == DataType::F32 || quantized)
             {
                 return Err(self.fail(format!(
-                    "{what}: POSITION must be VEC3 float, not {:?} {:?}",
+                    "{what}: POSITION must be VEC3 float, or 8- or 16-bit integers \
+                     (KHR_mesh_quantization), not {:?} {:?}",
                     positions.dimensions(),
                     positions.data_type()
                 )));
@@ -338,10 +385,10 @@ impl Reader<'_> {
             }
             let buffers = self.buffers;
             let read = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-            let points: Vec<Vec3> = read
-                .read_positions()
+            let points: Vec<Vec3> = positions_of(&positions, buffers)
                 .ok_or_else(|| self.fail(format!("{what}: POSITION cannot be read")))?
-                .map(|p| world.transform_point3(Vec3::from(p)))
+                .into_iter()
+                .map(|p| world.transform_point3(p))
                 .collect();
             if let Some(i) = points.iter().position(|p| !p.is_finite()) {
                 return Err(self.fail(format!("{what}: vertex {i} is not finite in world space")));
@@ -580,6 +627,37 @@ fn punctual_light(
         direction: world.transform_vector3(Vec3::NEG_Z).normalize_or_zero(),
         intensity: Vec3::from(light.color()) * light.intensity(),
         range: light.range(),
+    }
+}
+
+/// The positions of a POSITION accessor, in its node's space: float, or 8-
+/// or 16-bit integers (`KHR_mesh_quantization`), as integers or, normalised,
+/// as the glTF specification maps them (c / 255 and c / 65535 unsigned,
+/// max(c / 127, −1) and max(c / 32767, −1) signed). `None` for any other
+/// component type or an accessor the crate's reader refuses.
+fn positions_of(a: &gltf::Accessor, buffers: &[gltf::buffer::Data]) -> Option<Vec<Vec3>> {
+    use gltf::accessor::{Item, Iter};
+    fn read<T: Item + Copy>(
+        a: &gltf::Accessor,
+        buffers: &[gltf::buffer::Data],
+        to_f32: impl Fn(T) -> f32,
+    ) -> Option<Vec<Vec3>> {
+        let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
+        Some(
+            Iter::<[T; 3]>::new(a.clone(), get)?
+                .map(|p| Vec3::from(p.map(&to_f32)))
+                .collect(),
+        )
+    }
+    let normalized = a.normalized();
+    let scale = |c: f32, max: f32| if normalized { (c / max).max(-1.0) } else { c };
+    match a.data_type() {
+        DataType::F32 => read::<f32>(a, buffers, |c| c),
+        DataType::I8 => read::<i8>(a, buffers, |c| scale(f32::from(c), 127.0)),
+        DataType::U8 => read::<u8>(a, buffers, |c| scale(f32::from(c), 255.0)),
+        DataType::I16 => read::<i16>(a, buffers, |c| scale(f32::from(c), 32767.0)),
+        DataType::U16 => read::<u16>(a, buffers, |c| scale(f32::from(c), 65535.0)),
+        _ => None,
     }
 }
 

@@ -116,6 +116,15 @@ fn gltf_and_glb_load_nodes_materials_camera_and_lights() {
 /// Writes `room.gltf` with `edit` applied to its JSON into a fresh folder
 /// (with room.bin beside it) and loads it.
 fn load_edited(name: &str, edit: impl Fn(&mut serde_json::Value)) -> diffusor::Result<Scene> {
+    load_edited_with(name, edit, &[])
+}
+
+/// [`load_edited`] with `files` (name, bytes) written beside it too.
+fn load_edited_with(
+    name: &str,
+    edit: impl Fn(&mut serde_json::Value),
+    files: &[(&str, &[u8])],
+) -> diffusor::Result<Scene> {
     let dir = std::env::temp_dir().join(format!("diffusor-gltf-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut json: serde_json::Value =
@@ -124,9 +133,101 @@ fn load_edited(name: &str, edit: impl Fn(&mut serde_json::Value)) -> diffusor::R
     let path = dir.join(format!("{name}.gltf"));
     std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
     std::fs::copy(corpus("room.bin"), dir.join("room.bin")).unwrap();
+    for (file, bytes) in files {
+        std::fs::write(dir.join(file), bytes).unwrap();
+    }
     let result = Scene::load(&path);
     std::fs::remove_dir_all(&dir).unwrap();
     result
+}
+
+/// A model quantized as gltfpack writes it (`KHR_mesh_quantization`,
+/// required): the floor's positions as normalised u16 under a node
+/// translation, the lamp's as normalised i16, each vertex in an 8-byte
+/// stride, load as the float model's faces: the floor's exactly (its
+/// corners quantize to 0 and 65535), the lamp's within half an i16 step
+/// (0.5 / 32767). A file that requires Draco compression is refused, naming
+/// the extension; one that requires `KHR_texture_transform` loads.
+#[test]
+fn quantized_positions_load_as_the_float_model() {
+    let float = Scene::load(&corpus("room.gltf")).unwrap();
+    let bin = std::fs::read(corpus("room.bin")).unwrap();
+    let at = |o: usize| f32::from_le_bytes(bin[o..o + 4].try_into().unwrap());
+    // Views 0 (the floor, offset 0) and 2 (the lamp, offset 60): 4 × VEC3 f32.
+    let mut quant = Vec::new();
+    for k in 0..4 {
+        let p = [at(12 * k), at(12 * k + 4), at(12 * k + 8)];
+        // Floor x ∈ [0, 1], y = 0, z ∈ [−1, 0]; the node moves z by −1.
+        for c in [p[0], p[1], p[2] + 1.0] {
+            quant.extend_from_slice(&((c * 65535.0).round() as u16).to_le_bytes());
+        }
+        quant.extend_from_slice(&[0, 0]);
+    }
+    for k in 0..4 {
+        let p = [at(60 + 12 * k), at(60 + 12 * k + 4), at(60 + 12 * k + 8)];
+        for c in p {
+            quant.extend_from_slice(&((c * 32767.0).round() as i16).to_le_bytes());
+        }
+        quant.extend_from_slice(&[0, 0]);
+    }
+    // Adds `ext` to the file's used and required extensions.
+    fn require(j: &mut serde_json::Value, ext: &str) {
+        j["extensionsUsed"].as_array_mut().unwrap().push(ext.into());
+        j["extensionsRequired"] = serde_json::json!([ext]);
+    }
+    let quantize = |j: &mut serde_json::Value| {
+        j["buffers"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({"uri": "quant.bin", "byteLength": 64}));
+        let views = j["bufferViews"].as_array_mut().unwrap();
+        let first = views.len();
+        for offset in [0, 32] {
+            views.push(serde_json::json!(
+                {"buffer": 1, "byteOffset": offset, "byteLength": 32, "byteStride": 8}
+            ));
+        }
+        j["accessors"][0] = serde_json::json!({"bufferView": first, "componentType": 5123,
+            "normalized": true, "count": 4, "type": "VEC3",
+            "min": [0, 0, 0], "max": [65535, 0, 65535]});
+        j["accessors"][2] = serde_json::json!({"bufferView": first + 1, "componentType": 5122,
+            "normalized": true, "count": 4, "type": "VEC3",
+            "min": [8192, 0, -24575], "max": [24575, 0, -8192]});
+        j["nodes"][0]["translation"] = serde_json::json!([0, 0, -1]);
+        require(j, "KHR_mesh_quantization");
+    };
+    let scene = load_edited_with("quantized", quantize, &[("quant.bin", &quant)])
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.objects.len(), float.objects.len());
+    for (q, f) in scene.objects.iter().zip(&float.objects) {
+        assert_eq!(
+            (q.name.as_str(), q.faces.len()),
+            (f.name.as_str(), f.faces.len())
+        );
+        let tolerance = if q.name == "Floor" {
+            0.0
+        } else {
+            0.5 / 32767.0
+        };
+        for (qf, ff) in q.faces.iter().zip(&f.faces) {
+            for (a, b) in qf.vertices.iter().zip(&ff.vertices) {
+                assert!(
+                    (*a - *b).abs().max_element() <= tolerance,
+                    "{}: {a} against {b}",
+                    q.name
+                );
+            }
+        }
+    }
+    let e = load_edited("draco", |j| require(j, "KHR_draco_mesh_compression"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("draco.gltf: it requires the glTF extension 'KHR_draco_mesh_compression'"),
+        "{e}"
+    );
+    load_edited("transform", |j| require(j, "KHR_texture_transform"))
+        .unwrap_or_else(|e| panic!("{e}"));
 }
 
 #[test]
