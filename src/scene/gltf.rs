@@ -415,33 +415,68 @@ impl Reader<'_> {
         Ok(faces)
     }
 
-    /// Refuses an accessor the crate's reader could not read safely: sparse,
-    /// without a view, or running past its view.
+    /// Refuses an accessor the crate's reader could not read safely: without
+    /// a view (and not sparse), running past a view, or sparse with indices
+    /// that are not strictly increasing below its count (the reader would
+    /// skip the substitutions after the first out of order, silently).
     fn check_accessor(&self, a: &gltf::Accessor, what: &str, role: &str) -> Result<()> {
-        let problem = if a.sparse().is_some() {
-            Some("sparse accessors are not supported".to_owned())
-        } else if let Some(view) = a.view() {
-            let size = a.size();
-            let stride = view.stride().unwrap_or(size);
-            let end = a.count().checked_sub(1).and_then(|last| {
-                stride
-                    .checked_mul(last)?
-                    .checked_add(size)?
-                    .checked_add(a.offset())
-            });
-            match end {
-                _ if stride < size => Some(format!("byteStride {stride} < element size {size}")),
-                Some(end) if end <= view.length() => None,
-                Some(_) => Some("runs past the end of its buffer view".to_owned()),
-                None => Some("has no elements".to_owned()),
-            }
-        } else {
-            Some("has no buffer view".to_owned())
+        let size = a.size();
+        let problem = match (a.view(), a.sparse()) {
+            (None, None) => Some("has no buffer view".to_owned()),
+            (view, sparse) => view
+                .and_then(|v| view_problem(&v, a.offset(), a.count(), size))
+                .or_else(|| sparse.and_then(|sp| self.sparse_problem(a, &sp))),
         };
         match problem {
             Some(p) => Err(self.fail(format!("{what}: {role} accessor {}: {p}", a.index()))),
             None => Ok(()),
         }
+    }
+
+    /// What is wrong with the sparse substitutions of accessor `a`, if anything.
+    fn sparse_problem(
+        &self,
+        a: &gltf::Accessor,
+        sparse: &gltf::accessor::sparse::Sparse,
+    ) -> Option<String> {
+        let n = sparse.count();
+        if n == 0 || n > a.count() {
+            return Some(format!(
+                "sparse count {n} is not in 1..={} (the accessor's count)",
+                a.count()
+            ));
+        }
+        let indices = sparse.indices();
+        let index_size = indices.index_type().size();
+        let view = indices.view();
+        if let Some(p) = view_problem(&view, indices.offset(), n, index_size) {
+            return Some(format!("sparse indices: {p}"));
+        }
+        let values = sparse.values();
+        if let Some(p) = view_problem(&values.view(), values.offset(), n, a.size()) {
+            return Some(format!("sparse values: {p}"));
+        }
+        // In range by the check above and the load's check of every view.
+        let data = &self.buffers[view.buffer().index()].0;
+        let stride = view.stride().unwrap_or(index_size);
+        let mut previous: Option<usize> = None;
+        for k in 0..n {
+            let at = view.offset() + indices.offset() + k * stride;
+            let bytes = &data[at..at + index_size];
+            let index = match index_size {
+                1 => usize::from(bytes[0]),
+                2 => usize::from(u16::from_le_bytes([bytes[0], bytes[1]])),
+                _ => u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]) as usize,
+            };
+            if index >= a.count() || previous.is_some_and(|p| index <= p) {
+                return Some(format!(
+                    "sparse index {k} is {index}: indices must increase strictly and stay below {}",
+                    a.count()
+                ));
+            }
+            previous = Some(index);
+        }
+        None
     }
 
     /// The scene material of a glTF material, made the first time it is met.
@@ -627,6 +662,29 @@ fn punctual_light(
         direction: world.transform_vector3(Vec3::NEG_Z).normalize_or_zero(),
         intensity: Vec3::from(light.color()) * light.intensity(),
         range: light.range(),
+    }
+}
+
+/// What keeps `count` elements of `size` bytes at `offset` of `view` (its
+/// stride, else `size`, apart) from being read, if anything.
+fn view_problem(
+    view: &gltf::buffer::View,
+    offset: usize,
+    count: usize,
+    size: usize,
+) -> Option<String> {
+    let stride = view.stride().unwrap_or(size);
+    let end = count.checked_sub(1).and_then(|last| {
+        stride
+            .checked_mul(last)?
+            .checked_add(size)?
+            .checked_add(offset)
+    });
+    match end {
+        _ if stride < size => Some(format!("byteStride {stride} < element size {size}")),
+        Some(end) if end <= view.length() => None,
+        Some(_) => Some("runs past the end of its buffer view".to_owned()),
+        None => Some("has no elements".to_owned()),
     }
 }
 

@@ -141,6 +141,111 @@ fn load_edited_with(
     result
 }
 
+/// Sparse accessors: the floor's vertex 2 replaced through u16 indices, and
+/// the lamp's positions given by sparse values alone over no buffer view
+/// (a base of zeros), load as the substitutions say; indices out of order
+/// or past the count are refused, naming the index.
+#[test]
+fn sparse_positions_substitute_their_values() {
+    let float = Scene::load(&corpus("room.gltf")).unwrap();
+    let bin = std::fs::read(corpus("room.bin")).unwrap();
+    let at = |o: usize| f32::from_le_bytes(bin[o..o + 4].try_into().unwrap());
+    let moved = Vec3::new(1.0, 0.0, -2.0);
+    // sparse.bin: u16 index 2 (+2 padding) | f32 (1, 0, -2) | u8 indices
+    // 0..4 | the lamp's 48 bytes of f32 positions | u8 indices 3, 1.
+    let mut data = Vec::new();
+    data.extend_from_slice(&2u16.to_le_bytes());
+    data.extend_from_slice(&[0, 0]);
+    for c in moved.to_array() {
+        data.extend_from_slice(&c.to_le_bytes());
+    }
+    data.extend_from_slice(&[0, 1, 2, 3]);
+    data.extend_from_slice(&bin[60..108]);
+    data.extend_from_slice(&[3, 1]);
+    let views = |j: &mut serde_json::Value| {
+        let n = data.len();
+        j["buffers"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({"uri": "sparse.bin", "byteLength": n}));
+        let views = j["bufferViews"].as_array_mut().unwrap();
+        let first = views.len();
+        for (offset, length) in [(0, 2), (4, 12), (16, 4), (20, 48), (68, 2)] {
+            views.push(serde_json::json!(
+                {"buffer": 1, "byteOffset": offset, "byteLength": length}
+            ));
+        }
+        first
+    };
+    let substitute = |j: &mut serde_json::Value| {
+        let first = views(j);
+        j["accessors"][0]["sparse"] = serde_json::json!({"count": 1,
+            "indices": {"bufferView": first, "componentType": 5123},
+            "values": {"bufferView": first + 1}});
+        let lamp = j["accessors"][2].as_object_mut().unwrap();
+        lamp.remove("bufferView");
+        lamp.insert(
+            "sparse".into(),
+            serde_json::json!({"count": 4,
+                "indices": {"bufferView": first + 2, "componentType": 5121},
+                "values": {"bufferView": first + 3}}),
+        );
+    };
+    let scene = load_edited_with("sparse", substitute, &[("sparse.bin", &data)])
+        .unwrap_or_else(|e| panic!("{e}"));
+    let p2 = Vec3::new(at(24), at(28), at(32));
+    let mut replaced = 0;
+    for (q, f) in scene.objects.iter().zip(&float.objects) {
+        assert_eq!(
+            (q.name.as_str(), q.faces.len()),
+            (f.name.as_str(), f.faces.len())
+        );
+        for (qf, ff) in q.faces.iter().zip(&f.faces) {
+            for (a, b) in qf.vertices.iter().zip(&ff.vertices) {
+                let expected = if q.name == "Floor" && *b == p2 {
+                    moved
+                } else {
+                    *b
+                };
+                replaced += usize::from(expected == moved);
+                assert_eq!(*a, expected, "{}", q.name);
+            }
+        }
+    }
+    // Vertex 2 is in both of the floor's triangles.
+    assert_eq!(replaced, 2);
+    let e = load_edited_with(
+        "unsorted",
+        |j| {
+            let first = views(j);
+            j["accessors"][0]["sparse"] = serde_json::json!({"count": 2,
+                "indices": {"bufferView": first + 4, "componentType": 5121},
+                "values": {"bufferView": first + 3}});
+        },
+        &[("sparse.bin", &data)],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("POSITION accessor 0: sparse index 1 is 1: indices must increase strictly"),
+        "{e}"
+    );
+    let e = load_edited_with(
+        "past-count",
+        |j| {
+            let first = views(j);
+            j["accessors"][0]["count"] = 3.into();
+            j["accessors"][0]["sparse"] = serde_json::json!({"count": 1,
+                "indices": {"bufferView": first + 4, "componentType": 5121},
+                "values": {"bufferView": first + 1}});
+        },
+        &[("sparse.bin", &data)],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("sparse index 0 is 3"), "{e}");
+}
+
 /// A model quantized as gltfpack writes it (`KHR_mesh_quantization`,
 /// required): the floor's positions as normalised u16 under a node
 /// translation, the lamp's as normalised i16, each vertex in an 8-byte
