@@ -173,18 +173,16 @@ pub struct Piece {
 }
 
 impl Piece {
-    /// Edge k (corner k to corner k + 1) as its start, its vector and its unit
-    /// in-plane normal pointing into the piece; `None` for a triangle's
-    /// collapsed edge.
-    fn edge_inward(&self, k: usize) -> Option<(Vec3, Vec3, Vec3)> {
-        let (a, b) = (self.corners[k], self.corners[(k + 1) % 4]);
-        let d = b - a;
-        if d.length_squared() <= f32::MIN_POSITIVE {
-            return None;
-        }
+    /// The unit in-plane normal of edge k (corner k to corner k + 1, vector
+    /// `d`), pointing into the piece.
+    fn inward_normal(&self, k: usize, d: Vec3) -> Vec3 {
         let centre = self.corners.iter().sum::<Vec3>() / 4.0;
         let n = self.normal.cross(d).normalize_or_zero();
-        Some((a, d, if n.dot(centre - a) >= 0.0 { n } else { -n }))
+        if n.dot(centre - self.corners[k]) >= 0.0 {
+            n
+        } else {
+            -n
+        }
     }
 
     /// The unit in-plane direction into the piece from a point `p` on its
@@ -193,28 +191,42 @@ impl Piece {
     /// of the edge's length (plus the f32 rounding of `p`'s coordinates); a
     /// triangle's collapsed edge counts for nothing.
     pub fn inward_at_outline(&self, p: Vec3) -> Vec3 {
+        // Every receiver, probe point and pixel of a view asks this, and
+        // almost none is on an edge: the normals are made only for those.
         let rounding = 8.0 * f32::EPSILON * p.abs().max_element();
         let mut sum = Vec3::ZERO;
         for k in 0..4 {
-            let Some((a, d, inward)) = self.edge_inward(k) else {
-                continue;
-            };
-            let len = d.length();
-            let tol = 1e-5 * len + rounding;
-            let t = (p - a).dot(d) / (len * len);
-            if t * len < -tol || (t - 1.0) * len > tol || (p - (a + t * d)).length() > tol {
+            let a = self.corners[k];
+            let d = self.corners[(k + 1) % 4] - a;
+            let len2 = d.length_squared();
+            if len2 <= f32::MIN_POSITIVE {
                 continue;
             }
-            sum += inward;
+            let r = p - a;
+            let along = r.dot(d);
+            let tol = 1e-5 * len2.sqrt() + rounding;
+            // Off the edge's line (the perpendicular as a vector: its length
+            // from r² − along²/|d|² would cancel), or beyond an end
+            // (along/|d| outside [−tol, |d| + tol]), compared squared.
+            let off = (r - d * (along / len2)).length_squared();
+            if off > tol * tol || along < 0.0 && along * along > tol * tol * len2 {
+                continue;
+            }
+            if along > len2 && (along - len2) * (along - len2) > tol * tol * len2 {
+                continue;
+            }
+            sum += self.inward_normal(k, d);
         }
         sum.normalize_or_zero()
     }
 
     /// Whether `q` (on the piece's plane) lies strictly inside every edge.
     fn strictly_inside(&self, q: Vec3) -> bool {
-        (0..4)
-            .filter_map(|k| self.edge_inward(k))
-            .all(|(a, _, inward)| inward.dot(q - a) > 0.0)
+        (0..4).all(|k| {
+            let a = self.corners[k];
+            let d = self.corners[(k + 1) % 4] - a;
+            d.length_squared() <= f32::MIN_POSITIVE || self.inward_normal(k, d).dot(q - a) > 0.0
+        })
     }
 
     /// Point at parameters (u, v) ∈ [0, 1]² (bilinear).
