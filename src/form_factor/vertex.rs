@@ -551,12 +551,14 @@ impl SourceToVertex {
 }
 
 /// Whether `x` lies on or behind the plane of `piece` (its Newell normal
-/// through its centre) and the piece is flat: its corners, and `x` if it is
-/// on the plane, within f32 rounding of it (four ulps of the largest
-/// coordinate involved). A receiver on an edge is moved square to the edge
-/// (`Mesh::evaluation_point`), so it can lie exactly in the plane of
-/// another face that ends on that line (a block's face in line with the
-/// wall vertex at its end). A twisted piece is left to its cells
+/// through its centre: height ≤ 0, no tolerance) and the piece is flat (its
+/// corners within f32 rounding of that plane: four ulps of the largest
+/// coordinate). A receiver on an edge is moved square to the edge
+/// (`Mesh::evaluation_point`), so it can lie exactly in the plane of another
+/// face that ends on that line (a block's face in line with the wall vertex
+/// at its end). A point in front by any margin, however small, is left to
+/// the cells: a small piece's edge vertex is moved less than f32 rounding
+/// off a neighbour's plane, and still sees it; and so is a twisted piece
 /// (`lambert::radiates_towards`).
 fn on_or_behind_flat(piece: &Piece, x: Vec3) -> bool {
     let c = &piece.corners;
@@ -565,7 +567,7 @@ fn on_or_behind_flat(piece: &Piece, x: Vec3) -> bool {
     let rounding = 4.0 * f32::EPSILON * scale;
     let n = piece.normal;
     let flat = c.iter().all(|&p| n.dot(p - centre).abs() <= rounding);
-    flat && n.dot(x - centre) <= rounding
+    flat && n.dot(x - centre) <= 0.0
 }
 
 /// Base-grid nodes at which a shot is evaluated with every shadow ray, along
@@ -851,8 +853,8 @@ mod tests {
 
     /// A receiver in the plane of a flat source piece (a wall's edge vertex
     /// in line with a block's face) or behind it receives nothing from it;
-    /// in front by more than rounding, it is left to the cells; a twisted
-    /// piece always is.
+    /// in front by any margin, it is left to the cells; a twisted piece
+    /// always is.
     #[test]
     fn a_receiver_on_a_flat_sources_plane_is_skipped() {
         let (mesh, _, _) = room_and_floor(true);
@@ -867,6 +869,9 @@ mod tests {
         ));
         assert!(on_or_behind_flat(face, Vec3::new(0.3, 1.7, 0.9)));
         assert!(!on_or_behind_flat(face, Vec3::new(0.3, 1.7, 0.8 - 1e-5)));
+        // In front by less than rounding (the edge vertex of a 1 cm piece
+        // beside the face) is still in front.
+        assert!(!on_or_behind_flat(face, Vec3::new(0.3, 1.7, 0.8 - 1e-7)));
         let mut twisted = face.clone();
         twisted.corners[2].z += 0.01;
         assert!(!on_or_behind_flat(&twisted, Vec3::new(0.3, 1.7, 0.8)));
