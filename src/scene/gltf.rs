@@ -107,7 +107,7 @@ fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
 }
 
 /// Required extensions read here rather than by the `gltf` crate:
-/// quantized positions ([`positions`]), and texture transforms, which move
+/// quantized positions ([`positions_of`]), and texture transforms, which move
 /// only texture coordinates that a texture's mean does not read.
 const READ_REQUIRED_EXTENSIONS: &[&str] = &["KHR_mesh_quantization", "KHR_texture_transform"];
 

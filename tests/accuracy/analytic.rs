@@ -389,6 +389,110 @@ fn a_crease_vertex_where_a_lamp_ends_reads_the_mean_of_its_two_sides() {
     assert_eq!(checked, 5, "foot vertices checked");
 }
 
+/// A 4 × 4 m floor of 16 one-metre tiles in a black 4 m box, some tiles
+/// emitting (Le = 1), every surface black: each lamp tile's one shot must
+/// land on the five walls and the other tiles, so the books' `lost` is the
+/// receivers' quadrature error alone. With `source_radiosity: Projected`
+/// (its books read the receivers through the L2 projection, O(h³) on curved
+/// light) the central, edge and corner tiles each close within 0.1 % at
+/// h = 0.25 m; measured 0.009 %, 0.009 % and −0.026 % (docs/accuracy.md,
+/// "What the tiles beside a wall had"). With a receiver on an edge moved
+/// towards its piece's centre the edge tiles read −0.18 % and the corner
+/// tiles +0.36 %: the wall-foot vertices at a tile's end read one side of
+/// its step.
+#[test]
+fn lamp_tiles_beside_a_wall_close_their_power_with_the_projection() {
+    let walls = [
+        (
+            "x0",
+            [
+                [0.0, 0.0, 0.0],
+                [0.0, 4.0, 0.0],
+                [0.0, 4.0, 4.0],
+                [0.0, 0.0, 4.0],
+            ],
+        ),
+        (
+            "x4",
+            [
+                [4.0, 0.0, 0.0],
+                [4.0, 0.0, 4.0],
+                [4.0, 4.0, 4.0],
+                [4.0, 4.0, 0.0],
+            ],
+        ),
+        (
+            "z0",
+            [
+                [0.0, 0.0, 0.0],
+                [4.0, 0.0, 0.0],
+                [4.0, 4.0, 0.0],
+                [0.0, 4.0, 0.0],
+            ],
+        ),
+        (
+            "z4",
+            [
+                [0.0, 0.0, 4.0],
+                [0.0, 4.0, 4.0],
+                [4.0, 4.0, 4.0],
+                [4.0, 0.0, 4.0],
+            ],
+        ),
+        (
+            "ceiling",
+            [
+                [0.0, 4.0, 0.0],
+                [4.0, 4.0, 0.0],
+                [4.0, 4.0, 4.0],
+                [0.0, 4.0, 4.0],
+            ],
+        ),
+    ];
+    // A tile (i, j) is in the outer ring along i, j, both or neither.
+    let outer = |k: i32| k == 0 || k == 3;
+    for (class, ring) in [("central", 0), ("edge", 1), ("corner", 2)] {
+        let emits = |i: i32, j: i32| i32::from(outer(i)) + i32::from(outer(j)) == ring;
+        let mut objects: String = walls.iter().map(|(n, c)| quad(n, "black", *c)).collect();
+        let mut lamps = 0;
+        for i in 0..4 {
+            for j in 0..4 {
+                let (x, z) = (i as f32, j as f32);
+                let material = if emits(i, j) { "lamp" } else { "black" };
+                lamps += usize::from(emits(i, j));
+                objects += &quad(
+                    &format!("f{i}{j}"),
+                    material,
+                    [
+                        [x, 0.0, z],
+                        [x, 0.0, z + 1.0],
+                        [x + 1.0, 0.0, z + 1.0],
+                        [x + 1.0, 0.0, z],
+                    ],
+                );
+            }
+        }
+        let text = format!(
+            "(materials: {{ \"black\": (reflectance: (0, 0, 0)),
+                            \"lamp\": (reflectance: (0, 0, 0), emission: (1, 1, 1)) }},
+              objects: [ {objects} ],
+              camera: (eye: (2, 2, 0.5), target: (2, 2, 4), fov_y_degrees: 90),
+              mesh: (element_size: 0.25, meshing: Uniform),
+              solver: (residual: 0.0005, source_radiosity: Projected))"
+        );
+        let (_, _, sol) = solve(&scene(&text));
+        let st = &sol.stats;
+        let lost = st.lost_power[0] / st.emitted_power[0];
+        println!("{class} tiles ({lamps}): lost {:+.4} %", 100.0 * lost);
+        assert_eq!(lamps, if class == "edge" { 8 } else { 4 });
+        assert!(
+            lost.abs() < 1e-3,
+            "{class} tiles lose {:+.4} %",
+            100.0 * lost
+        );
+    }
+}
+
 // The CIE 171 TC 5.8 room (`cie_room`) is shared with the other CIE 171
 // cases and the validation table (tests/accuracy/cie171.rs).
 use super::cie171::cie_room;

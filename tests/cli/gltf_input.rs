@@ -214,35 +214,28 @@ fn sparse_positions_substitute_their_values() {
     }
     // Vertex 2 is in both of the floor's triangles.
     assert_eq!(replaced, 2);
-    let e = load_edited_with(
-        "unsorted",
-        |j| {
-            let first = views(j);
-            j["accessors"][0]["sparse"] = serde_json::json!({"count": 2,
-                "indices": {"bufferView": first + 4, "componentType": 5121},
-                "values": {"bufferView": first + 3}});
-        },
-        &[("sparse.bin", &data)],
-    )
-    .unwrap_err()
-    .to_string();
+    let refused = |name: &str, edit: &dyn Fn(&mut serde_json::Value)| {
+        load_edited_with(name, edit, &[("sparse.bin", &data)])
+            .unwrap_err()
+            .to_string()
+    };
+    let e = refused("unsorted", &|j| {
+        let first = views(j);
+        j["accessors"][0]["sparse"] = serde_json::json!({"count": 2,
+            "indices": {"bufferView": first + 4, "componentType": 5121},
+            "values": {"bufferView": first + 3}});
+    });
     assert!(
         e.contains("POSITION accessor 0: sparse index 1 is 1: indices must increase strictly"),
         "{e}"
     );
-    let e = load_edited_with(
-        "past-count",
-        |j| {
-            let first = views(j);
-            j["accessors"][0]["count"] = 3.into();
-            j["accessors"][0]["sparse"] = serde_json::json!({"count": 1,
-                "indices": {"bufferView": first + 4, "componentType": 5121},
-                "values": {"bufferView": first + 1}});
-        },
-        &[("sparse.bin", &data)],
-    )
-    .unwrap_err()
-    .to_string();
+    let e = refused("past-count", &|j| {
+        let first = views(j);
+        j["accessors"][0]["count"] = 3.into();
+        j["accessors"][0]["sparse"] = serde_json::json!({"count": 1,
+            "indices": {"bufferView": first + 4, "componentType": 5121},
+            "values": {"bufferView": first + 1}});
+    });
     assert!(e.contains("sparse index 0 is 3"), "{e}");
 }
 
