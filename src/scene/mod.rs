@@ -707,6 +707,8 @@ pub fn parse_ron(text: &str, path: &Path) -> Result<SceneDesc> {
 /// Parses RON text into any description type (a scene, a camera path) with
 /// the scene file's extensions, mapping errors to file:line:column.
 pub fn parse_ron_as<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
+    // A UTF-8 byte-order mark (Windows editors write one) is no RON token.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .from_str(text)
@@ -766,6 +768,18 @@ mod tests {
         assert_eq!(s.objects[0].faces.len(), 1);
         assert!((s.element_size - 2f32.sqrt() / 40.0).abs() < 1e-6);
         assert_eq!(s.metering.grid, [10, 10]);
+    }
+
+    /// A scene file saved with a UTF-8 byte-order mark (Windows editors
+    /// write one) reads as without it; its error lines stay the file's.
+    #[test]
+    fn a_byte_order_mark_is_no_token() {
+        let s = parse(&format!("\u{feff}{QUAD}")).unwrap();
+        assert_eq!(s.objects[0].faces.len(), 1);
+        match parse("\u{feff}(\n objects: [],\n colour: 3,\n)") {
+            Err(Error::SceneSyntax { line, .. }) => assert_eq!(line, 3),
+            other => panic!("expected a syntax error, got {other:?}"),
+        }
     }
 
     #[test]

@@ -23,12 +23,15 @@ fn line_of(bytes: &[u8], at: usize) -> usize {
 
 /// The file as text: UTF-8 where it is, every other byte read as Latin-1 (a
 /// warning per line that has one: exporters write Latin-1 comments and
-/// names). A NUL byte, which no text has, refuses the file as binary.
+/// names), a UTF-8 byte-order mark (Windows editors write one) dropped, so
+/// the first line's keyword is read. A NUL byte, which no text has, refuses
+/// the file as binary.
 pub(super) fn decode(
     path: &Path,
     bytes: &[u8],
     warnings: &mut Vec<ImportWarning>,
 ) -> Result<String> {
+    let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
     if let Some(at) = bytes.iter().position(|&b| b == 0) {
         return Err(Error::ObjLine {
             path: path.to_owned(),
@@ -171,11 +174,36 @@ fn normalise_obj_line(line: &str) -> Cow<'_, str> {
 /// The OBJ text forgiven, line for line (so the scans' line numbers are the
 /// file's): `vt`, `vn` and `vp` emptied (texture and normal indices are then
 /// ignored), numbers only `strtod` reads rewritten, comments after numbers
-/// dropped, names after one space.
+/// dropped, names after one space. A statement continued over lines ending
+/// in `\` (the OBJ specification's continuation) is joined onto its first
+/// line, and the lines it took stay as empty lines.
 pub(super) fn normalised(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
+    let mut pending = String::new();
+    let mut continued = 0;
     for line in text.split_inclusive('\n') {
-        out.push_str(&normalise_obj_line(line));
+        let body = line.trim_end_matches(['\n', '\r']);
+        if let Some(head) = body.trim_end().strip_suffix('\\') {
+            pending.push_str(head);
+            pending.push(' ');
+            continued += 1;
+            continue;
+        }
+        if continued == 0 {
+            out.push_str(&normalise_obj_line(line));
+        } else {
+            pending.push_str(line);
+            out.push_str(&normalise_obj_line(&pending));
+            out.extend(std::iter::repeat_n('\n', continued));
+            pending.clear();
+            continued = 0;
+        }
+    }
+    if continued > 0 {
+        // A continuation on the file's last line continues nothing.
+        pending.push('\n');
+        out.push_str(&normalise_obj_line(&pending));
+        out.extend(std::iter::repeat_n('\n', continued - 1));
     }
     out
 }
@@ -508,6 +536,28 @@ mod tests {
         assert_eq!(lines, [Some(2), Some(3)]);
         let err = decode(Path::new("a.obj"), b"v 0 0 0\nv \0 0 0\n", &mut warnings).unwrap_err();
         assert!(err.to_string().starts_with("a.obj:2: a NUL byte"), "{err}");
+    }
+
+    /// A UTF-8 byte-order mark is dropped (else the first line's keyword
+    /// is `\u{feff}mtllib`), and a statement continued with `\` is joined
+    /// onto its first line, the file's line count kept, so a later error
+    /// still names its own line.
+    #[test]
+    fn drops_a_byte_order_mark_and_joins_continued_lines() {
+        let mut warnings = Vec::new();
+        let text = decode(
+            Path::new("a.obj"),
+            b"\xef\xbb\xbfmtllib a.mtl\n",
+            &mut warnings,
+        )
+        .unwrap();
+        assert_eq!(text, "mtllib a.mtl\n");
+        assert!(warnings.is_empty());
+        let obj = "v 0 0 0\nf 1 2 \\\r\n  3 \\\n 4\nv 1 x 0\nf 5 6 \\\n";
+        let out = normalised(obj);
+        assert_eq!(out, "v 0 0 0\nf 1 2 3 4\n\n\nv 1 x 0\nf 5 6\n");
+        assert_eq!(out.lines().count(), obj.lines().count());
+        assert_eq!(out.lines().nth(4), Some("v 1 x 0"));
     }
 
     #[test]

@@ -145,8 +145,10 @@ impl Photometry {
             path: path.to_owned(),
             source,
         })?;
-        // Manufacturers write Latin-1 names; only the numbers matter.
-        let text = String::from_utf8_lossy(&bytes);
+        // Manufacturers write Latin-1 names; only the numbers matter. A UTF-8
+        // byte-order mark would hide an IES file's first keyword.
+        let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(&bytes);
+        let text = String::from_utf8_lossy(bytes);
         let ext = path
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase())
@@ -468,6 +470,22 @@ fn increasing(tokens: &Tokens, angles: &[(f64, usize)], what: &str) -> Result<()
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An IES file saved with a UTF-8 byte-order mark reads as without it
+    /// (the bundled downlight, copied with one in front).
+    #[test]
+    fn an_ies_file_with_a_byte_order_mark_reads_as_without() {
+        let original = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/downlight.ies");
+        let dir = std::env::temp_dir().join(format!("diffusor-ies-bom-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let copy = dir.join("downlight.ies");
+        let mut bytes = b"\xef\xbb\xbf".to_vec();
+        bytes.extend(std::fs::read(&original).unwrap());
+        std::fs::write(&copy, bytes).unwrap();
+        let (a, b) = (Photometry::load(&original), Photometry::load(&copy));
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(format!("{:?}", a.unwrap()), format!("{:?}", b.unwrap()));
+    }
 
     #[test]
     fn the_c_axes_are_right_handed_about_the_up_direction() {
