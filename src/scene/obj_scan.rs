@@ -183,7 +183,13 @@ pub(super) fn normalised(text: &str) -> String {
     let mut continued = 0;
     for line in text.split_inclusive('\n') {
         let body = line.trim_end_matches(['\n', '\r']);
-        if let Some(head) = body.trim_end().strip_suffix('\\') {
+        // A backslash ending a comment (a Windows path, say) continues
+        // nothing: only a statement's own words are continued.
+        let words = match body.trim_start().starts_with('#') {
+            true => "",
+            false => without_comment(body),
+        };
+        if let Some(head) = words.trim_end().strip_suffix('\\') {
             pending.push_str(head);
             pending.push(' ');
             continued += 1;
@@ -553,11 +559,14 @@ mod tests {
         .unwrap();
         assert_eq!(text, "mtllib a.mtl\n");
         assert!(warnings.is_empty());
-        let obj = "v 0 0 0\nf 1 2 \\\r\n  3 \\\n 4\nv 1 x 0\nf 5 6 \\\n";
+        let obj = "v 0 0 0\n# in C:\\models\\\nf 1 2 \\\r\n  3 \\\n 4\nv 1 x 0\nf 5 6 \\\n";
         let out = normalised(obj);
-        assert_eq!(out, "v 0 0 0\nf 1 2 3 4\n\n\nv 1 x 0\nf 5 6\n");
+        assert_eq!(
+            out,
+            "v 0 0 0\n# in C:\\models\\\nf 1 2 3 4\n\n\nv 1 x 0\nf 5 6\n"
+        );
         assert_eq!(out.lines().count(), obj.lines().count());
-        assert_eq!(out.lines().nth(4), Some("v 1 x 0"));
+        assert_eq!(out.lines().nth(5), Some("v 1 x 0"));
     }
 
     #[test]
