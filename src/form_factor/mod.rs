@@ -46,8 +46,21 @@ pub struct SourceCell {
     pub area: f32,
     /// Jittered sample point, world space.
     pub sample: Vec3,
-    /// Unshot radiosity ΔB at the sample (W·m⁻², RGB).
+    /// Unshot radiosity ΔB (W·m⁻², RGB): its area mean over the cell
+    /// ([`Shot::mean_radiosity`]).
     pub radiosity: Vec3,
+    /// How ΔB departs from that mean at the cell's four 2 × 2 Gauss points
+    /// ([`vertex::gauss_rule`]'s order), W·m⁻²: the interpolant's values
+    /// there less their weighted mean, so that the rule's weighted sum is
+    /// zero and the linear part moves no power. A receiver beyond the cell's
+    /// near field adds Σ wᵢ·kᵢ·spreadᵢ to the mean's share: without it every
+    /// receiver reads the cell as uniform, and where the near field resolves
+    /// a cell's variation and the far field does not, the two disagree on
+    /// what the cell sends (a wall lit from above, dim at the ceiling, gave
+    /// the ceiling beside it its dim quarters and everyone else the mean:
+    /// 0.5 % of each wall's first shot lost at 64 cells, falling as the
+    /// cells' area; docs/accuracy.md).
+    pub spread: [Vec3; 4],
     /// Key of the cell for deriving sub-cell jitter.
     pub key: u64,
     /// Square of its longest edge, m²: the size the Gauss rule's error goes
@@ -59,6 +72,62 @@ pub struct SourceCell {
     pub gauss: Option<vertex::GaussRule>,
     /// Where it sits in its shot's near-field tree.
     pub node: CellNode,
+}
+
+/// A cell's mean radiosity and [`SourceCell::spread`] over parameters
+/// [`uv_min`, `uv_max`] of its piece (world corners `corners`), from `at`,
+/// the radiosity at piece parameters: `mean` when given, else the Gauss
+/// rule's mean of `at` (exact for a bilinear `at`, a parent cell's model).
+fn linear_part(
+    corners: &[Vec3; 4],
+    uv_min: Vec2,
+    uv_max: Vec2,
+    at: &dyn Fn(Vec2) -> Vec3,
+    mean: Option<Vec3>,
+) -> (Vec3, [Vec3; 4]) {
+    let rule = vertex::gauss_rule(corners);
+    let g = vertex::GAUSS_NODES;
+    let at_points: [Vec3; 4] =
+        std::array::from_fn(|k| at(uv_min + (uv_max - uv_min) * Vec2::new(g[k % 2], g[k / 2])));
+    let total: f32 = rule.weights.iter().sum();
+    if total <= 0.0 {
+        return (
+            mean.unwrap_or_else(|| at(0.5 * (uv_min + uv_max))),
+            [Vec3::ZERO; 4],
+        );
+    }
+    let rule_mean = at_points
+        .iter()
+        .zip(rule.weights)
+        .map(|(b, w)| *b * w)
+        .sum::<Vec3>()
+        / total;
+    (mean.unwrap_or(rule_mean), at_points.map(|b| b - rule_mean))
+}
+
+impl SourceCell {
+    /// The radiosity the cell stands for at parameters `uv` of its piece,
+    /// W·m⁻²: its mean plus the bilinear through its [`SourceCell::spread`]
+    /// at the Gauss nodes. A near-field sub-cell reads its radiosity from
+    /// this, not from the mesh: every receiver, near or far, then sees the
+    /// same source, and the shot sends the same power to the near receivers
+    /// as the far field's accounting assumes. (Sub-cells read from the
+    /// mesh resolved a wall's dim edge for the ceiling beside it while
+    /// the rest read the cell's linear part; the two disagreed by the
+    /// radiosity's curvature, 0.3 % of each wall's first shot at 64
+    /// cells.)
+    pub fn model_at(&self, uv: Vec2) -> Vec3 {
+        let [g0, g1] = vertex::GAUSS_NODES;
+        let span = (self.uv_max - self.uv_min).max(Vec2::splat(f32::MIN_POSITIVE));
+        let local = (uv - self.uv_min) / span;
+        let s = (local - Vec2::splat(g0)) / (g1 - g0);
+        let [s0, s1, s2, s3] = self.spread;
+        self.radiosity
+            + (1.0 - s.x) * (1.0 - s.y) * s0
+            + s.x * (1.0 - s.y) * s1
+            + (1.0 - s.x) * s.y * s2
+            + s.x * s.y * s3
+    }
 }
 
 /// Where a source cell sits in its shot's near-field tree: the index of its
@@ -117,6 +186,14 @@ pub struct Shot {
     pub vertex_radiosity: Vec<Vec3>,
     /// Index of the patch's first vertex.
     pub first_vertex: u32,
+    /// Whether cells carry the mean and linear part of the radiosity over
+    /// them ([`SourceRadiosity::Projected`], whose books must match what
+    /// a shot sends), or the value at their jittered sample, which the
+    /// shadow ray shares (the others: radiosity and visibility sampled at
+    /// one point keep their correlation, which a cell's mean loses where a
+    /// cell is part lit, part shadowed; the power sent is then a random
+    /// variable about what the books took).
+    pub linear_cells: bool,
     /// Per top-level cell, its near-field sub-cells (places 1 … in
     /// [`CellNode`] order), made by the first receiver that needs them:
     /// every receiver near a cell would otherwise cut the same quarters.
@@ -182,6 +259,7 @@ impl Shot {
             grids: Vec::new(),
             vertex_radiosity,
             first_vertex,
+            linear_cells: source_radiosity == SourceRadiosity::Projected,
             near_field: Vec::new(),
         };
         for (k, piece) in pieces.iter().enumerate() {
@@ -214,7 +292,11 @@ impl Shot {
                     let uv_min = Vec2::new(i as f32 / cu as f32, j as f32 / cv as f32);
                     let uv_max = Vec2::new((i + 1) as f32 / cu as f32, (j + 1) as f32 / cv as f32);
                     let key = random::hash(piece_index as u64, &[i as u64, j as u64]);
-                    let mut cell = shot.cell(mesh, piece_index, uv_min, uv_max, key);
+                    let mean = shot
+                        .linear_cells
+                        .then(|| shot.mean_radiosity(mesh, piece_index, uv_min, uv_max));
+                    let at = |uv: Vec2| shot.radiosity_at(mesh, piece_index, uv);
+                    let mut cell = shot.cell(mesh, piece_index, uv_min, uv_max, key, &at, mean);
                     cell.gauss = Some(vertex::gauss_rule(&cell.corners));
                     cell.node = CellNode {
                         top: shot.cells.len() as u32,
@@ -227,7 +309,12 @@ impl Shot {
         shot
     }
 
-    /// A source cell over a parameter rectangle of a piece, with its jittered sample.
+    /// A source cell over a parameter rectangle of a piece, with its jittered
+    /// sample. `at` is the radiosity at piece parameters uv: with
+    /// [`Shot::linear_cells`] the cell carries its mean (`mean` when known,
+    /// else the Gauss rule's mean of `at`, exact when `at` is bilinear, as a
+    /// parent cell's model is) and linear part, else `at` its sample.
+    #[allow(clippy::too_many_arguments)]
     pub fn cell(
         &self,
         mesh: &Mesh,
@@ -235,6 +322,8 @@ impl Shot {
         uv_min: Vec2,
         uv_max: Vec2,
         key: u64,
+        at: &dyn Fn(Vec2) -> Vec3,
+        mean: Option<Vec3>,
     ) -> SourceCell {
         let pc = &mesh.pieces[piece as usize];
         let corners = [
@@ -249,6 +338,11 @@ impl Shot {
             .length();
         let (a, b) = random::unit_pair(self.seed, &[key]);
         let uv = uv_min + (uv_max - uv_min) * Vec2::new(a, b);
+        let (radiosity, spread) = if self.linear_cells {
+            linear_part(&corners, uv_min, uv_max, at, mean)
+        } else {
+            (at(uv), [Vec3::ZERO; 4])
+        };
         SourceCell {
             piece,
             uv_min,
@@ -256,7 +350,8 @@ impl Shot {
             corners,
             area,
             sample: pc.point(uv.x, uv.y),
-            radiosity: self.radiosity_at(mesh, piece, uv),
+            radiosity,
+            spread,
             key,
             longest_edge2: (0..4)
                 .map(|k| corners[k].distance_squared(corners[(k + 1) % 4]))
@@ -325,7 +420,14 @@ impl Shot {
         std::array::from_fn(|k| {
             let (a, b) = quads[k];
             let key = random::hash(cell.key, &[k as u64]);
-            let mut sub = self.cell(mesh, cell.piece, a, b, key);
+            let at = |uv: Vec2| {
+                if self.linear_cells {
+                    cell.model_at(uv)
+                } else {
+                    self.radiosity_at(mesh, cell.piece, uv)
+                }
+            };
+            let mut sub = self.cell(mesh, cell.piece, a, b, key, &at, None);
             sub.node = CellNode {
                 top: cell.node.top,
                 place: (4 * cell.node.place).saturating_add(1 + k as u32),
@@ -341,6 +443,106 @@ impl Shot {
         weights.value(|k| self.vertex_radiosity[(k - self.first_vertex) as usize])
     }
 
+    /// The area mean of the shot's unshot radiosity over the parameter
+    /// rectangle [`uv_min`, `uv_max`] of `piece`, W·m⁻² (RGB): what a cell
+    /// carries. A 2 × 2 Gauss rule on each quadtree leaf's part of the
+    /// rectangle (so refined shadows are integrated at their own
+    /// resolution), weighted by the piece's area element |∂p/∂u × ∂p/∂v|.
+    ///
+    /// The mean, not the value at the cell's jittered sample: the estimator
+    /// pairs the value with the cell's whole factor, so a sampled value
+    /// makes the power a shot sends, Σ ΔB·A, a random variable about what
+    /// the books took from the patch (at most seeds a closed room then
+    /// read 1 % low; docs/accuracy.md, "The closure's spread over seeds").
+    pub fn mean_radiosity(&self, mesh: &Mesh, piece: u32, uv_min: Vec2, uv_max: Vec2) -> Vec3 {
+        let pc = &mesh.pieces[piece as usize];
+        let (nu, nv) = (pc.nu as f32, pc.nv as f32);
+        let span = |lo: f32, hi: f32, n: f32| {
+            let first = ((lo * n).floor().max(0.0) as u32).min(n as u32 - 1);
+            let last = ((hi * n).ceil() as u32).clamp(first + 1, n as u32);
+            first..last
+        };
+        let (mut sum, mut weight) = (Vec3::ZERO, 0.0f32);
+        for j in span(uv_min.y, uv_max.y, nv) {
+            for i in span(uv_min.x, uv_max.x, nu) {
+                let lo = Vec2::new(i as f32 / nu, j as f32 / nv);
+                let hi = Vec2::new((i + 1) as f32 / nu, (j + 1) as f32 / nv);
+                let cell = pc.first_cell + j * pc.nu + i;
+                self.integrate_leaves(
+                    mesh,
+                    piece,
+                    cell,
+                    (lo, hi),
+                    (uv_min, uv_max),
+                    &mut sum,
+                    &mut weight,
+                );
+            }
+        }
+        if weight > 0.0 {
+            sum / weight
+        } else {
+            self.radiosity_at(mesh, piece, 0.5 * (uv_min + uv_max))
+        }
+    }
+
+    /// Adds to `sum` and `weight` the 2 × 2 Gauss rule of ΔB·dA and dA over
+    /// the part of quadtree cell `cell` (parameters `node`) inside `rect`,
+    /// leaf by leaf.
+    #[allow(clippy::too_many_arguments)]
+    fn integrate_leaves(
+        &self,
+        mesh: &Mesh,
+        piece: u32,
+        cell: u32,
+        node: (Vec2, Vec2),
+        rect: (Vec2, Vec2),
+        sum: &mut Vec3,
+        weight: &mut f32,
+    ) {
+        let (a, b) = (node.0.max(rect.0), node.1.min(rect.1));
+        if a.x >= b.x || a.y >= b.y {
+            return;
+        }
+        let children = mesh.cells[cell as usize].children;
+        if children != crate::mesh::quadtree::NO_CHILDREN {
+            let mid = 0.5 * (node.0 + node.1);
+            for (k, (lo, hi)) in [
+                (node.0, mid),
+                (Vec2::new(mid.x, node.0.y), Vec2::new(node.1.x, mid.y)),
+                (Vec2::new(node.0.x, mid.y), Vec2::new(mid.x, node.1.y)),
+                (mid, node.1),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                self.integrate_leaves(
+                    mesh,
+                    piece,
+                    children + k as u32,
+                    (lo, hi),
+                    rect,
+                    sum,
+                    weight,
+                );
+            }
+            return;
+        }
+        let [p00, p10, p11, p01] = mesh.pieces[piece as usize].corners;
+        let quarter = 0.25 * (b.x - a.x) * (b.y - a.y);
+        for gv in vertex::GAUSS_NODES {
+            let v = a.y + (b.y - a.y) * gv;
+            for gu in vertex::GAUSS_NODES {
+                let u = a.x + (b.x - a.x) * gu;
+                let du = (1.0 - v) * (p10 - p00) + v * (p11 - p01);
+                let dv = (1.0 - u) * (p01 - p00) + u * (p11 - p10);
+                let w = quarter * du.cross(dv).length();
+                *sum += w * self.radiosity_at(mesh, piece, Vec2::new(u, v));
+                *weight += w;
+            }
+        }
+    }
+
     /// Power leaving the patch in this shot, W (RGB): Σ_cells ΔB·A.
     pub fn power(&self) -> Vec3 {
         self.cells.iter().map(|c| c.radiosity * c.area).sum()
@@ -351,6 +553,101 @@ impl Shot {
 mod tests {
     use super::*;
     use crate::mesh::tests_support::scene;
+
+    #[test]
+    fn a_projected_shots_cells_send_what_the_books_took_and_stand_for_one_source() {
+        // A wall lit unevenly, as a lamp above leaves it (ΔE rising from
+        // the top edge, curved), shot with `Projected`: the cells' power
+        // Σ ΔB·A is the books' Σ w·ρ·ẽ exactly (their means), whatever the
+        // seed; each cell's linear part sums to nothing under its Gauss
+        // rule; and a cell's quarters, read from its model, hold its power
+        // and its model's values at their centres.
+        let mesh = Mesh::build(
+            &scene(
+                r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [ (name: "w", shape: Quad([(0,0,0), (4,0,0), (4,4,0), (0,4,0)]), material: "m") ],
+        )"#,
+            ),
+            0.25,
+        )
+        .unwrap();
+        let f = |p: Vec3| {
+            let d = 4.0 - p.y;
+            Vec3::new(d * (5.0 - d), 1.0 + p.x, d * d)
+        };
+        let unshot: Vec<Vec3> = mesh.vertices.iter().map(|v| f(v.position)).collect();
+        let projected = projection::projected_all(&mesh, &unshot, &[]);
+        let books: Vec3 = mesh
+            .vertices
+            .iter()
+            .zip(&projected)
+            .map(|(v, e)| 0.5 * *e * v.area_weight)
+            .sum();
+        for seed in 0..3 {
+            let shot = Shot::new(
+                &mesh,
+                0,
+                &unshot,
+                &[],
+                false,
+                64,
+                SourceRadiosity::Projected,
+                seed,
+            );
+            assert!(shot.linear_cells);
+            let sent = shot.power();
+            assert!(
+                ((sent - books) / books).abs().max_element() < 2e-5,
+                "seed {seed}: sent {sent} vs booked {books}"
+            );
+            for cell in &shot.cells {
+                let rule = vertex::gauss_rule(&cell.corners);
+                let moved: Vec3 = cell
+                    .spread
+                    .iter()
+                    .zip(rule.weights)
+                    .map(|(s, w)| w * *s)
+                    .sum();
+                assert!(
+                    moved.abs().max_element() < 1e-4 * cell.radiosity.max_element() * cell.area
+                );
+                let quarters = shot.quarters(&mesh, cell);
+                let held: Vec3 = quarters.iter().map(|q| q.radiosity * q.area).sum();
+                assert!(
+                    ((held - cell.radiosity * cell.area) / (cell.radiosity * cell.area))
+                        .abs()
+                        .max_element()
+                        < 1e-5
+                );
+                for q in quarters.iter() {
+                    let centre = 0.5 * (q.uv_min + q.uv_max);
+                    let want = cell.model_at(centre);
+                    assert!(q.model_at(centre).distance(want) < 1e-3 * want.length());
+                }
+            }
+        }
+        // Any other rule keeps the value at the sample, and no linear part.
+        let shot = Shot::new(
+            &mesh,
+            0,
+            &unshot,
+            &[],
+            false,
+            64,
+            SourceRadiosity::Interpolated,
+            1,
+        );
+        assert!(!shot.linear_cells);
+        for cell in &shot.cells {
+            let uv = mesh.pieces[0].parameters(cell.sample);
+            assert!(cell.spread == [Vec3::ZERO; 4]);
+            assert!(
+                cell.radiosity.distance(shot.radiosity_at(&mesh, 0, uv))
+                    < 1e-3 * cell.radiosity.length()
+            );
+        }
+    }
 
     #[test]
     fn a_shot_reads_its_radiosity_as_the_mesh_does_on_triangle_pieces() {

@@ -59,8 +59,7 @@ pub const GAUSS_RATIO: f32 = 6.0;
 /// to degree 3 exactly; the kernel's fourth derivatives set its error,
 /// O((size/r)⁴).
 pub fn gauss_rule(c: &[Vec3; 4]) -> GaussRule {
-    // (1 ∓ 1/√3)/2: the two-point Gauss–Legendre nodes on [0, 1].
-    const G: [f32; 2] = [0.211_324_87, 0.788_675_1];
+    const G: [f32; 2] = GAUSS_NODES;
     let jacobian = BilinearJacobian::of(c);
     let mut rule = GaussRule {
         points: [Vec3::ZERO; 4],
@@ -75,6 +74,24 @@ pub fn gauss_rule(c: &[Vec3; 4]) -> GaussRule {
         rule.weights[k] = jacobian.area_scale(u, v) / (4.0 * PI);
     }
     rule
+}
+
+/// (1 ∓ 1/√3)/2: the two-point Gauss–Legendre nodes on [0, 1]. Point k of
+/// [`gauss_rule`] sits at (`GAUSS_NODES[k % 2]`, `GAUSS_NODES[k / 2]`).
+pub const GAUSS_NODES: [f32; 2] = [0.211_324_87, 0.788_675_1];
+
+/// What the departure of a cell's radiosity from its mean adds at receiver
+/// `x` (unit normal `n`), W·m⁻²: Σ wᵢ·kᵢ·spreadᵢ over its [`gauss_rule`]
+/// ([`SourceCell::spread`]). For a cell wholly above x's tangent plane.
+#[inline]
+fn spread_irradiance(x: Vec3, n: Vec3, nc: Vec3, rule: &GaussRule, spread: &[Vec3; 4]) -> Vec3 {
+    let mut sum = Vec3::ZERO;
+    for ((y, w), s) in rule.points.iter().zip(&rule.weights).zip(spread) {
+        let d = *y - x;
+        let r2 = d.length_squared();
+        sum += (w * (n.dot(d).max(0.0) * (-nc.dot(d)).max(0.0)) / (r2 * r2)) * *s;
+    }
+    sum
 }
 
 /// A cell's 2 × 2 Gauss points (world space) and their weights (m² / π):
@@ -183,8 +200,8 @@ impl Reception<'_> {
         }
         let exact = self.estimator.far_field != FarFieldRule::Disk
             || r2 < DISK_RATIO * DISK_RATIO * cell.area;
+        let wholly_above = above.iter().all(|&h| h >= 0.0);
         let factor = if exact {
-            let wholly_above = above.iter().all(|&h| h >= 0.0);
             if wholly_above
                 && self.estimator.far_field == FarFieldRule::Gauss
                 && r2 >= GAUSS_RATIO * GAUSS_RATIO * cell.longest_edge2
@@ -227,7 +244,18 @@ impl Reception<'_> {
             }
             clipped[..k].iter().sum::<Vec3>() / k as f32
         };
-        tally.unoccluded += cell.radiosity * factor;
+        // The cell's linear part, where its Gauss points resolve the kernel:
+        // beyond the near field (a leaf of the deepest level may be nearer)
+        // and with the cell wholly above the horizon.
+        let mut e = cell.radiosity * factor;
+        if wholly_above
+            && r2 >= SUBDIVIDE_RATIO * SUBDIVIDE_RATIO * cell.area
+            && cell.spread != [Vec3::ZERO; 4]
+        {
+            let rule = cell.gauss.unwrap_or_else(|| gauss_rule(&cell.corners));
+            e += spread_irradiance(x, n, source_normal, &rule, &cell.spread);
+        }
+        tally.unoccluded += e;
         let visible = match known {
             Some(v) => v,
             None => {
@@ -243,7 +271,7 @@ impl Reception<'_> {
             }
         };
         if visible {
-            (cell.radiosity * factor, Outcome::Visible)
+            (e, Outcome::Visible)
         } else {
             (Vec3::ZERO, Outcome::Blocked)
         }

@@ -227,6 +227,105 @@ fn project_piece(
     for (k, c) in correction.iter().enumerate() {
         out[(base - first) as usize + k] = values[k] + c.unwrap_or(Vec3::ZERO);
     }
+    if mode == Correction::Linear {
+        for (v, term) in edge_terms(mesh, piece, &values, &rings, is_hidden) {
+            out[(base - first) as usize + local(v)] += term;
+        }
+    }
+}
+
+/// Weights β_k of the edge term h·Σ β_k·E_k: what the corrected rule above
+/// (trapezoid, interior vertices −Δ²E/12, the edge vertex unchanged) still
+/// misses per unit length of an edge, from the values E_0 … E_3 of the
+/// first four nodes of a row square to it (spacing h).
+///
+/// Fitted to E = c₀ + c₁d + c₂d² + a·d ln d. The rule is exact for c₀ and
+/// c₁; it reads c₂'s end term h³c₂/12 high, and a's ζ′(−1)·a·h² low. That
+/// d ln d is the light a receiver takes from a neighbour meeting it at a
+/// concave crease (a wall from the floor), whose radiosity varies towards
+/// the shared edge: E's slope is infinite at the crease and the chords of
+/// the first elements miss a share falling only as h² (ln h), every bounce.
+/// β = ζ′(−1)·α − γ/12, with α and γ the rows of the fit's inverse that give
+/// a·h and c₂h²; the weights sum to zero with zero first moment (linear
+/// fields are left alone).
+const EDGE_WEIGHTS: [f32; 4] = [-0.166_409_56, 0.457_562, -0.415_895_33, 0.124_742_89];
+
+/// Which base node (i, j) is node `k` across of row `a` along an edge.
+type NodeOfRow<'a> = dyn Fn(u32, u32) -> Option<(u32, u32)> + 'a;
+
+/// Per edge vertex of a piece, the edge term ([`EDGE_WEIGHTS`]) of its row
+/// as a change of its value: the term's integral over the vertex's share of
+/// the edge, over its weight. Only rows of base nodes whose rings are plain,
+/// of level 0 and visible (where the rule the term completes holds); rows
+/// need four nodes (three base cells across).
+fn edge_terms(
+    mesh: &Mesh,
+    piece: &super::Piece,
+    values: &[Vec3],
+    rings: &[Ring],
+    is_hidden: impl Fn(u32) -> bool,
+) -> Vec<(u32, Vec3)> {
+    let (nu, nv) = (piece.nu, piece.nv);
+    let base = piece.first_vertex;
+    let usable = |v: u32| {
+        let r = &rings[(v - base) as usize];
+        !r.fan && r.levels == (0, 0) && r.weight > 0.0 && !is_hidden(v)
+    };
+    // The node (i, j) of the apex of a triangle piece is the collapsed row.
+    let node = |i: u32, j: u32| (!(piece.triangle && j == nv)).then(|| piece.vertex(i, j));
+    let position = |v: u32| mesh.vertices[v as usize].position;
+    let mut terms = Vec::new();
+    // (edge nodes along, rows across, node of row `a` at depth `k`)
+    let edges: [(u32, u32, &NodeOfRow); 4] = [
+        (nv, nu, &|a, k| Some((k, a))),
+        (nv, nu, &|a, k| Some((nu - k, a))),
+        (nu, nv, &|a, k| Some((a, k))),
+        (nu, nv, &|a, k| (!piece.triangle).then_some((a, nv - k))),
+    ];
+    for (along, across, at) in edges {
+        if across < 3 {
+            continue;
+        }
+        let row = |a: u32| -> Option<[u32; 4]> {
+            let mut vs = [0u32; 4];
+            for (k, v) in vs.iter_mut().enumerate() {
+                let (i, j) = at(a, k as u32)?;
+                *v = node(i, j)?;
+            }
+            Some(vs)
+        };
+        for a in 0..=along {
+            let Some(vs) = row(a) else { continue };
+            if !vs.iter().all(|&v| usable(v)) {
+                continue;
+            }
+            // The edge's direction here, and the vertex's share of its length.
+            let neighbours = [a.checked_sub(1), (a < along).then_some(a + 1)];
+            let mut share = 0.0;
+            let mut tangent = Vec3::ZERO;
+            for b in neighbours.into_iter().flatten() {
+                let Some((i, j)) = at(b, 0) else { continue };
+                let Some(w) = node(i, j) else { continue };
+                let d = position(w) - position(vs[0]);
+                share += 0.5 * d.length();
+                tangent += if b > a { d } else { -d };
+            }
+            let tangent = tangent.normalize_or_zero();
+            let step = position(vs[1]) - position(vs[0]);
+            let h = (step - step.dot(tangent) * tangent).length();
+            if share <= 0.0 || h <= 0.0 || tangent == Vec3::ZERO {
+                continue;
+            }
+            let sum: Vec3 = vs
+                .iter()
+                .zip(EDGE_WEIGHTS)
+                .map(|(&v, b)| b * values[(v - base) as usize])
+                .sum();
+            let weight = rings[(vs[0] - base) as usize].weight;
+            terms.push((vs[0], sum * (h * share / weight)));
+        }
+    }
+    terms
 }
 
 #[cfg(test)]
@@ -295,8 +394,12 @@ mod tests {
     }
 
     #[test]
-    fn interior_vertices_move_by_h2_over_12_of_the_laplacian_and_edges_stay() {
-        // ∇²E = −4 for the hump above: interior values rise by h²/3.
+    fn interior_vertices_move_by_h2_over_12_of_the_laplacian_and_edges_take_the_end_term() {
+        // ∇²E = −4 for the hump above: interior values rise by h²/3. A row
+        // square to an edge reads E = const − d² (c₂ = −1), whose end term
+        // is −h³c₂/12 per unit length: over an edge vertex's share h and
+        // weight h²/2 that is a rise of h²/6. Corners take two such terms
+        // over their own weights and are only counted.
         let h = 0.125f32;
         let mesh = square(h);
         let f = |p: Vec3| 1.0 + p.x * (1.0 - p.x) + p.y * (1.0 - p.y);
@@ -306,26 +409,82 @@ mod tests {
             .map(|v| Vec3::splat(f(v.position)))
             .collect();
         let got = projected_all(&mesh, &point, &[]);
-        let (mut inner, mut edge) = (0, 0);
+        let (mut inner, mut edge, mut corner) = (0, 0, 0);
         for (v, (e, g)) in mesh.vertices.iter().zip(point.iter().zip(&got)) {
             let p = v.position;
-            let on_edge = [p.x, p.y]
-                .iter()
-                .any(|&c| c.abs() < 1e-6 || (c - 1.0).abs() < 1e-6);
-            if on_edge {
-                assert_eq!(e, g, "edge vertex at {p} moved");
-                edge += 1;
-            } else {
-                assert!(
-                    (g.x - e.x - h * h / 3.0).abs() < 1e-5,
-                    "at {p}: {} → {}",
-                    e.x,
-                    g.x
-                );
-                inner += 1;
-            }
+            let on = |c: f32| c.abs() < 1e-6 || (c - 1.0).abs() < 1e-6;
+            let rise = match (on(p.x), on(p.y)) {
+                (true, true) => {
+                    corner += 1;
+                    continue;
+                }
+                (true, false) | (false, true) => {
+                    edge += 1;
+                    h * h / 6.0
+                }
+                (false, false) => {
+                    inner += 1;
+                    h * h / 3.0
+                }
+            };
+            assert!(
+                (g.x - e.x - rise).abs() < 1e-5,
+                "at {p}: {} → {} (rise {rise})",
+                e.x,
+                g.x
+            );
         }
-        assert_eq!((inner, edge), (49, 32));
+        assert_eq!((inner, edge, corner), (49, 28, 4));
+    }
+
+    #[test]
+    fn a_crease_rows_d_ln_d_integrates_to_third_order() {
+        // E = d·ln d + 1 from the edge x = 0 (the light a neighbour across a
+        // concave crease gives, its radiosity rising from the edge): the
+        // rule without the edge term reads ζ′(−1)·h² too much per unit
+        // length (ζ′(−1) = −0.16542), and with it the error is the
+        // expansion's next term, O(h³ ln h).
+        let f = |p: Vec3| 1.0 + if p.x > 0.0 { p.x * p.x.ln() } else { 0.0 };
+        let exact = 1.0 - 0.25;
+        let zeta = -0.165_421_143_700_450_9f64;
+        for h in [0.125f32, 0.0625] {
+            let mesh = square(h);
+            let point: Vec<Vec3> = mesh
+                .vertices
+                .iter()
+                .map(|v| Vec3::splat(f(v.position)))
+                .collect();
+            let projected = integral(&mesh, &projected_all(&mesh, &point, &[]));
+            let h2 = (h * h) as f64;
+            // Without the edge term: the interior corrections alone.
+            let mut no_edge = projected_all(&mesh, &point, &[]);
+            for (k, v) in mesh.vertices.iter().enumerate() {
+                let p = v.position;
+                if [p.x, p.y]
+                    .iter()
+                    .any(|&c| c.abs() < 1e-6 || (c - 1.0).abs() < 1e-6)
+                {
+                    no_edge[k] = point[k];
+                }
+            }
+            let old = integral(&mesh, &no_edge);
+            println!(
+                "h = {h}: without the edge term {:+.4}·h², with it {:+.4}·h²",
+                (exact - old) / h2,
+                (exact - projected) / h2
+            );
+            // The boundary rows y = 0 and y = 1 (half a row each) take no
+            // interior correction: their trapezoid rule adds O(h³ ln h).
+            let next = (h as f64).powi(3) * (h as f64).ln().abs();
+            assert!(
+                ((exact - old) / h2 - zeta).abs() < 0.3 * next / h2,
+                "h = {h}: without the edge term {old} vs {exact}"
+            );
+            assert!(
+                (projected - exact).abs() < 0.2 * next,
+                "h = {h}: projected {projected} vs {exact}"
+            );
+        }
     }
 
     #[test]

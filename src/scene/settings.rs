@@ -55,7 +55,9 @@ pub enum SourceRadiosity {
     /// L2-projected vertex values ([`crate::mesh::projection`]), so that
     /// what the patch shoots is the power its curved light carries, not the
     /// trapezoid rule's chord of it (the solution still shows the point
-    /// values). Taken with the `Vertex` estimator, whose vertex values are point
+    /// values). Its shots' cells carry the mean and linear part of that
+    /// radiosity over them ([`crate::form_factor::Shot::linear_cells`]),
+    /// so a shot sends what the books took, at every seed. Taken with the `Vertex` estimator, whose vertex values are point
     /// values; the `Shooting` estimator's are basis averages already and are
     /// read as `Interpolated`. Not the default: with adaptive meshing the
     /// projection's books are not refinement-consistent (its correction is

@@ -159,3 +159,46 @@ fn the_cie_room_as_a_bare_obj_closes_its_power_at_the_defaults() {
     assert!(integrated.abs() < 0.005, "integrated mean {integrated}");
     assert!(probed.abs() < 0.005, "probed mean {probed}");
 }
+
+/// The same room with `source_radiosity: Projected` at three solver seeds.
+/// A shot's cells carry the mean and linear part of the projected
+/// radiosity over them (`Shot::linear_cells`), so what a shot sends is what
+/// the books took and the closure is the same at every seed; the bound is
+/// the 0.5 % (0.1 % per bounce at ρ = 0.8), and the seeds must agree
+/// within 0.05 % of the mean, where the sampled value's spread was 1.4 %.
+#[test]
+fn the_bare_obj_room_closes_its_power_at_every_seed_with_the_projection() {
+    let rho = 0.8;
+    let dir = std::env::temp_dir().join(format!("diffusor-bare-room-seeds-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (obj, mtl) = room_obj(rho);
+    std::fs::write(dir.join("room.obj"), obj).unwrap();
+    std::fs::write(dir.join("room.mtl"), mtl).unwrap();
+    let base = Scene::load(&dir.join("room.obj")).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let closed = 10_000.0 / (96.0 * (1.0 - rho));
+    let mut means = Vec::new();
+    for seed in 0..3 {
+        let mut scene = base.clone();
+        scene.solver.source_radiosity = diffusor::scene::SourceRadiosity::Projected;
+        scene.solver.seed = seed;
+        let solved = pipeline::solve(&scene, |_| true).unwrap();
+        let (mut sum, mut weight) = (0.0f64, 0.0f64);
+        for (v, vertex) in solved.mesh.vertices.iter().enumerate() {
+            let w = vertex.area_weight as f64;
+            sum += w * solved.solution.shown_irradiance(v).x as f64;
+            weight += w;
+        }
+        let mean = sum / weight / closed - 1.0;
+        println!(
+            "seed {seed}: mean E {:+.3} %, lost {:.1} W",
+            100.0 * mean,
+            solved.solution.stats.lost_power[0]
+        );
+        assert!(mean.abs() < 0.005, "seed {seed}: mean {mean}");
+        means.push(mean);
+    }
+    let spread = means.iter().cloned().fold(f64::MIN, f64::max)
+        - means.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread < 5e-4, "the seeds disagree by {spread}: {means:?}");
+}
