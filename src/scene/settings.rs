@@ -51,22 +51,29 @@ pub enum FarFieldRule {
 /// The unshot radiosity a shooter's source sample carries.
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, clap::ValueEnum)]
 pub enum SourceRadiosity {
-    /// Interpolated at the sample's own position from the patch's
-    /// L2-projected vertex values ([`crate::mesh::projection`]), so that
-    /// what the patch shoots is the power its curved light carries, not the
-    /// trapezoid rule's chord of it (the solution still shows the point
-    /// values). Its shots' cells carry the mean and linear part of that
-    /// radiosity over them ([`crate::form_factor::Shot::linear_cells`]),
-    /// so a shot sends what the books took, at every seed. Taken with the `Vertex` estimator, whose vertex values are point
-    /// values; the `Shooting` estimator's are basis averages already and are
-    /// read as `Interpolated`. Not the default: with adaptive meshing the
-    /// projection's books are not refinement-consistent (its correction is
-    /// skipped at level changes), and a closed room's `lost` doubles
-    /// (docs/performance.md, "The low bias found").
+    /// The patch's L2-projected vertex values ([`crate::mesh::projection`]),
+    /// so that what the patch shoots is the power its curved light carries,
+    /// not the trapezoid rule's chord of it (the solution still shows the
+    /// point values), and the solver books every shot's delivery through
+    /// the same projection. Each cell carries the mean and linear part of
+    /// that radiosity over it ([`crate::form_factor::Shot::linear_cells`]),
+    /// so a shot sends what the books took, at every seed: a closed room's
+    /// power closes deterministically (docs/accuracy.md, "The closure with
+    /// the projection"). Taken with the `Vertex` estimator,
+    /// whose vertex values are point values; the `Shooting` estimator's are
+    /// basis averages already and are read as `Interpolated`. The
+    /// correction is skipped at level changes of an adaptive mesh, where
+    /// the books take the trapezoid rule's values. Not the default: with
+    /// adaptive meshing a closed room's books then lose what refinement
+    /// changes (`refinement_keeps_the_energy_books`), and a point light's
+    /// closed box converges as h, not h² (docs/accuracy.md).
     Projected,
-    /// Interpolated at the sample's own position from the vertices' point
-    /// values: a wall shoots as it is lit, the chords of its curvature
-    /// included.
+    /// The value at each cell's jittered sample, interpolated from the
+    /// vertices' point values: a wall shoots as it is lit, the chords of
+    /// its curvature included. The sample gives the cell both its shadow
+    /// ray and its radiosity, which keeps their correlation in a part-lit
+    /// cell; the power a shot sends is a random variable about what the
+    /// books took (a closed room's closure then varies over seeds by 1 %).
     #[default]
     Interpolated,
     /// The patch's area-weighted average (classic progressive refinement): right
