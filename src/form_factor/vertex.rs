@@ -27,7 +27,7 @@
 
 use super::{FormFactorEstimator, Shot, SourceCell};
 use crate::lambert;
-use crate::mesh::{BilinearJacobian, Mesh, Piece};
+use crate::mesh::{BilinearJacobian, Mesh, Piece, RECEIVER_LIFT};
 use crate::ray_caster::{OccluderList, RayCaster};
 use crate::scene::FarFieldRule;
 use glam::{Vec2, Vec3};
@@ -246,9 +246,15 @@ impl Reception<'_> {
         };
         // The cell's linear part, where its Gauss points resolve the kernel:
         // beyond the near field (a leaf of the deepest level may be nearer)
-        // and with the cell wholly above the horizon.
+        // and with the cell above the horizon. "Above" allows for the
+        // receiver's lift off its surface: a wall's cells that end on the
+        // ceiling's plane lie that little below a ceiling receiver's
+        // horizon, and skipping their linear part there lost 1 % of what
+        // a wall lit from above sends to the ceiling (its light, and the
+        // ceiling's kernel, both rise from the crease).
+        let lift = 2.0 * RECEIVER_LIFT * self.mesh.scene_diagonal;
         let mut e = cell.radiosity * factor;
-        if wholly_above
+        if above.iter().all(|&h| h >= -lift)
             && r2 >= SUBDIVIDE_RATIO * SUBDIVIDE_RATIO * cell.area
             && cell.spread != [Vec3::ZERO; 4]
         {

@@ -202,3 +202,47 @@ fn the_bare_obj_room_closes_its_power_at_every_seed_with_the_projection() {
         - means.iter().cloned().fold(f64::MAX, f64::min);
     assert!(spread < 5e-4, "the seeds disagree by {spread}: {means:?}");
 }
+
+/// One wall lit from above shoots once into a black room (the CIE room's
+/// lamp, the wall x = 0 white, every other face black, so all the wall
+/// sends is absorbed where it lands): with `Projected` what the receivers
+/// take is what the wall sent, within 0.1 % — the budget per bounce that
+/// the 0.5 % at ρ = 0.8 leaves, 0.5 %·(1 − ρ). The wall's light
+/// rises from 0 at the ceiling, and so does the ceiling's kernel, so the
+/// cells' linear part carries the ceiling's share: cells read as uniform
+/// (means only, or the linear part skipped for receivers lifted just off
+/// the ceiling's plane) lost 0.5 % and 0.34 %.
+#[test]
+fn a_wall_lit_from_above_delivers_what_it_sends() {
+    let le = 10_000.0 / (PI * 0.25);
+    let (obj, _) = room_obj(0.0);
+    // The same faces, the wall x = 0 white.
+    let obj = obj.replace("o x0\nusemtl wall", "o x0\nusemtl white");
+    let mtl = format!(
+        "newmtl wall\nKd 0 0 0\nnewmtl white\nKd 0.9 0.9 0.9\nnewmtl lamp\nKd 0 0 0\nKe {le} {le} {le}\n"
+    );
+    let dir = std::env::temp_dir().join(format!("diffusor-lit-wall-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("room.obj"), obj).unwrap();
+    std::fs::write(dir.join("room.mtl"), mtl).unwrap();
+    let mut scene = Scene::load(&dir.join("room.obj")).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    scene.solver.source_radiosity = diffusor::scene::SourceRadiosity::Projected;
+    scene.meshing.mode = diffusor::scene::MeshingMode::Uniform;
+    scene.element_size = 0.125;
+    let run = |shots: usize| {
+        let mut s = scene.clone();
+        s.solver.max_shots = shots;
+        pipeline::solve(&s, |_| true).unwrap().solution.stats
+    };
+    let (lamp, both) = (run(1), run(2));
+    let received = both.absorbed_power[0] - lamp.absorbed_power[0];
+    let lost = both.lost_power[0] - lamp.lost_power[0];
+    let sent = received + lost;
+    println!(
+        "the wall sent {sent:.2} W, the room took {received:.2} W: lost {:+.3} %",
+        100.0 * lost / sent
+    );
+    assert!(sent > 1000.0, "the wall shot {sent} W");
+    assert!(lost.abs() < 1e-3 * sent, "lost {lost} of {sent}");
+}
