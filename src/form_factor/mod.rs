@@ -102,7 +102,31 @@ fn linear_part(
         .map(|(b, w)| *b * w)
         .sum::<Vec3>()
         / total;
-    (mean.unwrap_or(rule_mean), at_points.map(|b| b - rule_mean))
+    let mean = mean.unwrap_or(rule_mean);
+    let spread = at_points.map(|b| b - rule_mean);
+    // A cell whose projected mean rings below zero beside a shadow's edge
+    // (the projection of a step overshoots by up to 1/12 of it, both ways)
+    // sends nothing rather than negative light into the dark (a floor
+    // behind a partition read −6e-4 of its lit neighbourhood): the books
+    // then hold that little less than was sent, a gain in `lost`. (Scaling
+    // the linear part down so that no corner of a cell's model is
+    // negative was tried and not kept: the Cornell image read 1.60 %
+    // against 1.42 % without it.)
+    if mean.cmple(Vec3::ZERO).any() {
+        let keep = Vec3::select(mean.cmpgt(Vec3::ZERO), Vec3::ONE, Vec3::ZERO);
+        return (mean.max(Vec3::ZERO), spread.map(|s| s * keep));
+    }
+    (mean, spread)
+}
+
+/// The bilinear through `values` at the four Gauss nodes (in
+/// [`vertex::gauss_rule`]'s order), at node coordinates (s, t): 0 and 1 at
+/// the nodes.
+fn bilinear(values: &[Vec3; 4], s: f32, t: f32) -> Vec3 {
+    (1.0 - s) * (1.0 - t) * values[0]
+        + s * (1.0 - t) * values[1]
+        + (1.0 - s) * t * values[2]
+        + s * t * values[3]
 }
 
 impl SourceCell {
@@ -121,12 +145,7 @@ impl SourceCell {
         let span = (self.uv_max - self.uv_min).max(Vec2::splat(f32::MIN_POSITIVE));
         let local = (uv - self.uv_min) / span;
         let s = (local - Vec2::splat(g0)) / (g1 - g0);
-        let [s0, s1, s2, s3] = self.spread;
-        self.radiosity
-            + (1.0 - s.x) * (1.0 - s.y) * s0
-            + s.x * (1.0 - s.y) * s1
-            + (1.0 - s.x) * s.y * s2
-            + s.x * s.y * s3
+        self.radiosity + bilinear(&self.spread, s.x, s.y)
     }
 }
 

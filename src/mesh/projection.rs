@@ -23,9 +23,14 @@
 //! piece's edge as they are is what adds the Euler–Maclaurin end term
 //! −(h²/12)·[∂E/∂n] the trapezoid rule lacks, so Σ w·ẽ = ∫E to third order.
 //!
-//! The correction is taken only where its derivation holds: at vertices
-//! inside a piece whose incident elements are plain (no T-vertex fan) and of
-//! one level, so the triangles around them are of one size. It is linear in
+//! The correction is taken at every visible vertex inside a piece. The
+//! derivation holds exactly where the triangles around a vertex are of one
+//! size; at an adaptive mesh's level changes and T-vertex fans it is the
+//! same consistent-mass step on unequal triangles, approximate there. It
+//! was skipped there once, and every refinement then changed what the
+//! books held: a closed room's `lost` came out 4.1e-3 of the emitted power
+//! adaptive against −3.2e-3 on its uniform start (taken: 6.9e-4;
+//! `refinement_keeps_the_energy_books`). It is linear in
 //! the values (its linear part, which a skewed ring would read as curvature,
 //! removed), so the projection of a sum is the sum of the projections: the
 //! final gather's indirect rays read the solution through it (a mix of light
@@ -213,8 +218,8 @@ fn project_piece(
             let key = mesh.vertices[base as usize + k].node;
             let (x, y) = ((key >> 32) as u32, key as u32);
             let inside = x > 0 && y > 0 && x < w && y < h;
-            let plain = !r.fan && r.levels.0 == r.levels.1 && !is_hidden(base + k as u32);
-            (mode != Correction::None && inside && plain && r.weight > 0.0).then(|| {
+            let visible = !is_hidden(base + k as u32);
+            (mode != Correction::None && inside && visible && r.weight > 0.0).then(|| {
                 // Less the linear part, which a skewed ring (a trapezoid
                 // piece's grid) would otherwise read as curvature.
                 let linear = Vec3::from_array(std::array::from_fn(|ch| {

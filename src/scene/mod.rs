@@ -986,7 +986,7 @@ mod tests {
                 s.solver.source_radiosity,
                 s.solver.fill_hidden
             ),
-            (64, SourceRadiosity::Interpolated, false)
+            (64, SourceRadiosity::Projected, false)
         );
     }
 

@@ -59,14 +59,10 @@ pub enum SourceRadiosity {
     /// that radiosity over it ([`crate::form_factor::Shot::linear_cells`]),
     /// so a shot sends what the books took, at every seed: a closed room's
     /// power closes deterministically (docs/accuracy.md, "The closure with
-    /// the projection"). Taken with the `Vertex` estimator,
+    /// the projection"). The default. Taken with the `Vertex` estimator,
     /// whose vertex values are point values; the `Shooting` estimator's are
-    /// basis averages already and are read as `Interpolated`. The
-    /// correction is skipped at level changes of an adaptive mesh, where
-    /// the books take the trapezoid rule's values. Not the default: with
-    /// adaptive meshing a closed room's books then lose what refinement
-    /// changes (`refinement_keeps_the_energy_books`), and a point light's
-    /// closed box converges as h, not h² (docs/accuracy.md).
+    /// basis averages already and are read as `Interpolated`.
+    #[default]
     Projected,
     /// The value at each cell's jittered sample, interpolated from the
     /// vertices' point values: a wall shoots as it is lit, the chords of
@@ -74,7 +70,6 @@ pub enum SourceRadiosity {
     /// ray and its radiosity, which keeps their correlation in a part-lit
     /// cell; the power a shot sends is a random variable about what the
     /// books took (a closed room's closure then varies over seeds by 1 %).
-    #[default]
     Interpolated,
     /// The patch's area-weighted average (classic progressive refinement): right
     /// only when patches are small enough that their radiosity is uniform.

@@ -1283,7 +1283,7 @@ mod tests {
         assert!((stats.unshot_fraction - 1.0 / 3.0).abs() < 1e-6);
     }
 
-    /// The books read each rule's values: with `Interpolated` (the default)
+    /// The books read each rule's values: with `Interpolated`
     /// the absorbed power is Σ (1 − ρ)·w·E over the vertices' own point
     /// values (to the f32 rounding of each (1 − ρ)·E, 6e-8); with `Projected`
     /// it is the same sum over their L2 projection, which under a lamp's

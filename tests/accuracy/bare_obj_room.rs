@@ -160,14 +160,15 @@ fn the_cie_room_as_a_bare_obj_closes_its_power_at_the_defaults() {
     assert!(probed.abs() < 0.005, "probed mean {probed}");
 }
 
-/// The same room with `source_radiosity: Projected` at three solver seeds.
-/// A shot's cells carry the mean and linear part of the projected
-/// radiosity over them (`Shot::linear_cells`), so what a shot sends is what
-/// the books took and the closure is the same at every seed; the bound is
-/// the 0.5 % (0.1 % per bounce at ρ = 0.8), and the seeds must agree
-/// within 0.05 % of the mean, where the sampled value's spread was 1.4 %.
+/// The same room at the defaults at three solver seeds. A shot's cells
+/// carry the mean and linear part of the projected radiosity over them
+/// (`source_radiosity: Projected`, `Shot::linear_cells`), so what a shot
+/// sends is what the books took and the closure is the same at every seed;
+/// the bound is the 0.5 % (0.1 % per bounce at ρ = 0.8), and the
+/// seeds must agree within 0.05 % of the mean, where the sampled value's
+/// spread (`Interpolated`, the default before) was 1.4 %.
 #[test]
-fn the_bare_obj_room_closes_its_power_at_every_seed_with_the_projection() {
+fn the_bare_obj_room_closes_its_power_at_every_seed_at_the_defaults() {
     let rho = 0.8;
     let dir = std::env::temp_dir().join(format!("diffusor-bare-room-seeds-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -180,7 +181,6 @@ fn the_bare_obj_room_closes_its_power_at_every_seed_with_the_projection() {
     let mut means = Vec::new();
     for seed in 0..3 {
         let mut scene = base.clone();
-        scene.solver.source_radiosity = diffusor::scene::SourceRadiosity::Projected;
         scene.solver.seed = seed;
         let solved = pipeline::solve(&scene, |_| true).unwrap();
         let (mut sum, mut weight) = (0.0f64, 0.0f64);

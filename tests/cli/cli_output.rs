@@ -148,7 +148,7 @@ fn info_with_solver_defaults_describes_the_built_in_route() {
         "{out}"
     );
     assert!(
-        out.contains("source_radiosity Interpolated, fill_hidden false"),
+        out.contains("source_radiosity Projected, fill_hidden false"),
         "{out}"
     );
     assert!(

@@ -53,7 +53,7 @@ fn source_rule_cells_share_and_fill_flags_change_the_solve() {
     for (name, flags) in [
         ("cells", &["--shooter-cells", "16"][..]),
         ("share", &["--full-cells-share", "0.5"][..]),
-        ("projected", &["--source-radiosity", "projected"][..]),
+        ("interpolated", &["--source-radiosity", "interpolated"][..]),
         ("fill", &["--fill-hidden"][..]),
     ] {
         let (run, csv) = probe(&d, name, &[&["--solver-defaults"], flags].concat());
