@@ -46,20 +46,22 @@ pub struct SourceCell {
     pub area: f32,
     /// Jittered sample point, world space.
     pub sample: Vec3,
-    /// Unshot radiosity ΔB (W·m⁻², RGB): its area mean over the cell
-    /// ([`Shot::mean_radiosity`]).
+    /// Unshot radiosity ΔB (W·m⁻², RGB): with [`Shot::linear_cells`] its
+    /// area mean over the cell ([`Shot::mean_radiosity`]), else its value
+    /// at the sample.
     pub radiosity: Vec3,
     /// How ΔB departs from that mean at the cell's four 2 × 2 Gauss points
     /// ([`vertex::gauss_rule`]'s order), W·m⁻²: the interpolant's values
     /// there less their weighted mean, so that the rule's weighted sum is
-    /// zero and the linear part moves no power. A receiver beyond the cell's
-    /// near field adds Σ wᵢ·kᵢ·spreadᵢ to the mean's share: without it every
-    /// receiver reads the cell as uniform, and where the near field resolves
-    /// a cell's variation and the far field does not, the two disagree on
-    /// what the cell sends (a wall lit from above, dim at the ceiling, gave
-    /// the ceiling beside it its dim quarters and everyone else the mean:
-    /// 0.5 % of each wall's first shot lost at 64 cells, falling as the
-    /// cells' area; docs/accuracy.md).
+    /// zero and the linear part moves no power (zero without
+    /// [`Shot::linear_cells`]). A receiver beyond the cell's near field adds
+    /// Σ wᵢ·kᵢ·spreadᵢ to the mean's share. Without it every receiver reads
+    /// the cell as uniform and misses how the cell's radiosity and the
+    /// receiver's kernel vary together across it: the ceiling beside a wall
+    /// lit from above, whose kernel and whose neighbour's light both rise
+    /// from the crease, read the wall low, and 0.5 % of the wall's first
+    /// shot was lost at 64 cells, falling as the cells' area
+    /// (docs/accuracy.md).
     pub spread: [Vec3; 4],
     /// Key of the cell for deriving sub-cell jitter.
     pub key: u64,
@@ -136,10 +138,10 @@ impl SourceCell {
     /// this, not from the mesh: every receiver, near or far, then sees the
     /// same source, and the shot sends the same power to the near receivers
     /// as the far field's accounting assumes. (Sub-cells read from the
-    /// mesh resolved a wall's dim edge for the ceiling beside it while
-    /// the rest read the cell's linear part; the two disagreed by the
-    /// radiosity's curvature, 0.3 % of each wall's first shot at 64
-    /// cells.)
+    /// mesh would resolve the radiosity's curvature for the near receivers
+    /// only; on the CIE room as a bare OBJ the model took the closure's
+    /// loss from 39.3 to 37.0 W of 10 kW, before the lift fix of
+    /// [`SourceCell::spread`]'s gate took the rest.)
     pub fn model_at(&self, uv: Vec2) -> Vec3 {
         let [g0, g1] = vertex::GAUSS_NODES;
         let span = (self.uv_max - self.uv_min).max(Vec2::splat(f32::MIN_POSITIVE));
