@@ -583,29 +583,84 @@ mod tests {
         // seed; each cell's linear part sums to nothing under its Gauss
         // rule; and a cell's quarters, read from its model, hold its power
         // and its model's values at their centres.
-        let mesh = Mesh::build(
-            &scene(
-                r#"(
-            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
-            objects: [ (name: "w", shape: Quad([(0,0,0), (4,0,0), (4,4,0), (0,4,0)]), material: "m") ],
-        )"#,
-            ),
-            0.25,
-        )
-        .unwrap();
-        let f = |p: Vec3| {
-            let d = 4.0 - p.y;
-            Vec3::new(d * (5.0 - d), 1.0 + p.x, d * d)
-        };
-        let unshot: Vec<Vec3> = mesh.vertices.iter().map(|v| f(v.position)).collect();
-        let projected = projection::projected_all(&mesh, &unshot, &[]);
-        let books: Vec3 = mesh
-            .vertices
-            .iter()
-            .zip(&projected)
-            .map(|(v, e)| 0.5 * *e * v.area_weight)
-            .sum();
-        for seed in 0..3 {
+        // A quad, and a triangle piece (its corner collapsed, its area
+        // element vanishing at the apex).
+        for shape in [
+            "Quad([(0,0,0), (4,0,0), (4,4,0), (0,4,0)])",
+            "Polygon([(0,0,0), (4,0,0), (1,4,0)])",
+        ] {
+            let mesh = Mesh::build(
+                &scene(
+                    r#"(
+                materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+                objects: [ (name: "w", shape: SHAPE, material: "m") ],
+            )"#
+                    .replace("SHAPE", shape)
+                    .as_str(),
+                ),
+                0.25,
+            )
+            .unwrap();
+            let f = |p: Vec3| {
+                let d = 4.0 - p.y;
+                Vec3::new(d * (5.0 - d), 1.0 + p.x, d * d)
+            };
+            let unshot: Vec<Vec3> = mesh.vertices.iter().map(|v| f(v.position)).collect();
+            let projected = projection::projected_all(&mesh, &unshot, &[]);
+            let books: Vec3 = mesh
+                .vertices
+                .iter()
+                .zip(&projected)
+                .map(|(v, e)| 0.5 * *e * v.area_weight)
+                .sum();
+            for seed in 0..3 {
+                let shot = Shot::new(
+                    &mesh,
+                    0,
+                    &unshot,
+                    &[],
+                    false,
+                    64,
+                    SourceRadiosity::Projected,
+                    seed,
+                );
+                assert!(shot.linear_cells);
+                let sent = shot.power();
+                assert!(
+                    // Exact for a bilinear ΔB; the interpolant kinks along
+                    // each element's diagonal, which a leaf's 2 × 2 rule reads
+                    // to second order (5e-5 on the triangle here): a tenth
+                    // of the 1e-3 a bounce may lose.
+                    ((sent - books) / books).abs().max_element() < 1e-4,
+                    "seed {seed}: sent {sent} vs booked {books}"
+                );
+                for cell in &shot.cells {
+                    let rule = vertex::gauss_rule(&cell.corners);
+                    let moved: Vec3 = cell
+                        .spread
+                        .iter()
+                        .zip(rule.weights)
+                        .map(|(s, w)| w * *s)
+                        .sum();
+                    assert!(
+                        moved.abs().max_element() < 1e-4 * cell.radiosity.max_element() * cell.area
+                    );
+                    let quarters = shot.quarters(&mesh, cell);
+                    let held: Vec3 = quarters.iter().map(|q| q.radiosity * q.area).sum();
+                    assert!(
+                        ((held - cell.radiosity * cell.area) / (cell.radiosity * cell.area))
+                            .abs()
+                            .max_element()
+                            < 1e-5
+                    );
+                    for q in quarters.iter() {
+                        let centre = 0.5 * (q.uv_min + q.uv_max);
+                        let want = cell.model_at(centre);
+                        assert!(q.model_at(centre).distance(want) < 1e-3 * want.length());
+                    }
+                }
+            }
+            // Any other rule keeps the value at the sample, and no linear part.
             let shot = Shot::new(
                 &mesh,
                 0,
@@ -613,60 +668,18 @@ mod tests {
                 &[],
                 false,
                 64,
-                SourceRadiosity::Projected,
-                seed,
+                SourceRadiosity::Interpolated,
+                1,
             );
-            assert!(shot.linear_cells);
-            let sent = shot.power();
-            assert!(
-                ((sent - books) / books).abs().max_element() < 2e-5,
-                "seed {seed}: sent {sent} vs booked {books}"
-            );
+            assert!(!shot.linear_cells);
             for cell in &shot.cells {
-                let rule = vertex::gauss_rule(&cell.corners);
-                let moved: Vec3 = cell
-                    .spread
-                    .iter()
-                    .zip(rule.weights)
-                    .map(|(s, w)| w * *s)
-                    .sum();
+                let uv = mesh.pieces[0].parameters(cell.sample);
+                assert!(cell.spread == [Vec3::ZERO; 4]);
                 assert!(
-                    moved.abs().max_element() < 1e-4 * cell.radiosity.max_element() * cell.area
+                    cell.radiosity.distance(shot.radiosity_at(&mesh, 0, uv))
+                        < 1e-3 * cell.radiosity.length()
                 );
-                let quarters = shot.quarters(&mesh, cell);
-                let held: Vec3 = quarters.iter().map(|q| q.radiosity * q.area).sum();
-                assert!(
-                    ((held - cell.radiosity * cell.area) / (cell.radiosity * cell.area))
-                        .abs()
-                        .max_element()
-                        < 1e-5
-                );
-                for q in quarters.iter() {
-                    let centre = 0.5 * (q.uv_min + q.uv_max);
-                    let want = cell.model_at(centre);
-                    assert!(q.model_at(centre).distance(want) < 1e-3 * want.length());
-                }
             }
-        }
-        // Any other rule keeps the value at the sample, and no linear part.
-        let shot = Shot::new(
-            &mesh,
-            0,
-            &unshot,
-            &[],
-            false,
-            64,
-            SourceRadiosity::Interpolated,
-            1,
-        );
-        assert!(!shot.linear_cells);
-        for cell in &shot.cells {
-            let uv = mesh.pieces[0].parameters(cell.sample);
-            assert!(cell.spread == [Vec3::ZERO; 4]);
-            assert!(
-                cell.radiosity.distance(shot.radiosity_at(&mesh, 0, uv))
-                    < 1e-3 * cell.radiosity.length()
-            );
         }
     }
 
