@@ -82,7 +82,8 @@ pub const GAUSS_NODES: [f32; 2] = [0.211_324_87, 0.788_675_1];
 
 /// What the departure of a cell's radiosity from its mean adds at receiver
 /// `x` (unit normal `n`), W·m⁻²: Σ wᵢ·kᵢ·spreadᵢ over its [`gauss_rule`]
-/// ([`SourceCell::spread`]). For a cell wholly above x's tangent plane.
+/// ([`SourceCell::spread`]). For a cell above x's tangent plane, to within
+/// the receiver's lift off its surface (points below it count nothing).
 #[inline]
 fn spread_irradiance(x: Vec3, n: Vec3, nc: Vec3, rule: &GaussRule, spread: &[Vec3; 4]) -> Vec3 {
     let mut sum = Vec3::ZERO;
