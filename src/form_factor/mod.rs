@@ -15,7 +15,7 @@ mod vertex;
 pub use shooting::Shooting;
 pub use vertex::{EdgeCache, SourceToVertex, Tally, receiver_point};
 
-use crate::mesh::{Mesh, projection};
+use crate::mesh::{BilinearJacobian, Mesh, Weights, projection};
 use crate::random;
 use crate::ray_caster::RayCaster;
 use crate::scene::SourceRadiosity;
@@ -69,25 +69,26 @@ pub struct SourceCell {
     /// with (a sliver's area says nothing of its length).
     pub longest_edge2: f32,
     /// The cell's far-field quadrature ([`vertex::gauss_rule`]), made once
-    /// per shot for its top-level cells; `None` for near-field sub-cells,
-    /// almost never far enough from a receiver to use it.
+    /// per shot for its top-level cells, and for every cell of a shot with
+    /// [`Shot::linear_cells`] (whose mean and linear part it weighs); else
+    /// `None` for near-field sub-cells, almost never far enough from a
+    /// receiver to use it.
     pub gauss: Option<vertex::GaussRule>,
     /// Where it sits in its shot's near-field tree.
     pub node: CellNode,
 }
 
 /// A cell's mean radiosity and [`SourceCell::spread`] over parameters
-/// [`uv_min`, `uv_max`] of its piece (world corners `corners`), from `at`,
+/// [`uv_min`, `uv_max`] of its piece (Gauss rule `rule`), from `at`,
 /// the radiosity at piece parameters: `mean` when given, else the Gauss
 /// rule's mean of `at` (exact for a bilinear `at`, a parent cell's model).
 fn linear_part(
-    corners: &[Vec3; 4],
+    rule: &vertex::GaussRule,
     uv_min: Vec2,
     uv_max: Vec2,
     at: &dyn Fn(Vec2) -> Vec3,
     mean: Option<Vec3>,
 ) -> (Vec3, [Vec3; 4]) {
-    let rule = vertex::gauss_rule(corners);
     let g = vertex::GAUSS_NODES;
     let at_points: [Vec3; 4] =
         std::array::from_fn(|k| at(uv_min + (uv_max - uv_min) * Vec2::new(g[k % 2], g[k / 2])));
@@ -318,7 +319,8 @@ impl Shot {
                         .then(|| shot.mean_radiosity(mesh, piece_index, uv_min, uv_max));
                     let at = |uv: Vec2| shot.radiosity_at(mesh, piece_index, uv);
                     let mut cell = shot.cell(mesh, piece_index, uv_min, uv_max, key, &at, mean);
-                    cell.gauss = Some(vertex::gauss_rule(&cell.corners));
+                    cell.gauss
+                        .get_or_insert_with(|| vertex::gauss_rule(&cell.corners));
                     cell.node = CellNode {
                         top: shot.cells.len() as u32,
                         place: 0,
@@ -359,10 +361,12 @@ impl Shot {
             .length();
         let (a, b) = random::unit_pair(self.seed, &[key]);
         let uv = uv_min + (uv_max - uv_min) * Vec2::new(a, b);
-        let (radiosity, spread) = if self.linear_cells {
-            linear_part(&corners, uv_min, uv_max, at, mean)
-        } else {
-            (at(uv), [Vec3::ZERO; 4])
+        // A linear cell's Gauss rule weighs its mean and linear part, and
+        // every receiver beyond its near field reads the linear part with it.
+        let gauss = self.linear_cells.then(|| vertex::gauss_rule(&corners));
+        let (radiosity, spread) = match &gauss {
+            Some(rule) => linear_part(rule, uv_min, uv_max, at, mean),
+            None => (at(uv), [Vec3::ZERO; 4]),
         };
         SourceCell {
             piece,
@@ -377,7 +381,7 @@ impl Shot {
             longest_edge2: (0..4)
                 .map(|k| corners[k].distance_squared(corners[(k + 1) % 4]))
                 .fold(0.0, f32::max),
-            gauss: None,
+            gauss,
             node: CellNode {
                 top: CellNode::LOOSE,
                 place: 0,
@@ -461,6 +465,11 @@ impl Shot {
     /// other per-vertex value is ([`Mesh::weights_at_parameters`]).
     pub fn radiosity_at(&self, mesh: &Mesh, piece: u32, uv: Vec2) -> Vec3 {
         let (weights, _) = mesh.weights_at_parameters(piece, uv);
+        self.value_of(weights)
+    }
+
+    /// The shot's unshot radiosity under interpolation weights `weights`.
+    fn value_of(&self, weights: Weights) -> Vec3 {
         weights.value(|k| self.vertex_radiosity[(k - self.first_vertex) as usize])
     }
 
@@ -549,16 +558,18 @@ impl Shot {
             }
             return;
         }
-        let [p00, p10, p11, p01] = mesh.pieces[piece as usize].corners;
+        // The leaf is known: interpolate on its element, not by a search
+        // from the base cell for every point.
+        let element = mesh.cells[cell as usize].element;
+        let pc = &mesh.pieces[piece as usize];
+        let jacobian = BilinearJacobian::of(&pc.corners);
         let quarter = 0.25 * (b.x - a.x) * (b.y - a.y);
         for gv in vertex::GAUSS_NODES {
             let v = a.y + (b.y - a.y) * gv;
             for gu in vertex::GAUSS_NODES {
                 let u = a.x + (b.x - a.x) * gu;
-                let du = (1.0 - v) * (p10 - p00) + v * (p11 - p01);
-                let dv = (1.0 - u) * (p01 - p00) + u * (p11 - p10);
-                let w = quarter * du.cross(dv).length();
-                *sum += w * self.radiosity_at(mesh, piece, Vec2::new(u, v));
+                let w = quarter * jacobian.area_scale(u, v);
+                *sum += w * self.value_of(mesh.interpolation(element, pc.point(u, v)));
                 *weight += w;
             }
         }

@@ -233,9 +233,9 @@ fn project_piece(
         out[(base - first) as usize + k] = values[k] + c.unwrap_or(Vec3::ZERO);
     }
     if mode == Correction::Linear {
-        for (v, term) in edge_terms(mesh, piece, &values, &rings, is_hidden) {
+        edge_terms(mesh, piece, &values, &rings, is_hidden, |v, term| {
             out[(base - first) as usize + local(v)] += term;
-        }
+        });
     }
 }
 
@@ -258,8 +258,8 @@ const EDGE_WEIGHTS: [f32; 4] = [-0.166_409_56, 0.457_562, -0.415_895_33, 0.124_7
 /// Which base node (i, j) is node `k` across of row `a` along an edge.
 type NodeOfRow<'a> = dyn Fn(u32, u32) -> Option<(u32, u32)> + 'a;
 
-/// Per edge vertex of a piece, the edge term ([`EDGE_WEIGHTS`]) of its row
-/// as a change of its value: the term's integral over the vertex's share of
+/// Per edge vertex `v` of a piece, `add(v, term)` with the edge term
+/// ([`EDGE_WEIGHTS`]) of its row as a change of its value: the term's integral over the vertex's share of
 /// the edge, over its weight. Only rows of base nodes whose rings are plain,
 /// of level 0 and visible (where the rule the term completes holds); rows
 /// need four nodes (three base cells across).
@@ -269,7 +269,8 @@ fn edge_terms(
     values: &[Vec3],
     rings: &[Ring],
     is_hidden: impl Fn(u32) -> bool,
-) -> Vec<(u32, Vec3)> {
+    mut add: impl FnMut(u32, Vec3),
+) {
     let (nu, nv) = (piece.nu, piece.nv);
     let base = piece.first_vertex;
     let usable = |v: u32| {
@@ -279,7 +280,6 @@ fn edge_terms(
     // The node (i, j) of the apex of a triangle piece is the collapsed row.
     let node = |i: u32, j: u32| (!(piece.triangle && j == nv)).then(|| piece.vertex(i, j));
     let position = |v: u32| mesh.vertices[v as usize].position;
-    let mut terms = Vec::new();
     // (edge nodes along, rows across, node of row `a` at depth `k`)
     let edges: [(u32, u32, &NodeOfRow); 4] = [
         (nv, nu, &|a, k| Some((k, a))),
@@ -327,10 +327,9 @@ fn edge_terms(
                 .map(|(&v, b)| b * values[(v - base) as usize])
                 .sum();
             let weight = rings[(vs[0] - base) as usize].weight;
-            terms.push((vs[0], sum * (h * share / weight)));
+            add(vs[0], sum * (h * share / weight));
         }
     }
-    terms
 }
 
 #[cfg(test)]
