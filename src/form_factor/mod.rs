@@ -88,6 +88,7 @@ fn linear_part(
     uv_max: Vec2,
     at: &dyn Fn(Vec2) -> Vec3,
     mean: Option<Vec3>,
+    sign: Vec3,
 ) -> (Vec3, [Vec3; 4]) {
     let g = vertex::GAUSS_NODES;
     let at_points: [Vec3; 4] =
@@ -114,10 +115,14 @@ fn linear_part(
     // then hold that little less than was sent, a gain in `lost`. (Scaling
     // the linear part down so that no corner of a cell's model is
     // negative was tried and not kept: the Cornell image read 1.60 %
-    // against 1.42 % without it.)
-    if mean.cmple(Vec3::ZERO).any() {
-        let keep = Vec3::select(mean.cmpgt(Vec3::ZERO), Vec3::ONE, Vec3::ZERO);
-        return (mean.max(Vec3::ZERO), spread.map(|s| s * keep));
+    // against 1.42 % without it.) "Below zero" is against the shot's own
+    // sign: an overshooting solve's correction shots are negative
+    // throughout, and clamped to zero they never sent it (the solve
+    // read 2.2 % off, `tests/stability/bright.rs`: [`Shot::new_signed`]).
+    let signed = mean * sign;
+    if signed.cmple(Vec3::ZERO).any() {
+        let keep = Vec3::select(signed.cmpgt(Vec3::ZERO), Vec3::ONE, Vec3::ZERO);
+        return (mean * keep, spread.map(|s| s * keep));
     }
     (mean, spread)
 }
@@ -216,6 +221,13 @@ pub struct Shot {
     /// cell is part lit, part shadowed; the power sent is then a random
     /// variable about what the books took).
     pub linear_cells: bool,
+    /// Per channel, +1 or −1: the sign a linear cell's mean must have to
+    /// be sent; a cell of the other sign is the projection's ringing and
+    /// sends nothing. +1, except for [`Shot::new_signed`]: there the sign of
+    /// the power the shot carries in all (area-weighted sum of
+    /// `vertex_radiosity`), so that an overshooting solve's corrections,
+    /// negative, are sent.
+    pub sign: Vec3,
     /// Per top-level cell, its near-field sub-cells (places 1 … in
     /// [`CellNode`] order), made by the first receiver that needs them:
     /// every receiver near a cell would otherwise cut the same quarters.
@@ -240,6 +252,61 @@ impl Shot {
         cells: usize,
         source_radiosity: SourceRadiosity,
         seed: u64,
+    ) -> Self {
+        Self::build(
+            mesh,
+            patch,
+            unshot_irradiance,
+            hidden,
+            emission_pending,
+            cells,
+            source_radiosity,
+            seed,
+            false,
+        )
+    }
+
+    /// [`Shot::new`] for an overshooting solve, whose shots carry signed
+    /// power: a shot whose power in a channel is negative (a correction of
+    /// light sent ahead) sends its negative cells, and only cells of the
+    /// other sign send nothing ([`Shot::sign`]). Clamped to nothing
+    /// instead, the corrections left the overshooting room of
+    /// `tests/stability/bright.rs` 2.2 % off its faces' means.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new_signed(
+        mesh: &Mesh,
+        patch: u32,
+        unshot_irradiance: &[Vec3],
+        hidden: &[bool],
+        emission_pending: bool,
+        cells: usize,
+        source_radiosity: SourceRadiosity,
+        seed: u64,
+    ) -> Self {
+        Self::build(
+            mesh,
+            patch,
+            unshot_irradiance,
+            hidden,
+            emission_pending,
+            cells,
+            source_radiosity,
+            seed,
+            true,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        mesh: &Mesh,
+        patch: u32,
+        unshot_irradiance: &[Vec3],
+        hidden: &[bool],
+        emission_pending: bool,
+        cells: usize,
+        source_radiosity: SourceRadiosity,
+        seed: u64,
+        signed: bool,
     ) -> Self {
         let p = &mesh.patches[patch as usize];
         let pieces = &mesh.pieces[p.pieces.start as usize..p.pieces.end as usize];
@@ -274,6 +341,16 @@ impl Shot {
                 / p.area;
             vertex_radiosity.fill(mean);
         }
+        let sign = if signed {
+            let total: Vec3 = vertex_radiosity
+                .iter()
+                .zip(&mesh.vertices[first_vertex as usize..end_vertex as usize])
+                .map(|(b, v)| *b * v.area_weight)
+                .sum();
+            Vec3::select(total.cmplt(Vec3::ZERO), -Vec3::ONE, Vec3::ONE)
+        } else {
+            Vec3::ONE
+        };
         let mut shot = Shot {
             patch,
             seed,
@@ -282,6 +359,7 @@ impl Shot {
             vertex_radiosity,
             first_vertex,
             linear_cells: source_radiosity == SourceRadiosity::Projected,
+            sign,
             near_field: Vec::new(),
         };
         for (k, piece) in pieces.iter().enumerate() {
@@ -365,7 +443,7 @@ impl Shot {
         // every receiver beyond its near field reads the linear part with it.
         let gauss = self.linear_cells.then(|| vertex::gauss_rule(&corners));
         let (radiosity, spread) = match &gauss {
-            Some(rule) => linear_part(rule, uv_min, uv_max, at, mean),
+            Some(rule) => linear_part(rule, uv_min, uv_max, at, mean, self.sign),
             None => (at(uv), [Vec3::ZERO; 4]),
         };
         SourceCell {
@@ -585,6 +663,69 @@ impl Shot {
 mod tests {
     use super::*;
     use crate::mesh::tests_support::scene;
+
+    /// A signed shot (an overshooting solve's) whose power is negative, a
+    /// correction, sends its negative light as the books took it, and
+    /// nothing from a cell whose mean has the other sign (in green here, a
+    /// positive shot's negative side); an unsigned shot sends no negative
+    /// cell at all.
+    #[test]
+    fn a_signed_shot_sends_its_negative_correction() {
+        let mesh = Mesh::build(
+            &scene(
+                r#"(
+            materials: { "m": (reflectance: (0.5, 0.5, 0.5)) },
+            objects: [ (name: "w", shape: Quad([(0,0,0), (4,0,0), (4,4,0), (0,4,0)]), material: "m") ],
+        )"#,
+            ),
+            0.25,
+        )
+        .unwrap();
+        // Smooth and negative everywhere in red; in green a step from −1 to
+        // +3 at x = 2 (positive in all).
+        let f = |p: Vec3| Vec3::new(-1.0 - 0.1 * p.x, if p.x < 2.0 { -1.0 } else { 3.0 }, 0.0);
+        let unshot: Vec<Vec3> = mesh.vertices.iter().map(|v| f(v.position)).collect();
+        let unsigned = Shot::new(
+            &mesh,
+            0,
+            &unshot,
+            &[],
+            false,
+            64,
+            SourceRadiosity::Projected,
+            0,
+        );
+        assert_eq!(unsigned.sign, Vec3::ONE);
+        assert!(unsigned.cells.iter().all(|c| c.radiosity.x == 0.0));
+        let shot = Shot::new_signed(
+            &mesh,
+            0,
+            &unshot,
+            &[],
+            false,
+            64,
+            SourceRadiosity::Projected,
+            0,
+        );
+        assert_eq!(shot.sign, Vec3::new(-1.0, 1.0, 1.0));
+        let projected = projection::projected_all(&mesh, &unshot, &[]);
+        let books: Vec3 = mesh
+            .vertices
+            .iter()
+            .zip(&projected)
+            .map(|(v, e)| 0.5 * *e * v.area_weight)
+            .sum();
+        let sent = shot.power();
+        assert!(
+            ((sent.x - books.x) / books.x).abs() < 1e-4,
+            "red: sent {} vs booked {}",
+            sent.x,
+            books.x
+        );
+        assert!(shot.cells.iter().all(|c| c.radiosity.x < 0.0));
+        assert!(shot.cells.iter().all(|c| c.radiosity.y >= 0.0));
+        assert!(shot.cells.iter().any(|c| c.radiosity.y == 0.0));
+    }
 
     #[test]
     fn a_projected_shots_cells_send_what_the_books_took_and_stand_for_one_source() {

@@ -408,7 +408,12 @@ impl<'a> ProgressiveSolver<'a> {
         // other patches' unshot power will bring it in their next shots
         // (estimated as the mean unshot radiosity ΣP/ΣA, the first term of the
         // ambient series), and keeps it as a negative unshot to be corrected.
-        let over = if self.settings.overshoot {
+        // A patch whose unshot is such a correction (negative) shoots it as
+        // it is: overshot again, a correction equal to its overshoot would
+        // send nothing and leave the same correction behind, and the solve
+        // would pick that patch again for ever (box-on-floor at ρ = 0.9 with
+        // 32 cells stalled at 14 % unshot, `tests/stability/bright.rs`).
+        let over = if self.settings.overshoot && self.patch_power[j].element_sum() > 0.0 {
             let others: DVec3 = self.patch_power.iter().sum::<DVec3>() - self.patch_power[j];
             (others / self.total_area).as_vec3()
         } else {
@@ -423,7 +428,12 @@ impl<'a> ProgressiveSolver<'a> {
         let seed = random::hash(self.settings.seed, &[self.state.shots as u64]);
         self.state.first_shot_seeds[j].get_or_insert(seed);
         let cells = self.shot_cells(j);
-        let shot = Shot::new(
+        let make = if self.settings.overshoot {
+            Shot::new_signed
+        } else {
+            Shot::new
+        };
+        let shot = make(
             mesh,
             j as u32,
             &self.state.unshot,
