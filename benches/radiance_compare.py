@@ -66,6 +66,35 @@ LIFT_M = 1e-5
 # `--solver-defaults` plus their flags: each row means what its flags say.
 AS_SHIPPED = "scene file's route"
 
+# The label of the row that runs the built-in defaults alone (what a bare
+# model gets, at the default element size of diagonal / 30).
+DEFAULTS = "built-in defaults"
+
+# The solver and point reading the ladder's rows were first measured with
+# (the built-in defaults until 2026-12-24): the solution read at the points,
+# every shot with all of 64 cells to 0.1 % unshot, no hidden fill. The rows
+# that name a gather replace the reading; "proj/fill" rows turn the fill on.
+SOLUTION_READ = ["--interpolated", "--residual", "0.001", "--shooter-cells", "64",
+                 "--full-cells-share", "0", "--fill-hidden=false"]
+
+
+def solution_read(flags):
+    """`flags` over SOLUTION_READ, each option given once (the CLI refuses
+    a repeated one): an option `flags` names replaces SOLUTION_READ's, and
+    a gather replaces the interpolated reading."""
+    named = {f.split("=")[0] for f in flags if f.startswith("--")}
+    if "--gather" in named:
+        named.add("--interpolated")
+    base, i = [], 0
+    while i < len(SOLUTION_READ):
+        f = SOLUTION_READ[i]
+        takes_value = i + 1 < len(SOLUTION_READ) and not SOLUTION_READ[i + 1].startswith("--")
+        if f.split("=")[0] not in named:
+            base += SOLUTION_READ[i:i + 2] if takes_value else [f]
+        i += 2 if takes_value else 1
+    return base + flags
+
+
 SCENES = {
     "cornell": {
         "ron": "scenes/cornell-box.ron",
@@ -75,36 +104,36 @@ SCENES = {
         "rtrace_ad": [16, 32, 64, 128, 256, 512, 1024, 2048],
         "rtrace_ad_quick": [16, 64],
         "diffusor": [
-            ("uniform h=0.1", ["--meshing", "uniform", "--element-size", "0.1"]),
-            ("uniform h=0.05", ["--meshing", "uniform", "--element-size", "0.05"]),
-            ("uniform h=0.025", ["--meshing", "uniform", "--element-size", "0.025"]),
-            ("uniform h=0.0125", ["--meshing", "uniform", "--element-size", "0.0125"]),
-            ("adaptive tol=0.1", ["--meshing", "adaptive", "--element-size", "0.025", "--mesh-tolerance", "0.1"]),
-            ("adaptive tol=0.05 (default)", ["--meshing", "adaptive", "--element-size", "0.025", "--mesh-tolerance", "0.05"]),
-            ("adaptive tol=0.02", ["--meshing", "adaptive", "--element-size", "0.025", "--mesh-tolerance", "0.02"]),
+            ("uniform h=0.1", solution_read(["--meshing", "uniform", "--element-size", "0.1"])),
+            ("uniform h=0.05", solution_read(["--meshing", "uniform", "--element-size", "0.05"])),
+            ("uniform h=0.025", solution_read(["--meshing", "uniform", "--element-size", "0.025"])),
+            ("uniform h=0.0125", solution_read(["--meshing", "uniform", "--element-size", "0.0125"])),
+            ("adaptive tol=0.1", solution_read(["--meshing", "adaptive", "--element-size", "0.025", "--mesh-tolerance", "0.1"])),
+            ("adaptive tol=0.05 (the defaults until 2026-12-24)", solution_read(["--meshing", "adaptive", "--element-size", "0.025", "--mesh-tolerance", "0.05"])),
+            ("adaptive tol=0.02", solution_read(["--meshing", "adaptive", "--element-size", "0.025", "--mesh-tolerance", "0.02"])),
             # A final gather at the points from a coarse solution: exact
             # direct light, the indirect read from the solution.
-            ("uniform h=0.1 + gather 256", ["--meshing", "uniform", "--element-size", "0.1", "--gather", "256"]),
-            ("uniform h=0.05 + gather 256", ["--meshing", "uniform", "--element-size", "0.05", "--gather", "256"]),
-            ("uniform h=0.05 + gather 1024", ["--meshing", "uniform", "--element-size", "0.05", "--gather", "1024"]),
-            ("uniform h=0.025 + gather 1024", ["--meshing", "uniform", "--element-size", "0.025", "--gather", "1024"]),
+            ("uniform h=0.1 + gather 256", solution_read(["--meshing", "uniform", "--element-size", "0.1", "--gather", "256"])),
+            ("uniform h=0.05 + gather 256", solution_read(["--meshing", "uniform", "--element-size", "0.05", "--gather", "256"])),
+            ("uniform h=0.05 + gather 1024", solution_read(["--meshing", "uniform", "--element-size", "0.05", "--gather", "1024"])),
+            ("uniform h=0.025 + gather 1024", solution_read(["--meshing", "uniform", "--element-size", "0.025", "--gather", "1024"])),
             # The same with the solution's indirect light made consistent
             # (projected source radiosity, hidden receivers filled) and a
             # coarser source: the gather makes the direct light exact.
-            ("uniform h=0.05 + proj/fill, 32 cells + gather 1024",
-             ["--meshing", "uniform", "--element-size", "0.05", "--source-radiosity", "projected",
-              "--fill-hidden", "--shooter-cells", "32", "--gather", "1024"]),
-            ("uniform h=0.025 + proj/fill, 32 cells + gather 4096",
-             ["--meshing", "uniform", "--element-size", "0.025", "--source-radiosity", "projected",
-              "--fill-hidden", "--shooter-cells", "32", "--gather", "4096"]),
+            ("uniform h=0.05 + proj/fill, 32 cells + gather 1024", solution_read(["--meshing", "uniform", "--element-size", "0.05", "--source-radiosity", "projected",
+              "--fill-hidden", "--shooter-cells", "32", "--gather", "1024"])),
+            ("uniform h=0.025 + proj/fill, 32 cells + gather 4096", solution_read(["--meshing", "uniform", "--element-size", "0.025", "--source-radiosity", "projected",
+              "--fill-hidden", "--shooter-cells", "32", "--gather", "4096"])),
             # The scene file's own settings (h = 0.035 + proj/fill, 32 cells,
             # residual 0.005, its points gathered with 1024 rays): `probe`
             # with no flags.
             (AS_SHIPPED, []),
+            (DEFAULTS, []),
+            (DEFAULTS + ", read at the vertices (what an export shows)", ["--interpolated"]),
         ],
         "diffusor_quick": [
-            ("uniform h=0.1", ["--meshing", "uniform", "--element-size", "0.1"]),
-            ("uniform h=0.05", ["--meshing", "uniform", "--element-size", "0.05"]),
+            ("uniform h=0.1", solution_read(["--meshing", "uniform", "--element-size", "0.1"])),
+            ("uniform h=0.05", solution_read(["--meshing", "uniform", "--element-size", "0.05"])),
         ],
     },
     "room": {
@@ -115,28 +144,28 @@ SCENES = {
         "rtrace_ad": [16, 32, 64, 128, 256, 512],
         "rtrace_ad_quick": [16, 64],
         "diffusor": [
-            ("uniform h=0.4", ["--meshing", "uniform", "--element-size", "0.4"]),
-            ("uniform h=0.2", ["--meshing", "uniform", "--element-size", "0.2"]),
-            ("uniform h=0.1", ["--meshing", "uniform", "--element-size", "0.1"]),
-            ("adaptive tol=0.1", ["--meshing", "adaptive", "--element-size", "0.2", "--mesh-tolerance", "0.1"]),
-            ("adaptive tol=0.05 (default)", ["--meshing", "adaptive", "--element-size", "0.2", "--mesh-tolerance", "0.05"]),
-            ("uniform h=0.4 + gather 256", ["--meshing", "uniform", "--element-size", "0.4", "--gather", "256"]),
-            ("uniform h=0.2 + gather 256", ["--meshing", "uniform", "--element-size", "0.2", "--gather", "256"]),
-            ("uniform h=0.2 + gather 1024", ["--meshing", "uniform", "--element-size", "0.2", "--gather", "1024"]),
-            ("uniform h=0.1 + gather 1024", ["--meshing", "uniform", "--element-size", "0.1", "--gather", "1024"]),
-            ("uniform h=0.2 + proj/fill, 32 cells + gather 1024",
-             ["--meshing", "uniform", "--element-size", "0.2", "--source-radiosity", "projected",
-              "--fill-hidden", "--shooter-cells", "32", "--gather", "1024"]),
-            ("uniform h=0.1 + proj/fill, 32 cells + gather 4096",
-             ["--meshing", "uniform", "--element-size", "0.1", "--source-radiosity", "projected",
-              "--fill-hidden", "--shooter-cells", "32", "--gather", "4096"]),
+            ("uniform h=0.4", solution_read(["--meshing", "uniform", "--element-size", "0.4"])),
+            ("uniform h=0.2", solution_read(["--meshing", "uniform", "--element-size", "0.2"])),
+            ("uniform h=0.1", solution_read(["--meshing", "uniform", "--element-size", "0.1"])),
+            ("adaptive tol=0.1", solution_read(["--meshing", "adaptive", "--element-size", "0.2", "--mesh-tolerance", "0.1"])),
+            ("adaptive tol=0.05 (the defaults until 2026-12-24)", solution_read(["--meshing", "adaptive", "--element-size", "0.2", "--mesh-tolerance", "0.05"])),
+            ("uniform h=0.4 + gather 256", solution_read(["--meshing", "uniform", "--element-size", "0.4", "--gather", "256"])),
+            ("uniform h=0.2 + gather 256", solution_read(["--meshing", "uniform", "--element-size", "0.2", "--gather", "256"])),
+            ("uniform h=0.2 + gather 1024", solution_read(["--meshing", "uniform", "--element-size", "0.2", "--gather", "1024"])),
+            ("uniform h=0.1 + gather 1024", solution_read(["--meshing", "uniform", "--element-size", "0.1", "--gather", "1024"])),
+            ("uniform h=0.2 + proj/fill, 32 cells + gather 1024", solution_read(["--meshing", "uniform", "--element-size", "0.2", "--source-radiosity", "projected",
+              "--fill-hidden", "--shooter-cells", "32", "--gather", "1024"])),
+            ("uniform h=0.1 + proj/fill, 32 cells + gather 4096", solution_read(["--meshing", "uniform", "--element-size", "0.1", "--source-radiosity", "projected",
+              "--fill-hidden", "--shooter-cells", "32", "--gather", "4096"])),
             # The scene file's own settings (h = 0.2 + proj/fill, 32 cells,
             # residual 0.005, its points gathered with 1024 rays).
             (AS_SHIPPED, []),
+            (DEFAULTS, []),
+            (DEFAULTS + ", read at the vertices (what an export shows)", ["--interpolated"]),
         ],
         "diffusor_quick": [
-            ("uniform h=0.4", ["--meshing", "uniform", "--element-size", "0.4"]),
-            ("uniform h=0.2", ["--meshing", "uniform", "--element-size", "0.2"]),
+            ("uniform h=0.4", solution_read(["--meshing", "uniform", "--element-size", "0.4"])),
+            ("uniform h=0.2", solution_read(["--meshing", "uniform", "--element-size", "0.2"])),
         ],
     },
 }

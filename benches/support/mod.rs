@@ -166,8 +166,13 @@ pub fn big_room(wall_cuts: u32, objects: u32) -> Scene {
         camera: Camera::framing(lo, hi, 256, 256).expect("a valid camera"),
         // One element per quad: the walls' quads are 7.8 cm, the boxes' faces ≤ 20 cm.
         element_size: 1.0,
-        meshing: diffusor::scene::Meshing::checked(&Default::default(), (hi - lo).length())
-            .expect("default meshing settings are valid"),
+        meshing: diffusor::scene::Meshing::checked(
+            &Default::default(),
+            (hi - lo).length(),
+            diffusor::scene::Output::View,
+            &Default::default(),
+        )
+        .expect("default meshing settings are valid"),
         solver: SolverSettings::default(),
         metering: MeteringSettings::default(),
         shading: Default::default(),

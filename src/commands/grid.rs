@@ -2,12 +2,12 @@
 //! point to a CSV and summarised per grid (Ē, E_min, E_max, U0, E_min/E_max).
 
 use super::progress::Verbosity;
-use super::{MixArgs, SolveArgs, load, print_solve};
+use super::{MixArgs, SolveArgs, load_with, print_solve};
 use clap::Args;
 use diffusor::final_gather::FinalGather;
 use diffusor::grid::{self, GridLayout, GridReading, GridStatistics};
 use diffusor::report::SolveRecord;
-use diffusor::scene::{GatherSettings, Units};
+use diffusor::scene::{GatherSettings, Output, Overrides, Units};
 use diffusor::{Error, output_file, pipeline};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -85,7 +85,11 @@ struct Seconds {
 pub fn run(args: GridArgs) -> Result<(), Error> {
     let mut secs = Seconds::default();
     let t = Instant::now();
-    let scene = load(&args.solve)?;
+    let overrides = Overrides {
+        output: Output::GatheredPoints,
+        ..args.solve.overrides()
+    };
+    let scene = load_with(&args.solve, &overrides)?;
     if scene.grids.is_empty() {
         return Err(Error::invalid(
             scene.source.display().to_string(),

@@ -2,7 +2,7 @@
 
 use clap::Args;
 use diffusor::color::REC709_LUMINANCE;
-use diffusor::scene::{LUMENS_PER_WATT, MeshingMode, Units};
+use diffusor::scene::{LUMENS_PER_WATT, MeshingMode, Output, Units};
 use diffusor::{Error, mesh::Mesh, scene::Scene};
 use std::f64::consts::PI;
 use std::path::PathBuf;
@@ -47,6 +47,21 @@ pub fn run(args: InfoArgs) -> Result<(), Error> {
     super::check_import(&scene, args.strict, verbosity)?;
     let mesh = Mesh::build(&scene, scene.element_size).map_err(|e| e.in_file(&scene.source))?;
     print!("{}", describe(&scene, &mesh, args.verbose));
+    // What the scene leaves unset an export chooses for itself.
+    let exported = Scene::load_with(
+        &args.scene,
+        &diffusor::scene::Overrides {
+            output: Output::Vertices,
+            ..overrides
+        },
+    )?;
+    let (e, v) = (&exported.solver, &scene.solver);
+    if (e.shooter_cells, e.full_cells_share) != (v.shooter_cells, v.full_cells_share) {
+        println!(
+            "export:   `solve --export` shows the vertices' values: shooter_cells {}, full_cells_share {} (left to the output by the scene)",
+            e.shooter_cells, e.full_cells_share
+        );
+    }
     Ok(())
 }
 
@@ -111,14 +126,21 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
         mesh.vertices.len()
     );
     let m = &scene.meshing;
-    let _ = match m.mode {
-        MeshingMode::Uniform => writeln!(s, "meshing:  uniform"),
-        MeshingMode::Adaptive => writeln!(
+    let adaptive = format!(
+        "adaptive from the elements above: tolerance {}, smallest element {} m, at most {} elements",
+        m.tolerance,
+        m.min_element_size,
+        m.element_limit(mesh.elements.len())
+    );
+    let _ = match (m.named, m.mode) {
+        (true, MeshingMode::Uniform) => writeln!(s, "meshing:  uniform"),
+        (true, MeshingMode::Adaptive) => writeln!(s, "meshing:  {adaptive}"),
+        // Unnamed, the mode is each output's (`Output::meshing`): say both.
+        (false, mode) => writeln!(
             s,
-            "meshing:  adaptive from the elements above: tolerance {}, smallest element {} m, at most {} elements",
-            m.tolerance,
-            m.min_element_size,
-            m.element_limit(mesh.elements.len())
+            "meshing:  by output: {} for `render`; {} for `probe`; uniform for `grid`; {adaptive} for `solve --export`",
+            mode_name(mode),
+            mode_name(Output::Points.meshing(&scene.shading)),
         ),
     };
     let names: Vec<&str> = scene
@@ -258,6 +280,14 @@ fn describe(scene: &Scene, mesh: &Mesh, all: bool) -> String {
         );
     }
     s
+}
+
+/// A meshing mode as `info` names it.
+fn mode_name(mode: MeshingMode) -> &'static str {
+    match mode {
+        MeshingMode::Uniform => "uniform",
+        MeshingMode::Adaptive => "adaptive",
+    }
 }
 
 #[cfg(test)]

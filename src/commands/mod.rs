@@ -251,11 +251,6 @@ fn parse_point(s: &str) -> Result<[f32; 3], String> {
     }
 }
 
-/// Reads the scene with the mesh and solver flags.
-pub fn load(args: &SolveArgs) -> Result<Scene, Error> {
-    load_with(args, &args.overrides())
-}
-
 /// Reads the scene with `overrides` (which should include `args.overrides()`),
 /// on the thread pool `--threads` asks for.
 pub fn load_with(args: &SolveArgs, overrides: &Overrides) -> Result<Scene, Error> {

@@ -7,7 +7,7 @@ use diffusor::final_gather::FinalGather;
 use diffusor::probe::{self, Status};
 use diffusor::reference::Reference;
 use diffusor::report::SolveRecord;
-use diffusor::scene::{GatherSettings, Overrides, PointShading};
+use diffusor::scene::{GatherSettings, Output, Overrides, PointShading};
 use diffusor::{Error, error_metrics, output_file, pipeline};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -118,6 +118,7 @@ pub fn run(args: ProbeArgs) -> Result<(), Error> {
     };
     let overrides = Overrides {
         point_shading,
+        output: Output::Points,
         ..args.solve.overrides()
     };
     let scene = load_with(&args.solve, &overrides)?;

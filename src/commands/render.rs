@@ -3,7 +3,7 @@
 use super::progress::Verbosity;
 use super::{CameraArgs, FalseColorArgs, MeterArgs, MixArgs, SolveArgs, load_with};
 use clap::Args;
-use diffusor::scene::{MeteringMode, Overrides, ViewShading};
+use diffusor::scene::{MeteringMode, Output, Overrides, ViewShading};
 use diffusor::view::false_color::QuantityImage;
 use diffusor::{Error, pipeline, scene::GatherSettings, view};
 use std::path::PathBuf;
@@ -111,10 +111,17 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             (args.interpolated || args.gather.is_some()).then_some(ViewShading::Interpolated)
         }
     };
+    // False colour shows the vertices' own values, whatever the view.
+    let output = if args.false_color.false_color.is_some() {
+        Output::Vertices
+    } else {
+        Output::View
+    };
     let overrides = Overrides {
         metering: args.metering,
         gather: args.gather.map(GatherSettings::with_indirect),
         view_shading,
+        output,
         ..args
             .meter
             .add_to(args.camera.add_to(args.solve.overrides()))

@@ -9,6 +9,7 @@ use clap::Args;
 use diffusor::export::{ColorMode, ExportMesh, Format};
 use diffusor::false_color::Quantity;
 use diffusor::report::Report;
+use diffusor::scene::{Output, Overrides};
 use diffusor::{Error, solution_file};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -53,7 +54,18 @@ pub fn run(args: SolveCommandArgs) -> Result<(), Error> {
         .collect::<Result<Vec<_>, _>>()?;
     let mode = args.colors;
     let t = Instant::now();
-    let scene = load_with(&args.solve, &args.camera.add_to(args.solve.overrides()))?;
+    // An export shows the vertices' own values; a saved solution is for
+    // `render --solution`, which meshes as `render` does.
+    let output = if args.export.is_empty() {
+        Output::View
+    } else {
+        Output::Vertices
+    };
+    let overrides = Overrides {
+        output,
+        ..args.solve.overrides()
+    };
+    let scene = load_with(&args.solve, &args.camera.add_to(overrides))?;
     // The false-colour flags are checked before the solve; with a range given
     // the mapping does not depend on the data.
     let quantity = args

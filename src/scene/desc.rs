@@ -287,12 +287,15 @@ pub const DEFAULT_IMAGE_SIZE: u32 = 512;
 #[serde(deny_unknown_fields)]
 pub struct MeshDesc {
     /// Target element edge length, metres: the uniform size, or the adaptive
-    /// starting size. Default: the scene's bounding-box diagonal / 40.
+    /// starting size. Default: the scene's bounding-box diagonal / 30.
     #[serde(default)]
     pub element_size: Option<f32>,
     /// Uniform elements, or elements refined where the light changes.
+    /// Default: what the output needs ([`crate::scene::Output::meshing`]):
+    /// uniform where it computes the direct light itself, adaptive where it
+    /// shows the vertices' values.
     #[serde(default)]
-    pub meshing: MeshingMode,
+    pub meshing: Option<MeshingMode>,
     /// Adaptive: an element is split when the reflected light ρE at a node its
     /// split would add differs from what it interpolates there by more than
     /// this fraction of the scene's mean irradiance (luminance), or a shadow
@@ -313,22 +316,28 @@ pub struct MeshDesc {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverDesc {
-    /// Stop when the unshot power is below this fraction of the emitted power.
+    /// Stop when the unshot power is below this fraction of the emitted power
+    /// (default 0.001; the ambient term stands for the rest).
     #[serde(default = "default_residual")]
     pub residual: f64,
     /// Stop after this many shots even if the residual is not reached.
     #[serde(default = "default_max_shots")]
     pub max_shots: usize,
-    /// Source cells (shadow-ray targets) per shot, before near-field subdivision.
-    #[serde(default = "default_shooter_cells")]
-    pub shooter_cells: usize,
+    /// Source cells (shadow-ray targets) per shot, before near-field
+    /// subdivision. Default: what the output needs
+    /// ([`crate::scene::Output::shooter_cells`]): 64 where it shows the
+    /// vertices' values, 32 where it computes the direct light itself.
+    #[serde(default)]
+    pub shooter_cells: Option<usize>,
     /// Importance per shot: a reflector shot whose unshot power P is below
     /// this share of the emitted power Φ casts `shooter_cells`·√(P / (share·Φ))
-    /// source cells, at least 4, instead of all of them; 0 (the default)
-    /// gives every shot all its cells. An emitter's emission shot always has
-    /// all of them.
-    #[serde(default = "default_full_cells_share")]
-    pub full_cells_share: f64,
+    /// source cells, at least 4, instead of all of them; 0 gives every shot
+    /// all its cells. An emitter's emission shot always has all of them.
+    /// Default: what the output needs
+    /// ([`crate::scene::Output::full_cells_share`]): 0 where it shows the
+    /// vertices' values, 0.1 where it computes the direct light itself.
+    #[serde(default)]
+    pub full_cells_share: Option<f64>,
     /// Rule for far source cells.
     #[serde(default)]
     pub far_field: FarFieldRule,
@@ -360,7 +369,10 @@ pub struct SolverDesc {
     pub visibility_stride: u32,
     /// Receivers a surface covers from every side take their visible
     /// neighbours' values in the solution shown, and with `Projected`
-    /// source radiosity in what the shots read (`solve::hidden`).
+    /// source radiosity in what the shots read (`solve::hidden`). Off by
+    /// default: a vertex on a partition's foot, hidden, takes the lit side's
+    /// light across it, and the floor shoots it into the dark room
+    /// (docs/performance.md, "Defaults by output").
     #[serde(default)]
     pub fill_hidden: bool,
     /// Rays per receiver for the sky's direct light (stratified, rounded up
@@ -387,12 +399,6 @@ fn default_residual() -> f64 {
 fn default_max_shots() -> usize {
     10_000
 }
-fn default_shooter_cells() -> usize {
-    64
-}
-fn default_full_cells_share() -> f64 {
-    0.0
-}
 fn yes() -> bool {
     true
 }
@@ -402,8 +408,8 @@ impl Default for SolverDesc {
         Self {
             residual: default_residual(),
             max_shots: default_max_shots(),
-            shooter_cells: default_shooter_cells(),
-            full_cells_share: default_full_cells_share(),
+            shooter_cells: None,
+            full_cells_share: None,
             far_field: FarFieldRule::default(),
             source_radiosity: SourceRadiosity::default(),
             ambient: true,

@@ -36,10 +36,11 @@ pub use luminaire::{
 };
 pub use overrides::Overrides;
 pub use settings::{
-    Clip, DiffusorMount, EstimatorKind, Facing, FarFieldRule, GatherSettings, MAX_ELEMENTS,
+    Clip, DEFAULT_ELEMENT_SIZE_FRACTION, DEFAULT_PIXEL_DIRECT_RAYS, DEFAULT_POINT_GATHER_RAYS,
+    DiffusorMount, EstimatorKind, Facing, FarFieldRule, GatherSettings, MAX_ELEMENTS,
     MAX_SHADING_RAYS, Meshing, MeshingMode, MeterScalar, MeterStatistic, MeteringMode,
-    MeteringSettings, PlacedDiffusor, PointShading, SOFT_CLIP_KNEE, Shading, SolverSettings,
-    SourceRadiosity, ViewShading,
+    MeteringSettings, Output, PlacedDiffusor, PointShading, SOFT_CLIP_KNEE, Shading,
+    SolverSettings, SourceRadiosity, ViewShading,
 };
 pub use sky::Sky;
 
@@ -380,13 +381,20 @@ impl Scene {
             sky.is_some(),
         )?;
         let element_size = settings::element_size(&desc.mesh, diagonal)?;
-        let meshing = Meshing::checked(&desc.mesh, diagonal)?;
-        let solver = SolverSettings::checked(&desc.solver)?;
+        let shading = Shading::checked(&desc.shading)?;
+        let solver = SolverSettings::checked(&desc.solver, overrides.output, &shading)?;
+        let mut meshing = Meshing::checked(&desc.mesh, diagonal, overrides.output, &shading)?;
         if meshing.mode == MeshingMode::Adaptive && solver.estimator != EstimatorKind::Vertex {
-            return Err(Error::invalid(
-                "solver.estimator",
-                "adaptive meshing (mesh.meshing Adaptive, the default) re-gathers new vertices with the Vertex estimator: use it, or Uniform meshing (--meshing uniform)",
-            ));
+            if desc.mesh.meshing.is_none() {
+                // Adaptive was only the output's default: the estimator
+                // asked for is the user's word, so it keeps a uniform mesh.
+                meshing.mode = MeshingMode::Uniform;
+            } else {
+                return Err(Error::invalid(
+                    "solver.estimator",
+                    "adaptive meshing (mesh.meshing Adaptive) re-gathers new vertices with the Vertex estimator: use it, or Uniform meshing (--meshing uniform)",
+                ));
+            }
         }
         Ok(Self {
             source: source.to_owned(),
@@ -397,7 +405,7 @@ impl Scene {
             meshing,
             solver,
             metering: MeteringSettings::checked(&desc.metering)?,
-            shading: Shading::checked(&desc.shading)?,
+            shading,
             warnings,
             punctual_lights,
             point_lights,
@@ -766,8 +774,111 @@ mod tests {
     fn minimal_scene_parses_with_defaults() {
         let s = parse(QUAD).unwrap();
         assert_eq!(s.objects[0].faces.len(), 1);
-        assert!((s.element_size - 2f32.sqrt() / 40.0).abs() < 1e-6);
+        assert!((s.element_size - 2f32.sqrt() / 30.0).abs() < 1e-6);
         assert_eq!(s.metering.grid, [10, 10]);
+    }
+
+    /// Unset, the meshing and the source cells are the output's: a coarse
+    /// uniform solve where the output computes the direct light itself, an
+    /// adaptive one with the light's full cells where it shows the vertices;
+    /// a setting the file or a flag names wins over both.
+    #[test]
+    fn the_output_picks_the_meshing_and_cells_the_scene_leaves_unset() {
+        let load = |text: &str, overrides: Overrides| {
+            let desc = parse_ron(text, Path::new("t.ron")).unwrap();
+            Scene::from_desc_with(desc, Path::new("t.ron"), Path::new("."), &overrides).unwrap()
+        };
+        let of = |output: Output| {
+            let s = load(
+                QUAD,
+                Overrides {
+                    output,
+                    ..Default::default()
+                },
+            );
+            (
+                s.meshing.mode,
+                s.meshing.named,
+                s.solver.shooter_cells,
+                s.solver.full_cells_share,
+            )
+        };
+        use MeshingMode::{Adaptive, Uniform};
+        assert_eq!(of(Output::View), (Uniform, false, 32, 0.1));
+        assert_eq!(of(Output::Points), (Uniform, false, 32, 0.1));
+        assert_eq!(of(Output::GatheredPoints), (Uniform, false, 32, 0.1));
+        assert_eq!(of(Output::Vertices), (Adaptive, false, 64, 0.0));
+        // The shading decides for views and points.
+        let interpolated = QUAD.replace(
+            "objects:",
+            "shading: (view: Interpolated, points: Interpolated), objects:",
+        );
+        for output in [Output::View, Output::Points] {
+            let s = load(
+                &interpolated,
+                Overrides {
+                    output,
+                    ..Default::default()
+                },
+            );
+            assert_eq!(
+                (
+                    s.meshing.mode,
+                    s.solver.shooter_cells,
+                    s.solver.full_cells_share
+                ),
+                (Adaptive, 64, 0.0)
+            );
+        }
+        let gathered = load(
+            &interpolated,
+            Overrides {
+                output: Output::GatheredPoints,
+                ..Default::default()
+            },
+        );
+        assert_eq!(gathered.meshing.mode, Uniform);
+        // Named in the file, or by a flag, the setting is kept.
+        let named = QUAD.replace(
+            "objects:",
+            "mesh: (meshing: Uniform), solver: (shooter_cells: 16, full_cells_share: 0.2), objects:",
+        );
+        let s = load(
+            &named,
+            Overrides {
+                output: Output::Vertices,
+                ..Default::default()
+            },
+        );
+        assert_eq!(
+            (
+                s.meshing.mode,
+                s.meshing.named,
+                s.solver.shooter_cells,
+                s.solver.full_cells_share
+            ),
+            (Uniform, true, 16, 0.2)
+        );
+        let s = load(
+            QUAD,
+            Overrides {
+                meshing: Some(Adaptive),
+                shooter_cells: Some(8),
+                ..Default::default()
+            },
+        );
+        assert_eq!((s.meshing.mode, s.solver.shooter_cells), (Adaptive, 8));
+        // A Shooting estimator keeps the uniform mesh adaptive meshing can't
+        // take, where adaptive was only the output's default.
+        let s = load(
+            QUAD,
+            Overrides {
+                output: Output::Vertices,
+                estimator: Some(EstimatorKind::Shooting),
+                ..Default::default()
+            },
+        );
+        assert_eq!(s.meshing.mode, Uniform);
     }
 
     /// A scene file saved with a UTF-8 byte-order mark (Windows editors
@@ -908,6 +1019,7 @@ mod tests {
             (
                 Overrides {
                     estimator: Some(EstimatorKind::Shooting),
+                    meshing: Some(MeshingMode::Adaptive),
                     ..o()
                 },
                 "solver.estimator (--estimator)",
@@ -964,7 +1076,7 @@ mod tests {
     #[test]
     fn solver_overrides_replace_the_files_source_rule_cells_and_fill() {
         let s = with(Overrides {
-            shooter_cells: Some(32),
+            shooter_cells: Some(48),
             source_radiosity: Some(SourceRadiosity::Projected),
             fill_hidden: Some(true),
             ..Default::default()
@@ -976,9 +1088,9 @@ mod tests {
                 s.solver.source_radiosity,
                 s.solver.fill_hidden
             ),
-            (32, SourceRadiosity::Projected, true)
+            (48, SourceRadiosity::Projected, true)
         );
-        // None keeps the file's (here the defaults).
+        // None keeps the file's (here the defaults, for a view).
         let s = with(Overrides::default()).unwrap();
         assert_eq!(
             (
@@ -986,7 +1098,7 @@ mod tests {
                 s.solver.source_radiosity,
                 s.solver.fill_hidden
             ),
-            (64, SourceRadiosity::Projected, false)
+            (32, SourceRadiosity::Projected, false)
         );
     }
 

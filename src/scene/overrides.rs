@@ -7,7 +7,7 @@
 use super::desc::{CameraDesc, SceneDesc};
 use super::settings::{
     Clip, EstimatorKind, GatherSettings, MeshingMode, MeterScalar, MeterStatistic, MeteringMode,
-    PointShading, SourceRadiosity, ViewShading,
+    Output, PointShading, SourceRadiosity, ViewShading,
 };
 use crate::error::Error;
 
@@ -20,6 +20,9 @@ pub struct Overrides {
     /// values here are written (a scene's geometry, materials, camera and
     /// metering at the solver's defaults).
     pub solver_defaults: bool,
+    /// What the command shows of the solution: it picks the meshing when
+    /// neither the file nor `--meshing` names one ([`Output::meshing`]).
+    pub output: Output,
     /// `--element-size`: `mesh.element_size`, metres.
     pub element_size: Option<f32>,
     /// `--meshing`: `mesh.meshing`.
@@ -106,7 +109,7 @@ impl Overrides {
         }
         let mesh = &mut desc.mesh;
         set_some(&mut mesh.element_size, self.element_size);
-        set(&mut mesh.meshing, self.meshing);
+        set_some(&mut mesh.meshing, self.meshing);
         set_some(&mut mesh.tolerance, self.mesh_tolerance);
         set_some(&mut mesh.min_element_size, self.min_element_size);
         set_some(&mut mesh.max_elements, self.max_elements);
@@ -118,8 +121,8 @@ impl Overrides {
         set(&mut solver.shooting_rays, self.shooting_rays);
         set(&mut solver.visibility_stride, self.visibility_stride);
         set(&mut solver.sky_rays, self.sky_rays);
-        set(&mut solver.shooter_cells, self.shooter_cells);
-        set(&mut solver.full_cells_share, self.full_cells_share);
+        set_some(&mut solver.shooter_cells, self.shooter_cells);
+        set_some(&mut solver.full_cells_share, self.full_cells_share);
         set(&mut solver.source_radiosity, self.source_radiosity);
         set(&mut solver.fill_hidden, self.fill_hidden);
         let metering = &mut desc.metering;

@@ -20,17 +20,90 @@ use serde::{Deserialize, Serialize};
 /// clear error instead of an out-of-memory kill.
 pub const MAX_ELEMENTS: usize = 20_000_000;
 
-/// How surfaces are cut into elements.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, clap::ValueEnum)]
+/// How surfaces are cut into elements. A scene that names neither gets the
+/// one its output needs ([`Output::meshing`]).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, clap::ValueEnum)]
 pub enum MeshingMode {
-    /// A regular grid of `element_size` on every piece.
+    /// A regular grid of `element_size` on every piece. The default where the
+    /// output computes the direct light itself (views shaded `PixelDirect` or
+    /// `PixelGather`, gathered points): the solve then serves only the smooth
+    /// indirect light.
     Uniform,
     /// Start at `element_size`; split elements where the solution departs from
-    /// what they interpolate (docs/meshing.md). The default: on docs/meshing.md's
-    /// chart it reaches the finest uniform mesh's error with a fifth of its
-    /// elements or fewer.
-    #[default]
+    /// what they interpolate (docs/meshing.md). The default where the
+    /// solution's own vertex values are shown (exported meshes, interpolated
+    /// views and points): on docs/meshing.md's chart it reaches the finest
+    /// uniform mesh's error with a fifth of its elements or fewer.
     Adaptive,
+}
+
+/// What a command shows of the solution. It picks the meshing of a scene
+/// whose `mesh.meshing` is unset: the best time to a given error differs
+/// between an output that computes its direct light itself, where a coarse
+/// uniform solve serves (docs/performance.md, "Defaults by output"), and one
+/// that shows the vertices' values, where the mesh must resolve the shadows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Output {
+    /// An image shaded as `shading.view` says (`render`; also what a library
+    /// caller that names no output gets).
+    #[default]
+    View,
+    /// Points read as `shading.points` says (`probe`).
+    Points,
+    /// Points read by a final gather whatever the scene says (`grid`).
+    GatheredPoints,
+    /// The vertices' own values (`solve --export`).
+    Vertices,
+}
+
+impl Output {
+    /// Whether this output, under `shading`, shows the solution's vertex
+    /// values (rather than computing the direct light itself).
+    pub fn shows_vertex_values(self, shading: &Shading) -> bool {
+        match self {
+            Output::View => shading.view == ViewShading::Interpolated,
+            Output::Points => shading.points == PointShading::Interpolated,
+            Output::GatheredPoints => false,
+            Output::Vertices => true,
+        }
+    }
+
+    /// The meshing a scene that names none gets for this output under
+    /// `shading`: adaptive where the vertices' values are shown.
+    pub fn meshing(self, shading: &Shading) -> MeshingMode {
+        if self.shows_vertex_values(shading) {
+            MeshingMode::Adaptive
+        } else {
+            MeshingMode::Uniform
+        }
+    }
+
+    /// The source cells per shot a scene that names none gets for this
+    /// output under `shading`: where the vertices' values are shown, the
+    /// light's shot draws every shadow and needs
+    /// [`SolverSettings::SHOWN_SHOOTER_CELLS`]; where the output computes
+    /// the direct light itself, the solve serves the smooth indirect light
+    /// and [`SolverSettings::INDIRECT_SHOOTER_CELLS`] do.
+    pub fn shooter_cells(self, shading: &Shading) -> usize {
+        if self.shows_vertex_values(shading) {
+            SolverSettings::SHOWN_SHOOTER_CELLS
+        } else {
+            SolverSettings::INDIRECT_SHOOTER_CELLS
+        }
+    }
+
+    /// The importance share a scene that names none gets for this output
+    /// under `shading`: where the vertices' values are shown every shot
+    /// keeps its cells (a weak shot's noise would be shown, and adaptive
+    /// meshing would split on it); where the output computes the direct
+    /// light itself, [`SolverSettings::INDIRECT_FULL_CELLS_SHARE`].
+    pub fn full_cells_share(self, shading: &Shading) -> f64 {
+        if self.shows_vertex_values(shading) {
+            0.0
+        } else {
+            SolverSettings::INDIRECT_FULL_CELLS_SHARE
+        }
+    }
 }
 
 /// Form-factor rule for source cells far from the receiver.
@@ -236,31 +309,52 @@ impl std::str::FromStr for MeteringMode {
 }
 
 /// How `render` shades a view's pixels from the solution (`shading.view`).
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 pub enum ViewShading {
     /// The vertices' radiance, interpolated by the rasterizer: the solution
     /// itself, as fine as its mesh.
-    #[default]
     Interpolated,
     /// The direct light computed in every pixel with this many shadow rays
     /// per emitter per pixel, the indirect light interpolated from the
-    /// solution (`render --pixel-direct`).
+    /// solution (`render --pixel-direct`). The default, with
+    /// [`DEFAULT_PIXEL_DIRECT_RAYS`].
     PixelDirect(u32),
     /// A final gather at every pixel sample with this many indirect rays
     /// per pixel (`render --pixel-gather`).
     PixelGather(u32),
 }
 
+impl Default for ViewShading {
+    fn default() -> Self {
+        ViewShading::PixelDirect(DEFAULT_PIXEL_DIRECT_RAYS)
+    }
+}
+
 /// How `probe` reads irradiance at its points (`shading.points`).
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 pub enum PointShading {
     /// Interpolated from the solution's vertices.
-    #[default]
     Interpolated,
     /// A final gather from the solution with this many indirect rays per
-    /// point: direct light exact with shadow rays (`probe --gather`).
+    /// point: direct light exact with shadow rays (`probe --gather`). The
+    /// default, with [`DEFAULT_POINT_GATHER_RAYS`].
     Gather(u32),
 }
+
+impl Default for PointShading {
+    fn default() -> Self {
+        PointShading::Gather(DEFAULT_POINT_GATHER_RAYS)
+    }
+}
+
+/// Shadow rays per emitter per pixel of the default view: the 128 × 128
+/// Cornell image read 1.373 % with 32 against 1.468 % with 16
+/// (docs/performance.md, "A whole image").
+pub const DEFAULT_PIXEL_DIRECT_RAYS: u32 = 32;
+
+/// Indirect rays per point of the default gather: the bundled scenes'
+/// route (docs/performance.md, "The bundled scene's route").
+pub const DEFAULT_POINT_GATHER_RAYS: u32 = 1024;
 
 /// The most rays a `shading` setting may ask for per pixel or point: a
 /// misplaced digit is refused rather than run for days.
@@ -355,6 +449,9 @@ impl Default for GatherSettings {
 pub struct Meshing {
     /// Uniform or adaptive.
     pub mode: MeshingMode,
+    /// Whether the scene file or a flag named `mode`; if not, the output's
+    /// default ([`Output::meshing`]) chose it.
+    pub named: bool,
     /// Adaptive split tolerance: the largest variation of reflected radiosity
     /// across an element, as a fraction of the scene's mean (> 0).
     pub tolerance: f32,
@@ -374,8 +471,14 @@ impl Meshing {
     pub const MIN_DEFAULT_MAX_ELEMENTS: usize = 20_000;
 
     /// Resolves and checks a scene file's `mesh` settings for a scene whose
-    /// bounding box has this diagonal (metres).
-    pub fn checked(desc: &MeshDesc, diagonal: f32) -> Result<Self> {
+    /// bounding box has this diagonal (metres), read by `output` through
+    /// `shading` (which pick the meshing when the file names none).
+    pub fn checked(
+        desc: &MeshDesc,
+        diagonal: f32,
+        output: Output,
+        shading: &Shading,
+    ) -> Result<Self> {
         let tolerance = desc.tolerance.unwrap_or(Self::DEFAULT_TOLERANCE);
         if !(tolerance.is_finite() && tolerance > 0.0) {
             return Err(Error::invalid(
@@ -396,7 +499,8 @@ impl Meshing {
             return Err(Error::invalid("mesh.max_elements", "0 must be at least 1"));
         }
         Ok(Self {
-            mode: desc.meshing,
+            mode: desc.meshing.unwrap_or(output.meshing(shading)),
+            named: desc.meshing.is_some(),
             tolerance,
             min_element_size,
             max_elements: desc.max_elements,
@@ -411,10 +515,20 @@ impl Meshing {
     }
 }
 
-/// The scene file's `mesh.element_size` with its default (the diagonal / 40)
-/// resolved: metres, finite and > 0.
+/// The default element size as a fraction of the scene's diagonal (the
+/// bundled Cornell file's 35 mm is 1/27). At 1/30 both scenes of
+/// docs/performance.md's "Defaults by output" read their points through
+/// the default gather as well as at 1/40 (measured with the hidden fill)
+/// in 0.65–0.7× the time; an export's adaptive solve from 1/30 reads
+/// within 10 % of one from 1/40 in 0.6–0.7× the time.
+pub const DEFAULT_ELEMENT_SIZE_FRACTION: f32 = 1.0 / 30.0;
+
+/// The scene file's `mesh.element_size` with its default (the diagonal ×
+/// [`DEFAULT_ELEMENT_SIZE_FRACTION`]) resolved: metres, finite and > 0.
 pub fn element_size(desc: &MeshDesc, diagonal: f32) -> Result<f32> {
-    let size = desc.element_size.unwrap_or(diagonal / 40.0);
+    let size = desc
+        .element_size
+        .unwrap_or(diagonal * DEFAULT_ELEMENT_SIZE_FRACTION);
     if size.is_finite() && size > 0.0 {
         Ok(size)
     } else {
@@ -472,26 +586,46 @@ pub struct SolverSettings {
 }
 
 impl SolverSettings {
-    /// Checks a scene file's `solver` settings.
-    pub fn checked(s: &SolverDesc) -> Result<Self> {
+    /// Default source cells per shot where the solution's vertex values are
+    /// shown: at 32 the exported Cornell box read 1.38–1.55 % at the probe
+    /// points against 1.20–1.21 % (docs/performance.md, "Defaults by output").
+    pub const SHOWN_SHOOTER_CELLS: usize = 64;
+    /// Default source cells per shot where the output computes the direct
+    /// light itself (the bundled scenes' route).
+    pub const INDIRECT_SHOOTER_CELLS: usize = 32;
+    /// Default importance share where the output computes the direct light
+    /// itself (the bundled scenes' route, docs/performance.md, "Importance
+    /// per shot").
+    pub const INDIRECT_FULL_CELLS_SHARE: f64 = 0.1;
+
+    /// Checks a scene file's `solver` settings for a scene read by `output`
+    /// through `shading` (which pick the source cells when the file names
+    /// none).
+    pub fn checked(s: &SolverDesc, output: Output, shading: &Shading) -> Result<Self> {
+        let shooter_cells = s
+            .shooter_cells
+            .unwrap_or_else(|| output.shooter_cells(shading));
+        let full_cells_share = s
+            .full_cells_share
+            .unwrap_or_else(|| output.full_cells_share(shading));
         if !(s.residual.is_finite() && s.residual > 0.0 && s.residual < 1.0) {
             return Err(Error::invalid(
                 "solver.residual",
                 format!("{} must be in (0, 1)", s.residual),
             ));
         }
-        if s.shooter_cells == 0 || s.shooter_cells > 1 << 16 {
+        if shooter_cells == 0 || shooter_cells > 1 << 16 {
             return Err(Error::invalid(
                 "solver.shooter_cells",
-                format!("{} must be between 1 and 65536", s.shooter_cells),
+                format!("{shooter_cells} must be between 1 and 65536"),
             ));
         }
-        if !(s.full_cells_share.is_finite() && (0.0..=1.0).contains(&s.full_cells_share)) {
+        if !(full_cells_share.is_finite() && (0.0..=1.0).contains(&full_cells_share)) {
             return Err(Error::invalid(
                 "solver.full_cells_share",
                 format!(
                     "{} must be a share of the emitted power in [0, 1] (0: every shot casts all its cells)",
-                    s.full_cells_share
+                    full_cells_share
                 ),
             ));
         }
@@ -516,8 +650,8 @@ impl SolverSettings {
         Ok(Self {
             residual: s.residual,
             max_shots: s.max_shots,
-            shooter_cells: s.shooter_cells,
-            full_cells_share: s.full_cells_share,
+            shooter_cells,
+            full_cells_share,
             far_field: s.far_field,
             source_radiosity: s.source_radiosity,
             ambient: s.ambient,
@@ -533,9 +667,10 @@ impl SolverSettings {
 }
 
 impl Default for SolverSettings {
-    /// The scene file's defaults.
+    /// The scene file's defaults, for a view under the default shading.
     fn default() -> Self {
-        Self::checked(&SolverDesc::default()).expect("the default solver settings are valid")
+        Self::checked(&SolverDesc::default(), Output::View, &Shading::default())
+            .expect("the default solver settings are valid")
     }
 }
 

@@ -236,8 +236,12 @@ fn a_refined_wall_seen_face_on_has_no_cracks() {
 #[test]
 fn refinement_does_not_chase_the_penumbra_sampling() {
     use diffusor::refine::{MAX_ROUNDS, RefinementStop};
-    let scene = support::scene_file("scenes/stability/box-on-floor.ron");
-    assert_eq!(scene.meshing.mode, MeshingMode::Adaptive, "the default");
+    let scene = support::scene_file_exported("scenes/stability/box-on-floor.ron");
+    assert_eq!(
+        scene.meshing.mode,
+        MeshingMode::Adaptive,
+        "the default for an export"
+    );
     let solved = pipeline::solve(&scene, |_| true).unwrap();
     let r = solved.refinement.as_ref().unwrap();
     eprintln!(

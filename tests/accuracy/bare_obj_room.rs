@@ -1,6 +1,8 @@
 //! The CIE 171 TC 5.8 room as a user brings it: a bare OBJ/MTL, no scene
-//! file, every setting at its default (adaptive meshing from the size the
-//! model implies, the default residual and estimator).
+//! file, every setting at its default: the defaults of a view or gathered
+//! points (a uniform mesh at the size the model implies, 32 cells, weak
+//! shots with fewer) and, where the closure test says so, those of an
+//! export (adaptive meshing, every shot with all of 64 cells).
 //!
 //! Issue 14 asked that the room's mean irradiance at ρ = 0.8 read within
 //! 0.5 % of Φ/(S(1 − ρ)) at the defaults: a per-bounce power-closure error δ
@@ -12,7 +14,7 @@
 //! the books.
 
 use diffusor::pipeline;
-use diffusor::scene::Scene;
+use diffusor::scene::{Output, Overrides, Scene};
 use glam::Vec3;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -106,9 +108,29 @@ fn the_cie_room_as_a_bare_obj_closes_its_power_at_the_defaults() {
     let (obj, mtl) = room_obj(rho);
     std::fs::write(dir.join("room.obj"), obj).unwrap();
     std::fs::write(dir.join("room.mtl"), mtl).unwrap();
-    let scene = Scene::load(&dir.join("room.obj")).unwrap();
-    let solved = pipeline::solve(&scene, |_| true).unwrap();
+    let scenes = [Output::View, Output::Vertices].map(|output| {
+        let overrides = Overrides {
+            output,
+            ..Overrides::default()
+        };
+        (
+            output,
+            Scene::load_with(&dir.join("room.obj"), &overrides).unwrap(),
+        )
+    });
     std::fs::remove_dir_all(&dir).ok();
+    for (output, scene) in scenes {
+        closes_at_the_defaults(rho, output, &scene);
+    }
+}
+
+fn closes_at_the_defaults(rho: f64, output: Output, scene: &Scene) {
+    let solved = pipeline::solve(scene, |_| true).unwrap();
+    assert_eq!(
+        solved.refinement.is_some(),
+        output == Output::Vertices,
+        "{output:?}: adaptive exactly for an export"
+    );
     let closed = 10_000.0 / (96.0 * (1.0 - rho));
 
     // As the solution integrates.
@@ -150,14 +172,17 @@ fn the_cie_room_as_a_bare_obj_closes_its_power_at_the_defaults() {
     assert_eq!(count, 2400);
     let probed = probed / count as f64 / closed - 1.0;
     println!(
-        "bare OBJ room, ρ = {rho}: {} elements, {} shots; mean E {:+.3} % integrated, {:+.3} % at 2400 points",
+        "bare OBJ room, ρ = {rho}, {output:?}: {} elements, {} shots; mean E {:+.3} % integrated, {:+.3} % at 2400 points",
         solved.mesh.elements.len(),
         solved.solution.stats.shots,
         100.0 * integrated,
         100.0 * probed
     );
-    assert!(integrated.abs() < 0.005, "integrated mean {integrated}");
-    assert!(probed.abs() < 0.005, "probed mean {probed}");
+    assert!(
+        integrated.abs() < 0.005,
+        "{output:?}: integrated mean {integrated}"
+    );
+    assert!(probed.abs() < 0.005, "{output:?}: probed mean {probed}");
 }
 
 /// The same room at the defaults at three solver seeds. A shot's cells

@@ -23,6 +23,8 @@ fn furnace(rho: f32, le: [f32; 3], metering: &str) -> String {
         camera: (eye: (0.5, 0.5, 0.9), target: (0.5, 0.5, 0), fov_y_degrees: 60, width: 16, height: 16),
         mesh: (element_size: 0.125, meshing: Uniform),
         solver: (residual: 1e-6, max_shots: 100000),
+        // The view the metering is checked against: the solution's own.
+        shading: (view: Interpolated),
         metering: {metering},
     )"#
     )

@@ -134,7 +134,9 @@ fn a_block_resting_in_the_furnace_leaves_no_dark_band_around_its_base() {
         ],
         camera: (eye: (0.5, 0.95, 0.05), target: (0.45, 0, 0.45), fov_y_degrees: 70, width: 32, height: 32),
         mesh: (element_size: 0.125, meshing: Uniform),
-        solver: (residual: 1e-6, max_shots: 100000),
+        // Every shot with all of 64 cells: the band's control below needs
+        // the solution's own noise ε well under the band's depth.
+        solver: (residual: 1e-6, max_shots: 100000, shooter_cells: 64, full_cells_share: 0),
     )"#
     ));
     let expected = 1.0 / (1.0 - rho);

@@ -489,7 +489,7 @@ fn adaptive_meshing_gives_new_vertices_the_sky() {
         0.8,
         0.0,
         None,
-        "sky: Uniform((1, 1, 1)), solver: (sky_rays: 1024), mesh: (element_size: 0.25, tolerance: 0.02),",
+        "sky: Uniform((1, 1, 1)), solver: (sky_rays: 1024), mesh: (element_size: 0.25, meshing: Adaptive, tolerance: 0.02),",
     );
     let uniform_elements = {
         let (m, _) = prepare(&adaptive);

@@ -142,9 +142,12 @@ fn info_with_solver_defaults_describes_the_built_in_route() {
     let out = String::from_utf8_lossy(&run.stdout);
     assert_ok(&run);
     assert!(out.contains("element size 0.1 m"), "{out}");
-    assert!(out.contains("meshing:  adaptive"), "{out}");
     assert!(
-        out.contains("residual 0.001, max_shots 10000, shooter_cells 64 (every shot)"),
+        out.contains("meshing:  by output: uniform for `render`; uniform for `probe`; uniform for `grid`; adaptive from the elements above: tolerance 0.05"),
+        "{out}"
+    );
+    assert!(
+        out.contains("residual 0.001, max_shots 10000, shooter_cells 32 (fewer for reflector shots below 0.1 of the emitted power)"),
         "{out}"
     );
     assert!(
@@ -152,7 +155,11 @@ fn info_with_solver_defaults_describes_the_built_in_route() {
         "{out}"
     );
     assert!(
-        out.contains("shading:  view Interpolated, points Interpolated"),
+        out.contains("shading:  view PixelDirect(32), points Gather(1024)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("export:   `solve --export` shows the vertices' values: shooter_cells 64, full_cells_share 0 "),
         "{out}"
     );
 }

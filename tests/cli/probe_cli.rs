@@ -53,6 +53,7 @@ fn probe_writes_values_statuses_and_errors() {
             "--report",
             report.to_str().unwrap(),
             "-q",
+            "--interpolated",
         ])
         .status()
         .unwrap();
@@ -72,6 +73,33 @@ fn probe_writes_values_statuses_and_errors() {
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     assert_eq!(json["ok"], 1);
     assert_eq!(json["off_surface"], 1);
+
+    // By default the points are gathered, with standard errors: nothing
+    // stands between the point and the lamp, so the direct light is
+    // Lambert's exact factor, and the black room reflects nothing.
+    let status = Command::new(bin)
+        .args([
+            "probe",
+            scene.to_str().unwrap(),
+            "--points",
+            points.to_str().unwrap(),
+        ])
+        .args(["-o", out.to_str().unwrap(), "-q"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(
+        rows[0][6..12],
+        ["E_r", "E_g", "E_b", "se_r", "se_g", "se_b"]
+    );
+    assert_eq!(rows[1][12], "ok");
+    let e: f64 = rows[1][6].parse().unwrap();
+    assert!(
+        (e - std::f64::consts::PI * 3.0 * 0.138532).abs() < 1e-3,
+        "{e}"
+    );
 
     // Reference mode adds standard errors; the mid-air point is gathered there.
     let status = Command::new(bin)

@@ -122,6 +122,7 @@ fn the_scene_files_route_is_its_flags_and_each_can_be_turned_off() {
             "32",
             "--full-cells-share",
             "0.1",
+            "--interpolated",
         ],
     );
     assert_eq!(

@@ -27,7 +27,9 @@ const ROOMS: &str = r#"(
     ],
     lights: [Point(position: (1.5, 2.2, 2.5), intensity: (3, 3, 3))],
     mesh: (element_size: 0.25, meshing: Uniform),
-    solver: (residual: 1e-4),
+    // Every shot with all of 64 cells, so that the rays a shot casts are its
+    // receivers' (the share of them culled is the building's, below).
+    solver: (residual: 1e-4, shooter_cells: 64, full_cells_share: 0),
 )"#;
 
 #[test]

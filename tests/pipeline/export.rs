@@ -580,22 +580,37 @@ fn the_command_line_solves_exports_saves_and_renders_the_saved_solution() {
     for f in ["a.glb", "a.ply", "a.obj", "a.mtl", "s.bin"] {
         assert!(dir.join(f).is_file(), "{f} missing; {log}");
     }
-    let (ok, log) = run(&["render", &scene, "-o", &p("direct.png")]);
-    assert!(ok, "{log}");
-    let (ok, log) = run(&[
-        "render",
-        &scene,
-        "--solution",
-        &p("s.bin"),
-        "-o",
-        &p("saved.png"),
-    ]);
-    assert!(ok, "{log}");
-    assert!(log.contains("not re-solved"), "{log}");
-    assert_eq!(
-        std::fs::read(dir.join("direct.png")).unwrap(),
-        std::fs::read(dir.join("saved.png")).unwrap()
+    // Solved with an export, the solution is the export's (the file leaves
+    // the meshing and the cells to the output: adaptive, 64 cells, every
+    // shot with all of them), and a render of it is the render of that
+    // solve; `render` itself solves for its view, and a `solve --save`
+    // without an export solves as it does.
+    let render = |extra: &[&str], out: &str| {
+        let (ok, log) = run(&[&["render", &scene, "-o", &p(out)], extra].concat());
+        assert!(ok, "{log}");
+        log
+    };
+    render(
+        &[
+            "--meshing",
+            "adaptive",
+            "--shooter-cells",
+            "64",
+            "--full-cells-share",
+            "0",
+        ],
+        "as-exported.png",
     );
+    let log = render(&["--solution", &p("s.bin")], "saved.png");
+    assert!(log.contains("not re-solved"), "{log}");
+    let png = |name: &str| std::fs::read(dir.join(name)).unwrap();
+    assert_eq!(png("as-exported.png"), png("saved.png"));
+    let (ok, log) = run(&["solve", &scene, "--save", &p("view.bin")]);
+    assert!(ok, "{log}");
+    render(&[], "direct.png");
+    render(&["--solution", &p("view.bin")], "view.png");
+    assert_eq!(png("direct.png"), png("view.png"));
+    assert_ne!(png("direct.png"), png("saved.png"), "the two solves differ");
 
     // A bad export name fails before the solve, and writes nothing.
     let (ok, log) = run(&["solve", &scene, "--export", &p("a.fbx")]);

@@ -27,7 +27,7 @@ fn room(panel: &str, spot: &str, sky: &str) -> Scene {
                       inner_angle_degrees: 20, outer_angle_degrees: 35{spot})],
         {sky}
         camera: (eye: (1.0, 0.9, 1.95), target: (1.0, 0.4, 0.0), fov_y_degrees: 70, width: 48, height: 40),
-        mesh: (element_size: 0.25),
+        mesh: (element_size: 0.25, meshing: Adaptive),
         solver: (residual: 0.01),
     )"#
     ))
@@ -38,7 +38,7 @@ fn one_named_group_solves_and_renders_as_no_group_bit_for_bit() {
     let plain = pipeline::render(&room("", "", ""), |_| true).unwrap();
     let named =
         pipeline::render(&room(", group: \"all\"", ", group: \"all\"", ""), |_| true).unwrap();
-    assert!(plain.refinement.is_some(), "the default adaptive path");
+    assert!(plain.refinement.is_some(), "the adaptive path");
     assert_eq!(plain.solution.stats.shots, named.solution.stats.shots);
     assert_eq!(
         bits(&plain.solution.irradiance),

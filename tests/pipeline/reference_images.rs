@@ -25,7 +25,7 @@
 //! claims on the stored images themselves.
 
 use diffusor::pipeline::{self, Solved};
-use diffusor::scene::{MeshingMode, Overrides, Scene};
+use diffusor::scene::{MeshingMode, Overrides, Scene, ViewShading};
 use diffusor::view::{self, Samples};
 use std::path::{Path, PathBuf};
 
@@ -41,7 +41,9 @@ fn images_dir() -> PathBuf {
 }
 
 /// A bundled scene made small and quick: `size` × `size` pixels, uniform
-/// meshing at `element_size`, residual 0.01.
+/// meshing at `element_size`, residual 0.01, the view the solution's own
+/// (`--interpolated`: the defaults of what the scene leaves unset are then
+/// those of an output that shows the vertices' values).
 fn small(rel: &str, size: u32, element_size: f32) -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
     Scene::load_with(&path, &small_overrides(size, element_size)).expect("bundled scene loads")
@@ -54,6 +56,7 @@ fn small_overrides(size: u32, element_size: f32) -> Overrides {
         element_size: Some(element_size),
         meshing: Some(MeshingMode::Uniform),
         residual: Some(0.01),
+        view_shading: Some(ViewShading::Interpolated),
         ..Overrides::default()
     }
 }

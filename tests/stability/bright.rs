@@ -154,6 +154,12 @@ fn shot_limit_is_never_exceeded() {
 /// reference with another seed even the plain solve differs by 2.6 % on a room
 /// face here: at ρ = 0.9 the jitter noise of h = 0.25 elements is amplified by
 /// 1/(1 − ρ). Same seed, so the comparison isolates what overshooting changes.)
+/// At the default 32 source cells the room's overshooting solve once stalled
+/// at 14 % unshot: a patch whose correction equalled its overshoot was
+/// overshot again, sent nothing and was picked again, for ever. Once that
+/// was mended, the corrections' negative cells, clamped like the
+/// projection's ringing, were sent as nothing and left the faces 2.2 % off
+/// (`Shot::new_signed`).
 #[test]
 fn overshooting_at_rho_09() {
     let mut furnace_shots = [0; 2];
@@ -206,7 +212,8 @@ fn overshooting_at_rho_09() {
         );
         // Not derived (docs/stability.md, "Bounds"): measured 0.11 % plain (it
         // shares its first 273 shots with the reference) and 1.1 %
-        // overshooting; 2 % was set between that and the 2.6 % a solve with
+        // overshooting at 64 cells (0.47 % at the default 32 since the
+        // corrections are sent signed); 2 % was set between that and the 2.6 % a solve with
         // another seed differs by, which is one sample of the jitter noise,
         // not a σ. A derived bound would be k·σ of that noise over several
         // seeds; until then this only catches overshooting going badly wrong.

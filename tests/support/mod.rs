@@ -4,7 +4,7 @@
 use diffusor::mesh::Mesh;
 use diffusor::meter;
 use diffusor::ray_caster::RayCaster;
-use diffusor::scene::{Scene, parse_ron};
+use diffusor::scene::{Output, Overrides, Scene, parse_ron};
 use diffusor::solve::Solution;
 use glam::Vec3;
 use std::path::Path;
@@ -25,19 +25,36 @@ pub fn scene_file(rel: &str) -> Scene {
     Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)).expect("scene loads")
 }
 
+/// A scene file of the repository as `solve --export` reads it: what the
+/// file leaves unset is the default for an output that shows the solution's
+/// vertex values ([`Output::Vertices`]: adaptive meshing, the light's full
+/// source cells).
+pub fn scene_file_exported(rel: &str) -> Scene {
+    Scene::load_with(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join(rel),
+        &Overrides {
+            output: Output::Vertices,
+            ..Overrides::default()
+        },
+    )
+    .expect("scene loads")
+}
+
 /// The Cornell box as `scenes/cornell-box.ron` draws it (geometry,
-/// materials, camera, metering) at the solver's own defaults from a 25 mm
-/// starting element size: adaptive meshing, interpolated source radiosity,
-/// no hidden-receiver fill, 64 source cells, views and points read from the
-/// solution. The scene file itself asks for a coarse solve read by per-pixel
-/// direct light and gathered points (its `shading`); the tests that measure
-/// the default solver on the Cornell box read this instead, and it is what
-/// the file held before it chose that route (`--solver-defaults
-/// --element-size 0.025` on the command line).
+/// materials, camera, metering) at the built-in defaults from a 25 mm
+/// starting element size, meshed as for an exported mesh
+/// ([`Output::Vertices`]: adaptive), which shows the solution's own vertex
+/// values: what `diffusor solve --solver-defaults --element-size 0.025
+/// --export …` solves. The scene file itself asks for a coarse uniform solve
+/// read by per-pixel direct light and gathered points; the tests that
+/// measure the solution itself on the Cornell box read this instead.
 pub fn cornell_at_solver_defaults() -> Scene {
     Scene::load_with(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron"),
-        &diffusor::scene::Overrides::solver_defaults_at(0.025),
+        &Overrides {
+            output: Output::Vertices,
+            ..Overrides::solver_defaults_at(0.025)
+        },
     )
     .expect("scene loads")
 }
