@@ -467,6 +467,14 @@ def chart(rows, scenes, path):
         if shipped:
             ax.plot([t for t, _ in shipped], [100 * e for _, e in shipped], "*", ms=14,
                     color="tab:purple", label="diffusor probe, the scene file's own settings")
+        for label, style, name in ((DEFAULTS, "D", "diffusor probe, the built-in defaults (a bare model)"),
+                                   (DEFAULTS + ", read at the vertices (what an export shows)", "d",
+                                    "the same, read at the vertices (what an export shows)")):
+            pts = [(r["cpu_s"], r["rel_rms"]) for r in rows
+                   if r["scene"] == scene and r["tool"] == "diffusor" and r["settings"] == label]
+            if pts:
+                ax.plot([t for t, _ in pts], [100 * e for _, e in pts], style, ms=9,
+                        color="black", label=name)
         noise = max(r["ref_noise"] for r in rows if r["scene"] == scene)
         ax.axhline(100 * noise, color="grey", lw=0.8, ls=":", label=f"reference noise {100 * noise:.3f} %")
         ax.set_xscale("log")
