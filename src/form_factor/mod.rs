@@ -118,7 +118,7 @@ fn linear_part(
     // against 1.42 % without it.) "Below zero" is against the shot's own
     // sign: an overshooting solve's correction shots are negative
     // throughout, and clamped to zero they never sent it (the solve
-    // read 2.2 % off, `tests/stability/bright.rs`: [`Shot::new_signed`]).
+    // read 2.2 % off, `tests/stability/bright.rs`: [`Shot::with_sign_rule`]).
     let signed = mean * sign;
     if signed.cmple(Vec3::ZERO).any() {
         let keep = Vec3::select(signed.cmpgt(Vec3::ZERO), Vec3::ONE, Vec3::ZERO);
@@ -223,10 +223,10 @@ pub struct Shot {
     pub linear_cells: bool,
     /// Per channel, +1 or −1: the sign a linear cell's mean must have to
     /// be sent; a cell of the other sign is the projection's ringing and
-    /// sends nothing. +1, except for [`Shot::new_signed`]: there the sign of
-    /// the power the shot carries in all (area-weighted sum of
-    /// `vertex_radiosity`), so that an overshooting solve's corrections,
-    /// negative, are sent.
+    /// sends nothing. +1, except for [`Shot::with_sign_rule`] with `signed`:
+    /// there the sign of the power the shot carries in all (area-weighted
+    /// sum of `vertex_radiosity`), so that an overshooting solve's
+    /// corrections, negative, are sent.
     pub sign: Vec3,
     /// Per top-level cell, its near-field sub-cells (places 1 … in
     /// [`CellNode`] order), made by the first receiver that needs them:
@@ -253,7 +253,7 @@ impl Shot {
         source_radiosity: SourceRadiosity,
         seed: u64,
     ) -> Self {
-        Self::build(
+        Self::with_sign_rule(
             mesh,
             patch,
             unshot_irradiance,
@@ -266,38 +266,14 @@ impl Shot {
         )
     }
 
-    /// [`Shot::new`] for an overshooting solve, whose shots carry signed
-    /// power: a shot whose power in a channel is negative (a correction of
-    /// light sent ahead) sends its negative cells, and only cells of the
-    /// other sign send nothing ([`Shot::sign`]). Clamped to nothing
-    /// instead, the corrections left the overshooting room of
-    /// `tests/stability/bright.rs` 2.2 % off its faces' means.
+    /// [`Shot::new`], or with `signed` a shot of an overshooting solve,
+    /// whose shots carry signed power: a shot whose power in a channel is
+    /// negative (a correction of light sent ahead) sends its negative cells,
+    /// and only cells of the other sign send nothing ([`Shot::sign`]).
+    /// Clamped to nothing instead, the corrections left the overshooting
+    /// room of `tests/stability/bright.rs` 2.2 % off its faces' means.
     #[allow(clippy::too_many_arguments)]
-    pub fn new_signed(
-        mesh: &Mesh,
-        patch: u32,
-        unshot_irradiance: &[Vec3],
-        hidden: &[bool],
-        emission_pending: bool,
-        cells: usize,
-        source_radiosity: SourceRadiosity,
-        seed: u64,
-    ) -> Self {
-        Self::build(
-            mesh,
-            patch,
-            unshot_irradiance,
-            hidden,
-            emission_pending,
-            cells,
-            source_radiosity,
-            seed,
-            true,
-        )
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn build(
+    pub fn with_sign_rule(
         mesh: &Mesh,
         patch: u32,
         unshot_irradiance: &[Vec3],
@@ -697,7 +673,7 @@ mod tests {
         );
         assert_eq!(unsigned.sign, Vec3::ONE);
         assert!(unsigned.cells.iter().all(|c| c.radiosity.x == 0.0));
-        let shot = Shot::new_signed(
+        let shot = Shot::with_sign_rule(
             &mesh,
             0,
             &unshot,
@@ -706,6 +682,7 @@ mod tests {
             64,
             SourceRadiosity::Projected,
             0,
+            true,
         );
         assert_eq!(shot.sign, Vec3::new(-1.0, 1.0, 1.0));
         let projected = projection::projected_all(&mesh, &unshot, &[]);

@@ -428,12 +428,7 @@ impl<'a> ProgressiveSolver<'a> {
         let seed = random::hash(self.settings.seed, &[self.state.shots as u64]);
         self.state.first_shot_seeds[j].get_or_insert(seed);
         let cells = self.shot_cells(j);
-        let make = if self.settings.overshoot {
-            Shot::new_signed
-        } else {
-            Shot::new
-        };
-        let shot = make(
+        let shot = Shot::with_sign_rule(
             mesh,
             j as u32,
             &self.state.unshot,
@@ -442,6 +437,7 @@ impl<'a> ProgressiveSolver<'a> {
             cells,
             self.settings.source_radiosity_used(),
             seed,
+            self.settings.overshoot,
         )
         .keeping_near_field();
         self.state.cells_shot += shot.cells.len() as u64;

@@ -40,36 +40,44 @@ fn probe_writes_values_statuses_and_errors() {
     let out = d.join("out.csv");
     let report = d.join("report.json");
     let bin = env!("CARGO_BIN_EXE_diffusor");
-    let status = Command::new(bin)
-        .args([
-            "probe",
-            scene.to_str().unwrap(),
-            "--points",
-            points.to_str().unwrap(),
-        ])
-        .args([
-            "-o",
-            out.to_str().unwrap(),
-            "--report",
-            report.to_str().unwrap(),
-            "-q",
-            "--interpolated",
-        ])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let text = std::fs::read_to_string(&out).unwrap();
-    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    // `probe` of the scene at the points with `extra`: the output's rows.
+    let probe = |extra: &[&str]| -> Vec<Vec<String>> {
+        let status = Command::new(bin)
+            .args([
+                "probe",
+                scene.to_str().unwrap(),
+                "--points",
+                points.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "-q",
+            ])
+            .args(extra)
+            .status()
+            .unwrap();
+        assert!(status.success(), "{extra:?}");
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .lines()
+            .map(|l| l.split(',').map(str::to_owned).collect())
+            .collect()
+    };
+    // π · 3 · 0.138532 (point under the corner of a unit square at h = 1).
+    let exact = std::f64::consts::PI * 3.0 * 0.138532;
+
+    let rows = probe(&["--report", report.to_str().unwrap(), "--interpolated"]);
     assert_eq!(rows[0][6..9], ["E_r", "E_g", "E_b"]);
     assert_eq!(rows[1][9], "ok");
-    // π · 3 · 0.138532 (point under the corner of a unit square at h = 1).
     let e: f64 = rows[1][6].parse().unwrap();
-    assert!(
-        (e - std::f64::consts::PI * 3.0 * 0.138532).abs() < 1e-3,
-        "{e}"
+    assert!((e - exact).abs() < 1e-3, "{e}");
+    assert_eq!(
+        (rows[2][6].as_str(), rows[2][9].as_str()),
+        ("", "off-surface")
     );
-    assert_eq!((rows[2][6], rows[2][9]), ("", "off-surface"));
-    assert_eq!((rows[3][6], rows[3][9]), ("", "normal-mismatch"));
+    assert_eq!(
+        (rows[3][6].as_str(), rows[3][9].as_str()),
+        ("", "normal-mismatch")
+    );
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     assert_eq!(json["ok"], 1);
     assert_eq!(json["off_surface"], 1);
@@ -77,50 +85,20 @@ fn probe_writes_values_statuses_and_errors() {
     // By default the points are gathered, with standard errors: nothing
     // stands between the point and the lamp, so the direct light is
     // Lambert's exact factor, and the black room reflects nothing.
-    let status = Command::new(bin)
-        .args([
-            "probe",
-            scene.to_str().unwrap(),
-            "--points",
-            points.to_str().unwrap(),
-        ])
-        .args(["-o", out.to_str().unwrap(), "-q"])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let text = std::fs::read_to_string(&out).unwrap();
-    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    let rows = probe(&[]);
     assert_eq!(
         rows[0][6..12],
         ["E_r", "E_g", "E_b", "se_r", "se_g", "se_b"]
     );
     assert_eq!(rows[1][12], "ok");
     let e: f64 = rows[1][6].parse().unwrap();
-    assert!(
-        (e - std::f64::consts::PI * 3.0 * 0.138532).abs() < 1e-3,
-        "{e}"
-    );
+    assert!((e - exact).abs() < 1e-3, "{e}");
 
     // Reference mode adds standard errors; the mid-air point is gathered there.
-    let status = Command::new(bin)
-        .args([
-            "probe",
-            scene.to_str().unwrap(),
-            "--points",
-            points.to_str().unwrap(),
-        ])
-        .args(["-o", out.to_str().unwrap(), "--reference", "4096", "-q"])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let text = std::fs::read_to_string(&out).unwrap();
-    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    let rows = probe(&["--reference", "4096"]);
     assert_eq!(rows[0][9..12], ["se_r", "se_g", "se_b"]);
     let (e, se): (f64, f64) = (rows[1][6].parse().unwrap(), rows[1][9].parse().unwrap());
-    assert!(
-        (e - std::f64::consts::PI * 3.0 * 0.138532).abs() < 4.0 * se,
-        "{e} ± {se}"
-    );
+    assert!((e - exact).abs() < 4.0 * se, "{e} ± {se}");
     assert_eq!(rows[2][12], "free-space");
 
     // A bad line is an error naming file:line, and nothing is written.

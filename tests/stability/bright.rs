@@ -159,7 +159,7 @@ fn shot_limit_is_never_exceeded() {
 /// overshot again, sent nothing and was picked again, for ever. Once that
 /// was mended, the corrections' negative cells, clamped like the
 /// projection's ringing, were sent as nothing and left the faces 2.2 % off
-/// (`Shot::new_signed`).
+/// (`Shot::with_sign_rule`).
 #[test]
 fn overshooting_at_rho_09() {
     let mut furnace_shots = [0; 2];
